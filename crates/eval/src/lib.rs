@@ -1,0 +1,1 @@
+//! Skeleton quality measures.

@@ -1,0 +1,69 @@
+//! Scalar fields whose interior local maxima lie on a shape's axis.
+//!
+//! The stages after the field (shrinking, snakes) see only the [`Field`]
+//! trait, so a dense reference fit, a scalable fit, or an analytic field in a
+//! test are interchangeable.
+
+pub mod constraints;
+pub mod dense;
+pub mod kernel;
+mod linalg;
+
+
+
+
+use glam::DVec3;
+
+/// A smooth scalar field, larger inside the shape, in cube coordinates.
+pub trait Field: Sync {
+    /// Value at `p`.
+    fn value(&self, p: DVec3) -> f64;
+
+    /// Value and gradient at `p`, computed together because every caller that
+    /// needs the gradient needs the value too and they share kernel work.
+    fn value_gradient(&self, p: DVec3) -> (f64, DVec3);
+
+    /// Gradient at `p`.
+    fn gradient(&self, p: DVec3) -> DVec3 {
+        self.value_gradient(p).1
+    }
+
+    /// Values at many points, in parallel.
+    fn values(&self, points: &[DVec3]) -> Vec<f64> {
+        use rayon::prelude::*;
+        points.par_iter().map(|&p| self.value(p)).collect()
+    }
+}
+
+/// Errors while fitting a field.
+#[derive(Debug, thiserror::Error)]
+pub enum FieldError {
+    /// The dense system would not fit in memory.
+    #[error(
+        "the dense RBF system for {n_constraints} constraints needs {needed_gib:.1} GiB, more than the {limit_gib:.1} GiB allowed; use --solver sparse (or auto) for meshes this large"
+    )]
+    TooLarge {
+        /// Number of constraints.
+        n_constraints: usize,
+        /// Memory the matrix would need.
+        needed_gib: f64,
+        /// Memory allowed.
+        limit_gib: f64,
+    },
+    /// The factorisation failed (matrix not positive definite).
+    #[error("the RBF system is singular or indefinite at pivot {pivot}; increase --lambda-surf/--lambda-ex")]
+    Singular {
+        /// Index of the failing pivot.
+        pivot: usize,
+    },
+    /// An iterative solver stopped before reaching its tolerance.
+    #[error("the iterative solver did not converge: relative residual {rel_residual:.2e} after {iterations} iterations (tolerance {tolerance:.1e})")]
+    NoConvergence {
+        /// Residual norm over right-hand-side norm when it stopped.
+        rel_residual: f64,
+        /// Iterations done.
+        iterations: usize,
+        /// The target.
+        tolerance: f64,
+    },
+}

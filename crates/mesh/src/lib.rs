@@ -1,0 +1,221 @@
+//! Triangle meshes for rbfskel: reading (OBJ, PLY, OFF, STL), welding,
+//! orientation, normals, connected components and the normalisation into the
+//! paper's 2×2×2 cube.
+//!
+//! A [`TriMesh`] is always valid once built by [`TriMesh::new`] or [`read`]:
+//! finite coordinates, indices in range, no degenerate triangles. Later stages
+//! rely on that and do not re-check.
+
+mod io;
+mod topology;
+
+pub use io::{read, write_obj, MeshError, MeshErrorKind, Warning};
+pub use topology::{Components, EdgeTopology, TopologyReport};
+
+use glam::DVec3;
+
+/// A validated triangle mesh in f64.
+///
+/// Invariants: at least one triangle; every coordinate finite; every index
+/// `< positions.len()`; no triangle repeats a vertex or has zero area.
+#[derive(Clone, Debug, PartialEq)]
+pub struct TriMesh {
+    positions: Vec<DVec3>,
+    triangles: Vec<[u32; 3]>,
+}
+
+/// Why [`TriMesh::new`] refused its input.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+pub enum InvalidMesh {
+    /// A coordinate is NaN or infinite.
+    #[error("vertex {0} has a non-finite coordinate")]
+    NonFinite(usize),
+    /// A triangle refers to a vertex that does not exist.
+    #[error("face {face} refers to vertex {index}, but there are only {n_vertices} vertices")]
+    IndexOutOfRange {
+        /// Face index.
+        face: usize,
+        /// Offending vertex index.
+        index: u64,
+        /// Number of vertices.
+        n_vertices: usize,
+    },
+    /// There are no faces at all.
+    #[error("the mesh has no faces")]
+    NoFaces,
+    /// Every face is degenerate (repeated vertex or zero area).
+    #[error("all {0} faces are degenerate (zero area)")]
+    AllDegenerate(usize),
+    /// More vertices than a `u32` index can address.
+    #[error("too many vertices ({0}); at most 4294967295 are supported")]
+    TooManyVertices(usize),
+}
+
+impl TriMesh {
+    /// Builds a mesh, dropping degenerate triangles (a repeated index or zero
+    /// area) and reporting how many were dropped.
+    ///
+    /// Errors when a coordinate is not finite, an index is out of range, or no
+    /// non-degenerate triangle remains.
+    pub fn new(positions: Vec<DVec3>, triangles: Vec<[u64; 3]>) -> Result<(Self, usize), InvalidMesh> {
+        if positions.len() > u32::MAX as usize {
+            return Err(InvalidMesh::TooManyVertices(positions.len()));
+        }
+        if let Some(i) = positions.iter().position(|p| !p.is_finite()) {
+            return Err(InvalidMesh::NonFinite(i));
+        }
+        if triangles.is_empty() {
+            return Err(InvalidMesh::NoFaces);
+        }
+        let n = positions.len();
+        let mut kept = Vec::with_capacity(triangles.len());
+        for (fi, t) in triangles.iter().enumerate() {
+            for &i in t {
+                if i >= n as u64 {
+                    return Err(InvalidMesh::IndexOutOfRange { face: fi, index: i, n_vertices: n });
+                }
+            }
+            let t = [t[0] as u32, t[1] as u32, t[2] as u32];
+            if t[0] == t[1] || t[1] == t[2] || t[0] == t[2] {
+                continue;
+            }
+            let [a, b, c] = t.map(|i| positions[i as usize]);
+            // Zero area in exact arithmetic only: tiny but real triangles of a
+            // finely tessellated scan must survive.
+            if (b - a).cross(c - a).length_squared() == 0.0 {
+                continue;
+            }
+            kept.push(t);
+        }
+        if kept.is_empty() {
+            return Err(InvalidMesh::AllDegenerate(triangles.len()));
+        }
+        let dropped = triangles.len() - kept.len();
+        Ok((Self { positions, triangles: kept }, dropped))
+    }
+
+    /// Vertex positions.
+    pub fn positions(&self) -> &[DVec3] {
+        &self.positions
+    }
+
+    /// Triangles as vertex indices, counter-clockwise seen from outside on an
+    /// oriented closed mesh.
+    pub fn triangles(&self) -> &[[u32; 3]] {
+        &self.triangles
+    }
+
+    /// Number of vertices.
+    pub fn n_vertices(&self) -> usize {
+        self.positions.len()
+    }
+
+    /// Axis-aligned bounding box `(min, max)`.
+    pub fn bounds(&self) -> (DVec3, DVec3) {
+        self.positions
+            .iter()
+            .fold((DVec3::INFINITY, DVec3::NEG_INFINITY), |(lo, hi), &p| (lo.min(p), hi.max(p)))
+    }
+
+    /// Length of the bounding-box diagonal.
+    pub fn diagonal(&self) -> f64 {
+        let (lo, hi) = self.bounds();
+        (hi - lo).length()
+    }
+
+    /// Applies `f` to every position. The caller keeps the transform
+    /// non-degenerate (a similarity), so triangles stay valid.
+    pub fn map_positions(&self, f: impl Fn(DVec3) -> DVec3) -> Self {
+        Self { positions: self.positions.iter().map(|&p| f(p)).collect(), triangles: self.triangles.clone() }
+    }
+
+    /// Reverses the orientation of the given triangles.
+    pub fn flip_triangles(&mut self, which: impl Fn(usize) -> bool) {
+        for (i, t) in self.triangles.iter_mut().enumerate() {
+            if which(i) {
+                t.swap(1, 2);
+            }
+        }
+    }
+
+    /// Signed volume enclosed by the given triangles (positive when the
+    /// normals point outward on a closed surface).
+    pub fn signed_volume_of(&self, tris: impl Iterator<Item = usize>) -> f64 {
+        // Relative to the centroid of the bounding box, to keep the sum
+        // well-conditioned for meshes far from the origin.
+        let (lo, hi) = self.bounds();
+        let o = 0.5 * (lo + hi);
+        tris.map(|i| {
+            let [a, b, c] = self.triangles[i].map(|v| self.positions[v as usize] - o);
+            a.dot(b.cross(c))
+        })
+        .sum::<f64>()
+            / 6.0
+    }
+
+    /// Area-weighted vertex normals (unit length; zero for an isolated vertex).
+    ///
+    /// The cross product of two edges is twice the area times the face normal,
+    /// so summing it weights each face by its area.
+    pub fn vertex_normals(&self) -> Vec<DVec3> {
+        let mut n = vec![DVec3::ZERO; self.positions.len()];
+        for t in &self.triangles {
+            let [a, b, c] = t.map(|v| self.positions[v as usize]);
+            let fn_ = (b - a).cross(c - a);
+            for &v in t {
+                n[v as usize] += fn_;
+            }
+        }
+        n.into_iter().map(|v| v.normalize_or_zero()).collect()
+    }
+
+    /// Total surface area.
+    pub fn area(&self) -> f64 {
+        self.triangles
+            .iter()
+            .map(|t| {
+                let [a, b, c] = t.map(|v| self.positions[v as usize]);
+                0.5 * (b - a).cross(c - a).length()
+            })
+            .sum()
+    }
+
+    /// Mean edge length, the mesh's sampling spacing.
+    pub fn mean_edge_length(&self) -> f64 {
+        let mut s = 0.0;
+        for t in &self.triangles {
+            let [a, b, c] = t.map(|v| self.positions[v as usize]);
+            s += (b - a).length() + (c - b).length() + (a - c).length();
+        }
+        s / (3 * self.triangles.len()) as f64
+    }
+}
+
+/// The similarity that maps a mesh into the paper's 2×2×2 cube: centred on
+/// the bounding-box centre, the longest side scaled to 2.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Normalization {
+    /// Centre of the input's bounding box.
+    pub center: DVec3,
+    /// Input units per cube unit.
+    pub scale: f64,
+}
+
+impl Normalization {
+    /// The normalisation of this mesh's bounding box.
+    pub fn of(mesh: &TriMesh) -> Self {
+        let (lo, hi) = mesh.bounds();
+        let ext = (hi - lo).max_element();
+        // A mesh with all vertices equal has no non-degenerate triangle, so
+        // ext > 0 for a valid TriMesh.
+        Self { center: 0.5 * (lo + hi), scale: 0.5 * ext }
+    }
+    /// Input coordinates → cube coordinates.
+    pub fn to_cube(&self, p: DVec3) -> DVec3 {
+        (p - self.center) / self.scale
+    }
+    /// Cube coordinates → input coordinates.
+    pub fn from_cube(&self, p: DVec3) -> DVec3 {
+        p * self.scale + self.center
+    }
+}

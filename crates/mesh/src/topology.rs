@@ -1,0 +1,183 @@
+//! Edges, connected components, boundaries and genus.
+
+use crate::TriMesh;
+
+/// The unique undirected edges of a mesh and how many faces share each.
+#[derive(Clone, Debug)]
+pub struct EdgeTopology {
+    /// Unique edges `(a, b)` with `a < b`, sorted.
+    pub edges: Vec<[u32; 2]>,
+    /// Number of triangles on each edge (1: boundary, 2: manifold, more: non-manifold).
+    pub face_count: Vec<u32>,
+}
+
+impl EdgeTopology {
+    /// Collects the edges of `mesh`, sorted so the result does not depend on
+    /// hashing or thread count.
+    pub fn of(mesh: &TriMesh) -> Self {
+        let mut all: Vec<[u32; 2]> = Vec::with_capacity(mesh.triangles().len() * 3);
+        for t in mesh.triangles() {
+            for k in 0..3 {
+                let (a, b) = (t[k], t[(k + 1) % 3]);
+                all.push([a.min(b), a.max(b)]);
+            }
+        }
+        all.sort_unstable();
+        let mut edges = Vec::with_capacity(all.len() / 2 + 1);
+        let mut face_count: Vec<u32> = Vec::with_capacity(all.len() / 2 + 1);
+        for e in all {
+            if edges.last() == Some(&e) {
+                *face_count.last_mut().expect("pushed with edge") += 1;
+            } else {
+                edges.push(e);
+                face_count.push(1);
+            }
+        }
+        Self { edges, face_count }
+    }
+
+    /// Number of boundary edges (on exactly one triangle).
+    pub fn n_boundary(&self) -> usize {
+        self.face_count.iter().filter(|&&c| c == 1).count()
+    }
+
+    /// Number of non-manifold edges (on three or more triangles).
+    pub fn n_nonmanifold(&self) -> usize {
+        self.face_count.iter().filter(|&&c| c > 2).count()
+    }
+}
+
+/// Connected components of the vertices reachable through triangles.
+#[derive(Clone, Debug)]
+pub struct Components {
+    /// Component of each vertex; `u32::MAX` for a vertex on no triangle.
+    pub vertex_label: Vec<u32>,
+    /// Component of each triangle.
+    pub triangle_label: Vec<u32>,
+    /// Number of components.
+    pub count: usize,
+}
+
+impl Components {
+    /// Labels components in order of their lowest vertex index, so labels
+    /// are deterministic.
+    pub fn of(mesh: &TriMesh) -> Self {
+        let n = mesh.n_vertices();
+        let mut parent: Vec<u32> = (0..n as u32).collect();
+        fn find(p: &mut [u32], mut x: u32) -> u32 {
+            while p[x as usize] != x {
+                p[x as usize] = p[p[x as usize] as usize];
+                x = p[x as usize];
+            }
+            x
+        }
+        let mut used = vec![false; n];
+        for t in mesh.triangles() {
+            for &v in t {
+                used[v as usize] = true;
+            }
+            for k in 1..3 {
+                let (a, b) = (find(&mut parent, t[0]), find(&mut parent, t[k]));
+                if a != b {
+                    let (lo, hi) = (a.min(b), a.max(b));
+                    parent[hi as usize] = lo;
+                }
+            }
+        }
+        let mut root_label = vec![u32::MAX; n];
+        let mut vertex_label = vec![u32::MAX; n];
+        let mut count = 0u32;
+        for v in 0..n {
+            if !used[v] {
+                continue;
+            }
+            let r = find(&mut parent, v as u32) as usize;
+            if root_label[r] == u32::MAX {
+                root_label[r] = count;
+                count += 1;
+            }
+            vertex_label[v] = root_label[r];
+        }
+        let triangle_label = mesh.triangles().iter().map(|t| vertex_label[t[0] as usize]).collect();
+        Self { vertex_label, triangle_label, count: count as usize }
+    }
+}
+
+/// Summary of a mesh's topology, per component and in total.
+#[derive(Clone, Debug, PartialEq)]
+pub struct TopologyReport {
+    /// Number of connected components.
+    pub components: usize,
+    /// Whether every edge is on exactly two triangles.
+    pub closed: bool,
+    /// Sum of the components' genera, from the Euler characteristic of each
+    /// closed component (open components count as genus from `2 - χ - b`
+    /// with `b` boundary loops approximated by 0; meaningful for closed meshes).
+    pub genus: i64,
+    /// Boundary edge count.
+    pub boundary_edges: usize,
+    /// Non-manifold edge count.
+    pub nonmanifold_edges: usize,
+}
+
+impl TriMesh {
+    /// Components, closedness and genus.
+    pub fn topology(&self) -> TopologyReport {
+        let et = EdgeTopology::of(self);
+        let comps = Components::of(self);
+        let mut v = vec![0i64; comps.count];
+        let mut e = vec![0i64; comps.count];
+        let mut f = vec![0i64; comps.count];
+        for &l in &comps.vertex_label {
+            if l != u32::MAX {
+                v[l as usize] += 1;
+            }
+        }
+        for edge in &et.edges {
+            e[comps.vertex_label[edge[0] as usize] as usize] += 1;
+        }
+        for &l in &comps.triangle_label {
+            f[l as usize] += 1;
+        }
+        let genus = (0..comps.count).map(|c| ((2 - (v[c] - e[c] + f[c])) / 2).max(0)).sum();
+        TopologyReport {
+            components: comps.count,
+            closed: et.n_boundary() == 0 && et.n_nonmanifold() == 0,
+            genus,
+            boundary_edges: et.n_boundary(),
+            nonmanifold_edges: et.n_nonmanifold(),
+        }
+    }
+
+    /// Flips every closed component whose signed volume is negative, so that
+    /// normals point outward. Returns how many components were flipped.
+    ///
+    /// Open components are left alone: their volume sign does not tell
+    /// inside from outside.
+    pub fn orient_outward(&mut self) -> usize {
+        let et = EdgeTopology::of(self);
+        let comps = Components::of(self);
+        let mut open = vec![false; comps.count];
+        for (edge, &c) in et.edges.iter().zip(&et.face_count) {
+            if c != 2 {
+                open[comps.vertex_label[edge[0] as usize] as usize] = true;
+            }
+        }
+        let mut by_comp: Vec<Vec<usize>> = vec![Vec::new(); comps.count];
+        for (t, &l) in comps.triangle_label.iter().enumerate() {
+            by_comp[l as usize].push(t);
+        }
+        let mut flip = vec![false; comps.count];
+        let mut n = 0;
+        for c in 0..comps.count {
+            if !open[c] && self.signed_volume_of(by_comp[c].iter().copied()) < 0.0 {
+                flip[c] = true;
+                n += 1;
+            }
+        }
+        let labels = comps.triangle_label;
+        self.flip_triangles(|t| flip[labels[t] as usize]);
+        n
+    }
+}
+

@@ -1,0 +1,1 @@
+//! Shapes with known skeletons.

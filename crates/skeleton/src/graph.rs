@@ -1,0 +1,118 @@
+//! The skeleton as a graph: nodes in space, edges between them.
+
+use glam::DVec3;
+
+/// A curve skeleton: a graph embedded in space.
+///
+/// Coordinates are in whatever frame the producer chose; the pipeline
+/// returns them in the input mesh's own coordinates.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Skeleton {
+    /// Node positions.
+    pub nodes: Vec<DVec3>,
+    /// Undirected edges `(a, b)` with `a < b`, no duplicates.
+    pub edges: Vec<[u32; 2]>,
+    /// Local radius per node: distance to the nearest surface point. Empty
+    /// when unknown (a skeleton read from an `.obj`).
+    pub radius: Vec<f64>,
+    /// Whether each node is a cluster of local maxima (the paper's red
+    /// points) rather than a snake sample (green). Empty when unknown.
+    pub is_maximum: Vec<bool>,
+    /// For each mesh vertex, the node it shrank to (the paper's M(q)), or
+    /// `None` for a vertex whose ascent failed or that is on no triangle.
+    /// Empty when unknown.
+    pub correspondence: Vec<Option<u32>>,
+}
+
+/// Counts that describe a skeleton's shape as a graph.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize)]
+pub struct GraphStats {
+    /// Nodes.
+    pub nodes: usize,
+    /// Edges.
+    pub edges: usize,
+    /// Connected components (isolated nodes count).
+    pub components: usize,
+    /// Independent cycles, `E - V + C`.
+    pub loops: usize,
+    /// Nodes of degree 1.
+    pub leaves: usize,
+    /// Nodes of degree 3 or more.
+    pub junctions: usize,
+}
+
+impl Skeleton {
+    /// Degree of every node.
+    pub fn degrees(&self) -> Vec<u32> {
+        let mut d = vec![0u32; self.nodes.len()];
+        for e in &self.edges {
+            d[e[0] as usize] += 1;
+            d[e[1] as usize] += 1;
+        }
+        d
+    }
+
+    /// Component label of every node, numbered by lowest node index.
+    pub fn component_labels(&self) -> (Vec<u32>, usize) {
+        let n = self.nodes.len();
+        let mut parent: Vec<u32> = (0..n as u32).collect();
+        fn find(p: &mut [u32], mut x: u32) -> u32 {
+            while p[x as usize] != x {
+                p[x as usize] = p[p[x as usize] as usize];
+                x = p[x as usize];
+            }
+            x
+        }
+        for e in &self.edges {
+            let (a, b) = (find(&mut parent, e[0]), find(&mut parent, e[1]));
+            if a != b {
+                parent[a.max(b) as usize] = a.min(b);
+            }
+        }
+        let mut label = vec![u32::MAX; n];
+        let mut out = vec![0u32; n];
+        let mut count = 0;
+        for v in 0..n {
+            let r = find(&mut parent, v as u32) as usize;
+            if label[r] == u32::MAX {
+                label[r] = count;
+                count += 1;
+            }
+            out[v] = label[r];
+        }
+        (out, count as usize)
+    }
+
+    /// Graph statistics: components, loops, leaves, junctions.
+    pub fn stats(&self) -> GraphStats {
+        let (_, components) = self.component_labels();
+        let deg = self.degrees();
+        GraphStats {
+            nodes: self.nodes.len(),
+            edges: self.edges.len(),
+            components,
+            loops: (self.edges.len() + components).saturating_sub(self.nodes.len()),
+            leaves: deg.iter().filter(|&&d| d == 1).count(),
+            junctions: deg.iter().filter(|&&d| d >= 3).count(),
+        }
+    }
+
+    /// Total edge length.
+    pub fn length(&self) -> f64 {
+        self.edges.iter().map(|e| (self.nodes[e[0] as usize] - self.nodes[e[1] as usize]).length()).sum()
+    }
+
+    /// Points sampled along every edge at most `step` apart, nodes included:
+    /// what distance measures between skeletons compare.
+    pub fn sample(&self, step: f64) -> Vec<DVec3> {
+        let mut out = self.nodes.clone();
+        for e in &self.edges {
+            let (a, b) = (self.nodes[e[0] as usize], self.nodes[e[1] as usize]);
+            let n = ((a - b).length() / step).ceil() as usize;
+            for k in 1..n {
+                out.push(a.lerp(b, k as f64 / n as f64));
+            }
+        }
+        out
+    }
+}

@@ -1,0 +1,1 @@
+//! Skeleton file formats (placeholder until written).

@@ -1,0 +1,2 @@
+//! `cargo xtask`: shapes, dataset runs, benchmark reports.
+fn main() {}
