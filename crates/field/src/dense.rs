@@ -1,1 +1,255 @@
-//! Dense.
+//! The paper's field, solved densely: the small-mesh reference.
+//!
+//! f(x) = Σⱼ dⱼ w(|x − cⱼ|) + p₀ + p·x with the inverse multiquadric w, and
+//! the system of §3.1 with λ on the diagonal (§3.2.3):
+//!
+//! ```text
+//! [ W + Λ  C ] [D]   [H]
+//! [ Cᵀ     0 ] [P] = [0]
+//! ```
+//!
+//! W + Λ is symmetric positive definite (the inverse multiquadric is a
+//! strictly positive definite kernel and λ > 0), so the saddle-point system
+//! is solved through its Schur complement: one Cholesky factorisation of
+//! W + Λ and a 4×4 solve for the polynomial.
+
+use crate::kernel::InverseMultiquadric;
+use crate::linalg::Cholesky;
+use crate::{Constraints, Field, FieldError};
+use glam::DVec3;
+use rayon::prelude::*;
+
+/// Parameters of the dense fit, in cube units.
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize)]
+pub struct DenseParams {
+    /// The RBF radius c of the kernel.
+    pub rbf_radius: f64,
+    /// λ on the diagonal for surface (h = 0) constraints.
+    pub lambda_surf: f64,
+    /// λ on the diagonal for normal (h = 1) constraints.
+    pub lambda_ex: f64,
+    /// Largest matrix the solver may allocate, in bytes.
+    pub max_matrix_bytes: u64,
+}
+
+impl Default for DenseParams {
+    fn default() -> Self {
+        Self { rbf_radius: 0.1, lambda_surf: 0.1, lambda_ex: 0.1, max_matrix_bytes: 8 << 30 }
+    }
+}
+
+/// A fitted dense RBF field.
+#[derive(Clone, Debug)]
+pub struct DenseField {
+    kernel: InverseMultiquadric,
+    // Structure of arrays: evaluation streams over all centres.
+    cx: Vec<f64>,
+    cy: Vec<f64>,
+    cz: Vec<f64>,
+    weight: Vec<f64>,
+    poly: [f64; 4],
+    /// Largest |f(cᵢ) − hᵢ| over the constraints after the fit.
+    pub max_residual: f64,
+}
+
+/// Bytes of the dense matrix for `n` constraints.
+pub fn matrix_bytes(n: usize) -> u64 {
+    (n as u64) * (n as u64) * 8
+}
+
+impl DenseField {
+    /// Fits the field to the constraints.
+    pub fn fit(constraints: &Constraints, params: &DenseParams) -> Result<Self, FieldError> {
+        let n = constraints.len();
+        let bytes = matrix_bytes(n);
+        if bytes > params.max_matrix_bytes {
+            return Err(FieldError::TooLarge {
+                n_constraints: n,
+                needed_gib: bytes as f64 / (1u64 << 30) as f64,
+                limit_gib: params.max_matrix_bytes as f64 / (1u64 << 30) as f64,
+            });
+        }
+        let kernel = InverseMultiquadric { c: params.rbf_radius };
+        let pts = &constraints.points;
+        let mut a = vec![0.0; n * n];
+        a.par_chunks_mut(n).enumerate().for_each(|(i, row)| {
+            for (j, aij) in row.iter_mut().enumerate().take(i + 1) {
+                *aij = kernel.value(pts[i] - pts[j]);
+            }
+            row[i] += if constraints.on_surface[i] { params.lambda_surf } else { params.lambda_ex };
+        });
+        let ch = Cholesky::factor(a, n).map_err(|pivot| FieldError::Singular { pivot })?;
+        // Y = A⁻¹C (four columns), z = A⁻¹H.
+        let cols: Vec<Vec<f64>> = (0..5)
+            .into_par_iter()
+            .map(|k| {
+                let mut v: Vec<f64> = match k {
+                    0 => vec![1.0; n],
+                    1 => pts.iter().map(|p| p.x).collect(),
+                    2 => pts.iter().map(|p| p.y).collect(),
+                    3 => pts.iter().map(|p| p.z).collect(),
+                    _ => constraints.values.clone(),
+                };
+                ch.solve_in_place(&mut v);
+                v
+            })
+            .collect();
+        let cvec = |k: usize, i: usize| match k {
+            0 => 1.0,
+            1 => pts[i].x,
+            2 => pts[i].y,
+            _ => pts[i].z,
+        };
+        // S = Cᵀ A⁻¹ C, rhs = Cᵀ A⁻¹ H.
+        let mut s = [[0.0f64; 4]; 4];
+        let mut rhs = [0.0f64; 4];
+        for r in 0..4 {
+            for c in 0..4 {
+                s[r][c] = (0..n).map(|i| cvec(r, i) * cols[c][i]).sum();
+            }
+            rhs[r] = (0..n).map(|i| cvec(r, i) * cols[4][i]).sum();
+        }
+        let poly = solve4(s, rhs).ok_or(FieldError::Singular { pivot: n })?;
+        let weight: Vec<f64> =
+            (0..n).map(|i| cols[4][i] - (0..4).map(|k| cols[k][i] * poly[k]).sum::<f64>()).collect();
+        let mut field = Self {
+            kernel,
+            cx: pts.iter().map(|p| p.x).collect(),
+            cy: pts.iter().map(|p| p.y).collect(),
+            cz: pts.iter().map(|p| p.z).collect(),
+            weight,
+            poly,
+            max_residual: 0.0,
+        };
+        // The residual includes λ's deliberate smoothing, so it measures
+        // approximation, not just solver error; reported, not enforced.
+        field.max_residual = pts
+            .par_iter()
+            .zip(&constraints.values)
+            .map(|(&p, &h)| (field.value(p) - h).abs())
+            .reduce(|| 0.0, f64::max);
+        Ok(field)
+    }
+
+    /// Number of RBF centres.
+    pub fn n_centres(&self) -> usize {
+        self.weight.len()
+    }
+}
+
+/// Gaussian elimination with partial pivoting for the 4×4 polynomial block.
+fn solve4(mut a: [[f64; 4]; 4], mut b: [f64; 4]) -> Option<[f64; 4]> {
+    for col in 0..4 {
+        let piv = (col..4).max_by(|&i, &j| a[i][col].abs().total_cmp(&a[j][col].abs()))?;
+        if a[piv][col].abs() < 1e-300 {
+            return None;
+        }
+        a.swap(col, piv);
+        b.swap(col, piv);
+        for r in col + 1..4 {
+            let f = a[r][col] / a[col][col];
+            for c in col..4 {
+                a[r][c] -= f * a[col][c];
+            }
+            b[r] -= f * b[col];
+        }
+    }
+    let mut x = [0.0; 4];
+    for r in (0..4).rev() {
+        let s: f64 = (r + 1..4).map(|c| a[r][c] * x[c]).sum();
+        x[r] = (b[r] - s) / a[r][r];
+    }
+    Some(x)
+}
+
+impl Field for DenseField {
+    fn value(&self, p: DVec3) -> f64 {
+        let c2 = self.kernel.c * self.kernel.c;
+        let mut s = 0.0;
+        for i in 0..self.weight.len() {
+            let (dx, dy, dz) = (p.x - self.cx[i], p.y - self.cy[i], p.z - self.cz[i]);
+            s += self.weight[i] / (dx * dx + dy * dy + dz * dz + c2).sqrt();
+        }
+        s + self.poly[0] + self.poly[1] * p.x + self.poly[2] * p.y + self.poly[3] * p.z
+    }
+
+    fn value_gradient(&self, p: DVec3) -> (f64, DVec3) {
+        let c2 = self.kernel.c * self.kernel.c;
+        let (mut s, mut gx, mut gy, mut gz) = (0.0, 0.0, 0.0, 0.0);
+        for i in 0..self.weight.len() {
+            let (dx, dy, dz) = (p.x - self.cx[i], p.y - self.cy[i], p.z - self.cz[i]);
+            let w = 1.0 / (dx * dx + dy * dy + dz * dz + c2).sqrt();
+            let dw = self.weight[i] * w;
+            s += dw;
+            let g = dw * w * w;
+            gx -= g * dx;
+            gy -= g * dy;
+            gz -= g * dz;
+        }
+        let v = s + self.poly[0] + self.poly[1] * p.x + self.poly[2] * p.y + self.poly[3] * p.z;
+        (v, DVec3::new(gx + self.poly[1], gy + self.poly[2], gz + self.poly[3]))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn sphere_constraints(n: usize) -> Constraints {
+        // Fibonacci sphere of radius 0.8: near-uniform, no mesh needed.
+        let golden = std::f64::consts::PI * (3.0 - 5f64.sqrt());
+        let pos: Vec<DVec3> = (0..n)
+            .map(|i| {
+                let y = 1.0 - 2.0 * (i as f64 + 0.5) / n as f64;
+                let r = (1.0 - y * y).sqrt();
+                let t = golden * i as f64;
+                0.8 * DVec3::new(r * t.cos(), y, r * t.sin())
+            })
+            .collect();
+        let normals: Vec<DVec3> = pos.iter().map(|p| p.normalize()).collect();
+        Constraints::from_vertices(&pos, &normals, &Default::default())
+    }
+
+    #[test]
+    fn interpolates_its_constraints_when_lambda_is_small() {
+        let c = sphere_constraints(300);
+        let f = DenseField::fit(&c, &DenseParams { lambda_surf: 1e-9, lambda_ex: 1e-9, ..Default::default() }).unwrap();
+        for (p, h) in c.points.iter().zip(&c.values) {
+            assert!((f.value(*p) - h).abs() < 1e-4, "f = {} at a constraint with h = {h}", f.value(*p));
+        }
+    }
+
+    #[test]
+    fn gradient_matches_finite_differences() {
+        let c = sphere_constraints(200);
+        let f = DenseField::fit(&c, &DenseParams::default()).unwrap();
+        for p in [DVec3::new(0.1, -0.2, 0.3), DVec3::new(0.5, 0.1, -0.4), DVec3::ZERO] {
+            let (_, g) = f.value_gradient(p);
+            let e = 1e-6;
+            let fd = DVec3::new(
+                f.value(p + DVec3::X * e) - f.value(p - DVec3::X * e),
+                f.value(p + DVec3::Y * e) - f.value(p - DVec3::Y * e),
+                f.value(p + DVec3::Z * e) - f.value(p - DVec3::Z * e),
+            ) / (2.0 * e);
+            assert!((g - fd).length() < 1e-5 * (1.0 + g.length()), "{g} vs {fd}");
+        }
+    }
+
+    #[test]
+    fn sphere_field_peaks_at_the_centre() {
+        let c = sphere_constraints(400);
+        let f = DenseField::fit(&c, &DenseParams::default()).unwrap();
+        let centre = f.value(DVec3::ZERO);
+        for p in [DVec3::X * 0.3, DVec3::Y * -0.4, DVec3::new(0.2, 0.2, 0.2)] {
+            assert!(f.value(p) < centre, "f({p}) = {} ≥ f(0) = {centre}", f.value(p));
+        }
+        assert!(f.value(DVec3::X * 1.5) < 0.0, "outside must be negative");
+    }
+
+    #[test]
+    fn refuses_a_matrix_above_the_memory_limit_and_names_the_alternative() {
+        let c = sphere_constraints(100);
+        let err = DenseField::fit(&c, &DenseParams { max_matrix_bytes: 1000, ..Default::default() }).unwrap_err();
+        assert!(err.to_string().contains("--solver sparse"), "{err}");
+    }
+}

@@ -9,8 +9,8 @@ pub mod dense;
 pub mod kernel;
 mod linalg;
 
-
-
+pub use constraints::{ConstraintParams, Constraints};
+pub use dense::{DenseField, DenseParams};
 
 use glam::DVec3;
 

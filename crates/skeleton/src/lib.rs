@@ -1,8 +1,15 @@
 //! From a field to a curve skeleton: shrinking (paper §4.1), clustering
 //! (§4.2), connecting with snakes (§4.3, Appendix A), and the skeleton's file
 //! formats.
+//!
+//! Every stage is a plain function of the previous stage's output; the order
+//! of the stages is known only to the `rbfskel` facade's pipeline.
 
+pub mod cluster;
+pub mod connect;
 mod graph;
 pub mod io;
+pub mod shrink;
+pub mod snake;
 
 pub use graph::{GraphStats, Skeleton};

@@ -1,0 +1,185 @@
+//! A small facade over kiddo's kd-tree for 3D points.
+//!
+//! kiddo 6's query builder is generic over many strategies; every stage
+//! needs the same two queries, so they live here once, with the
+//! determinism rule (ties and result order by index) applied in one place.
+
+use glam::DVec3;
+use kiddo::{ImmutableKdTree, SquaredEuclidean};
+use std::num::NonZero;
+
+/// An immutable kd-tree over points, returning indices into the slice it was
+/// built from.
+pub struct PointIndex {
+    tree: ImmutableKdTree<f64, 3>,
+    len: usize,
+}
+
+impl PointIndex {
+    /// Builds the index. `points` must be non-empty... an empty index answers
+    /// every query with nothing.
+    pub fn new(points: &[DVec3]) -> Self {
+        let pts: Vec<[f64; 3]> = points.iter().map(|p| p.to_array()).collect();
+        let tree = ImmutableKdTree::new_from_slice(&pts).unwrap_or_else(|_| {
+            ImmutableKdTree::new_from_slice(&[[f64::MAX; 3]]).expect("one-point tree")
+        });
+        Self { tree, len: points.len() }
+    }
+
+    /// Number of indexed points.
+    pub fn len(&self) -> usize {
+        self.len
+    }
+
+    /// Whether the index is empty.
+    pub fn is_empty(&self) -> bool {
+        self.len == 0
+    }
+
+    /// The nearest point: `(index, squared distance)`, or `None` when empty.
+    pub fn nearest(&self, p: DVec3) -> Option<(usize, f64)> {
+        if self.len == 0 {
+            return None;
+        }
+        let r = self.tree.query(&p.to_array()).nearest_one::<SquaredEuclidean<f64>>().execute();
+        Some((r.item as usize, r.distance))
+    }
+
+    /// The `k` nearest points, closest first, ties by index.
+    pub fn nearest_n(&self, p: DVec3, k: usize) -> Vec<(usize, f64)> {
+        let Some(k) = NonZero::new(k.min(self.len)) else { return Vec::new() };
+        let mut v: Vec<(usize, f64)> = self
+            .tree
+            .query(&p.to_array())
+            .nearest_n::<SquaredEuclidean<f64>>(k)
+            .execute()
+            .into_iter()
+            .map(|r| (r.item as usize, r.distance))
+            .collect();
+        v.sort_by(|a, b| a.1.total_cmp(&b.1).then(a.0.cmp(&b.0)));
+        v
+    }
+
+    /// Every point within distance `r` of `p` as `(index, squared distance)`,
+    /// sorted by index so callers' sums run in a fixed order.
+    pub fn within(&self, p: DVec3, r: f64) -> Vec<(usize, f64)> {
+        if self.len == 0 {
+            return Vec::new();
+        }
+        let mut v: Vec<(usize, f64)> = self
+            .tree
+            .query(&p.to_array())
+            .within::<SquaredEuclidean<f64>>(r * r)
+            .unsorted()
+            .execute()
+            .into_iter()
+            .map(|r| (r.item as usize, r.distance))
+            .collect();
+        v.sort_unstable_by_key(|e| e.0);
+        v
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn matches_brute_force() {
+        let mut s = 12345u64;
+        let mut rnd = || {
+            s ^= s << 13;
+            s ^= s >> 7;
+            s ^= s << 17;
+            (s >> 11) as f64 / (1u64 << 53) as f64
+        };
+        let pts: Vec<DVec3> = (0..2000).map(|_| DVec3::new(rnd(), rnd(), rnd())).collect();
+        let idx = PointIndex::new(&pts);
+        for _ in 0..50 {
+            let q = DVec3::new(rnd(), rnd(), rnd());
+            let (bi, bd) = pts
+                .iter()
+                .enumerate()
+                .map(|(i, p)| (i, p.distance_squared(q)))
+                .min_by(|a, b| a.1.total_cmp(&b.1))
+                .unwrap();
+            assert_eq!(idx.nearest(q), Some((bi, bd)));
+            let got: Vec<usize> = idx.within(q, 0.1).into_iter().map(|e| e.0).collect();
+            let want: Vec<usize> = (0..pts.len()).filter(|&i| pts[i].distance(q) <= 0.1).collect();
+            assert_eq!(got, want);
+        }
+    }
+}
+
+/// Distance from points to a mesh's surface.
+///
+/// Exact distance to the triangles around the nearest vertices: the closest
+/// surface point lies on a triangle incident to one of the few nearest
+/// vertices on any reasonably sampled mesh, so checking the triangles around
+/// the `K` nearest vertices gives the exact answer there without a BVH.
+pub struct SurfaceDistance<'a> {
+    mesh: &'a crate::TriMesh,
+    vertices: PointIndex,
+    vertex_tris: Vec<Vec<u32>>,
+}
+
+impl<'a> SurfaceDistance<'a> {
+    const K: usize = 8;
+
+    /// Indexes the mesh.
+    pub fn new(mesh: &'a crate::TriMesh) -> Self {
+        let mut vertex_tris = vec![Vec::new(); mesh.n_vertices()];
+        for (t, tri) in mesh.triangles().iter().enumerate() {
+            for &v in tri {
+                vertex_tris[v as usize].push(t as u32);
+            }
+        }
+        Self { mesh, vertices: PointIndex::new(mesh.positions()), vertex_tris }
+    }
+
+    /// Distance from `p` to the surface.
+    pub fn distance(&self, p: DVec3) -> f64 {
+        let mut best = f64::INFINITY;
+        for (v, _) in self.vertices.nearest_n(p, Self::K) {
+            for &t in &self.vertex_tris[v] {
+                let [a, b, c] = self.mesh.triangles()[t as usize].map(|i| self.mesh.positions()[i as usize]);
+                best = best.min(closest_point_on_triangle(p, a, b, c).distance_squared(p));
+            }
+        }
+        best.sqrt()
+    }
+}
+
+/// The closest point to `p` on triangle `abc` (Ericson, Real-Time Collision
+/// Detection, §5.1.5): region tests on barycentric coordinates.
+pub fn closest_point_on_triangle(p: DVec3, a: DVec3, b: DVec3, c: DVec3) -> DVec3 {
+    let (ab, ac, ap) = (b - a, c - a, p - a);
+    let (d1, d2) = (ab.dot(ap), ac.dot(ap));
+    if d1 <= 0.0 && d2 <= 0.0 {
+        return a;
+    }
+    let bp = p - b;
+    let (d3, d4) = (ab.dot(bp), ac.dot(bp));
+    if d3 >= 0.0 && d4 <= d3 {
+        return b;
+    }
+    let vc = d1 * d4 - d3 * d2;
+    if vc <= 0.0 && d1 >= 0.0 && d3 <= 0.0 {
+        return a + ab * (d1 / (d1 - d3));
+    }
+    let cp = p - c;
+    let (d5, d6) = (ab.dot(cp), ac.dot(cp));
+    if d6 >= 0.0 && d5 <= d6 {
+        return c;
+    }
+    let vb = d5 * d2 - d1 * d6;
+    if vb <= 0.0 && d2 >= 0.0 && d6 <= 0.0 {
+        return a + ac * (d2 / (d2 - d6));
+    }
+    let va = d3 * d6 - d5 * d4;
+    if va <= 0.0 && (d4 - d3) >= 0.0 && (d5 - d6) >= 0.0 {
+        return b + (c - b) * ((d4 - d3) / ((d4 - d3) + (d5 - d6)));
+    }
+    let denom = 1.0 / (va + vb + vc);
+    a + ab * (vb * denom) + ac * (vc * denom)
+}

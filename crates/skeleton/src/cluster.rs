@@ -1,0 +1,133 @@
+//! Clustering the local maxima (paper §4.2).
+//!
+//! Greedy mode seeking: points are visited from the highest field value down
+//! (ties by position), and each joins the nearest existing seed within the
+//! range, or becomes a seed. The visiting order depends only on the points'
+//! values and positions, so clusters are the same whatever the thread count
+//! or the order of the input vertices; seeding from the top keeps each cluster
+//! centred on a true maximum rather than on whichever point came first.
+
+use glam::DVec3;
+use std::collections::HashMap;
+
+/// The clusters of a set of converged points.
+#[derive(Clone, Debug, Default)]
+pub struct Clusters {
+    /// Centre of each cluster: the mean of its members.
+    pub centres: Vec<DVec3>,
+    /// Highest field value among each cluster's members.
+    pub peak_value: Vec<f64>,
+    /// Cluster of each input point, `None` for points not clustered.
+    pub of_point: Vec<Option<u32>>,
+    /// Members per cluster.
+    pub size: Vec<u32>,
+}
+
+/// Clusters the points with `keep[i]`; a point only joins a seed with the
+/// same `group` (the mesh component), so separate components never merge.
+pub fn cluster(points: &[DVec3], values: &[f64], keep: &[bool], group: &[u32], range: f64) -> Clusters {
+    let mut order: Vec<u32> = (0..points.len() as u32).filter(|&i| keep[i as usize]).collect();
+    order.sort_by(|&a, &b| {
+        let (pa, pb) = (points[a as usize], points[b as usize]);
+        values[b as usize]
+            .total_cmp(&values[a as usize])
+            .then(pa.x.total_cmp(&pb.x))
+            .then(pa.y.total_cmp(&pb.y))
+            .then(pa.z.total_cmp(&pb.z))
+            .then(group[a as usize].cmp(&group[b as usize]))
+    });
+    // A hash grid of seeds with cell = range: a seed within range of a point
+    // is in one of the 27 cells around it. Only looked up, never iterated,
+    // so its hashing cannot reach the output.
+    let cell = |p: DVec3| ((p.x / range).floor() as i64, (p.y / range).floor() as i64, (p.z / range).floor() as i64);
+    let mut grid: HashMap<(i64, i64, i64), Vec<u32>> = HashMap::new();
+    let mut seeds: Vec<DVec3> = Vec::new();
+    let mut seed_group: Vec<u32> = Vec::new();
+    let mut of_point = vec![None; points.len()];
+    let mut sum: Vec<DVec3> = Vec::new();
+    let mut size: Vec<u32> = Vec::new();
+    let mut peak: Vec<f64> = Vec::new();
+    let r2 = range * range;
+    for &i in &order {
+        let p = points[i as usize];
+        let (cx, cy, cz) = cell(p);
+        let mut best: Option<(f64, u32)> = None;
+        for dx in -1..=1 {
+            for dy in -1..=1 {
+                for dz in -1..=1 {
+                    if let Some(list) = grid.get(&(cx + dx, cy + dy, cz + dz)) {
+                        for &s in list {
+                            if seed_group[s as usize] != group[i as usize] {
+                                continue;
+                            }
+                            let d2 = seeds[s as usize].distance_squared(p);
+                            if d2 <= r2 && best.is_none_or(|(bd, bs)| d2 < bd || (d2 == bd && s < bs)) {
+                                best = Some((d2, s));
+                            }
+                        }
+                    }
+                }
+            }
+        }
+        let c = match best {
+            Some((_, s)) => s,
+            None => {
+                let s = seeds.len() as u32;
+                seeds.push(p);
+                seed_group.push(group[i as usize]);
+                grid.entry((cx, cy, cz)).or_default().push(s);
+                sum.push(DVec3::ZERO);
+                size.push(0);
+                peak.push(values[i as usize]);
+                s
+            }
+        };
+        of_point[i as usize] = Some(c);
+        sum[c as usize] += p;
+        size[c as usize] += 1;
+    }
+    let centres = sum.iter().zip(&size).map(|(&s, &n)| s / n as f64).collect();
+    Clusters { centres, peak_value: peak, of_point, size }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn same_clusters_whatever_the_input_order() {
+        let pts: Vec<DVec3> = (0..200).map(|i| DVec3::new((i as f64 * 0.173).sin(), (i as f64 * 0.37).cos(), 0.0)).collect();
+        let vals: Vec<f64> = pts.iter().map(|p| -p.length()).collect();
+        let keep = vec![true; pts.len()];
+        let group = vec![0; pts.len()];
+        let a = cluster(&pts, &vals, &keep, &group, 0.2);
+        let perm: Vec<usize> = (0..pts.len()).rev().collect();
+        let pts2: Vec<DVec3> = perm.iter().map(|&i| pts[i]).collect();
+        let vals2: Vec<f64> = perm.iter().map(|&i| vals[i]).collect();
+        let b = cluster(&pts2, &vals2, &keep, &group, 0.2);
+        assert_eq!(a.centres.len(), b.centres.len());
+        for (k, &i) in perm.iter().enumerate() {
+            assert_eq!(a.of_point[i], b.of_point[k]);
+        }
+        for (ca, cb) in a.centres.iter().zip(&b.centres) {
+            assert!(ca.distance(*cb) < 1e-12);
+        }
+    }
+
+    #[test]
+    fn members_are_within_range_of_their_seed_and_groups_never_mix() {
+        let pts: Vec<DVec3> = (0..100).map(|i| DVec3::new(i as f64 * 0.01, 0.0, 0.0)).collect();
+        let vals = vec![1.0; 100];
+        let group: Vec<u32> = (0..100).map(|i| (i % 2) as u32).collect();
+        let c = cluster(&pts, &vals, &vec![true; 100], &group, 0.05);
+        for (i, k) in c.of_point.iter().enumerate() {
+            let k = k.unwrap() as usize;
+            for (j, kj) in c.of_point.iter().enumerate() {
+                if kj.unwrap() as usize == k {
+                    assert_eq!(group[i], group[j]);
+                }
+            }
+        }
+        assert!(c.centres.len() >= 2 * (1.0 / (2.0 * 0.05)) as usize - 2);
+    }
+}

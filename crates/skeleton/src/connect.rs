@@ -1,0 +1,167 @@
+//! Connecting the clusters (paper §4.3): two clusters are linked when the
+//! source vertices of their members share a mesh edge.
+
+use crate::snake::{self, SnakeParams};
+use crate::Skeleton;
+use glam::DVec3;
+use rayon::prelude::*;
+use rbfskel_field::Field;
+
+/// The cluster graph: links between clusters, each pair once, with the
+/// number of mesh edges that support it.
+#[derive(Clone, Debug, Default)]
+pub struct ClusterGraph {
+    /// Links `(a, b)`, `a < b`, sorted.
+    pub links: Vec<[u32; 2]>,
+    /// Mesh edges behind each link.
+    pub support: Vec<u32>,
+}
+
+/// Links clusters through mesh edges; `cluster_of[v]` is vertex v's cluster.
+///
+/// Thousands of mesh edges may join the same two clusters on a fine mesh;
+/// they become one link, by sorting (deterministic and O(E log E)).
+pub fn cluster_graph(mesh_edges: &[[u32; 2]], cluster_of: &[Option<u32>]) -> ClusterGraph {
+    let mut pairs: Vec<[u32; 2]> = mesh_edges
+        .par_iter()
+        .filter_map(|e| {
+            let (a, b) = (cluster_of[e[0] as usize]?, cluster_of[e[1] as usize]?);
+            (a != b).then(|| [a.min(b), a.max(b)])
+        })
+        .collect();
+    pairs.par_sort_unstable();
+    let mut g = ClusterGraph::default();
+    for p in pairs {
+        if g.links.last() == Some(&p) {
+            *g.support.last_mut().expect("pushed together") += 1;
+        } else {
+            g.links.push(p);
+            g.support.push(1);
+        }
+    }
+    g
+}
+
+/// Removes the shortcut edges of triangles: a link is dropped when some
+/// cluster is linked to both its ends by shorter links.
+///
+/// On a tube, vertices of one ring shrink to two or three neighbouring
+/// clusters along the axis, so the raw graph is a strip of triangles rather
+/// than a curve; its longest edges are the shortcuts. Every link is judged on
+/// the original graph (the result is independent of processing order) and the
+/// rule keeps the graph's minimum spanning tree, so connectivity survives;
+/// a real loop is much longer than three links and is kept.
+pub fn remove_shortcuts(centres: &[DVec3], g: &ClusterGraph) -> ClusterGraph {
+    let n = centres.len();
+    let mut adj: Vec<Vec<u32>> = vec![Vec::new(); n];
+    for l in &g.links {
+        adj[l[0] as usize].push(l[1]);
+        adj[l[1] as usize].push(l[0]);
+    }
+    for a in &mut adj {
+        a.sort_unstable();
+    }
+    let keep: Vec<bool> = g
+        .links
+        .par_iter()
+        .map(|&[a, b]| {
+            let lab = centres[a as usize].distance_squared(centres[b as usize]);
+            // Walk the two sorted neighbour lists for common neighbours.
+            let (na, nb) = (&adj[a as usize], &adj[b as usize]);
+            let (mut i, mut j) = (0, 0);
+            while i < na.len() && j < nb.len() {
+                match na[i].cmp(&nb[j]) {
+                    std::cmp::Ordering::Less => i += 1,
+                    std::cmp::Ordering::Greater => j += 1,
+                    std::cmp::Ordering::Equal => {
+                        let c = centres[na[i] as usize];
+                        if c.distance_squared(centres[a as usize]) < lab && c.distance_squared(centres[b as usize]) < lab {
+                            return false;
+                        }
+                        i += 1;
+                        j += 1;
+                    }
+                }
+            }
+            true
+        })
+        .collect();
+    let mut out = ClusterGraph::default();
+    for (k, &kp) in keep.iter().enumerate() {
+        if kp {
+            out.links.push(g.links[k]);
+            out.support.push(g.support[k]);
+        }
+    }
+    out
+}
+
+/// Turns the cluster graph into a skeleton: cluster centres are nodes (the
+/// local maxima), each link becomes a snake whose interior points are
+/// further nodes. Snakes run in parallel; their results are placed in link
+/// order, so node numbering is deterministic.
+pub fn build_skeleton(field: &dyn Field, centres: &[DVec3], g: &ClusterGraph, params: &SnakeParams) -> Skeleton {
+    let snakes: Vec<Vec<DVec3>> = g
+        .links
+        .par_iter()
+        .map(|&[a, b]| snake::run(field, centres[a as usize], centres[b as usize], params))
+        .collect();
+    let mut sk = Skeleton { nodes: centres.to_vec(), is_maximum: vec![true; centres.len()], ..Default::default() };
+    for (&[a, b], pts) in g.links.iter().zip(&snakes) {
+        let mut prev = a;
+        for &p in pts {
+            let id = sk.nodes.len() as u32;
+            sk.nodes.push(p);
+            sk.is_maximum.push(false);
+            sk.edges.push([prev.min(id), prev.max(id)]);
+            prev = id;
+        }
+        sk.edges.push([prev.min(b), prev.max(b)]);
+    }
+    sk.edges.sort_unstable();
+    sk.edges.dedup();
+    sk
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_strip_of_triangles_becomes_a_path() {
+        // Clusters along a line with links to the next and the one after.
+        let centres: Vec<DVec3> = (0..10).map(|i| DVec3::new(i as f64, 0.01 * (i % 2) as f64, 0.0)).collect();
+        let mut links = Vec::new();
+        for i in 0..10u32 {
+            if i + 1 < 10 {
+                links.push([i, i + 1]);
+            }
+            if i + 2 < 10 {
+                links.push([i, i + 2]);
+            }
+        }
+        let g = ClusterGraph { support: vec![1; links.len()], links };
+        let p = remove_shortcuts(&centres, &g);
+        assert_eq!(p.links, (0..9u32).map(|i| [i, i + 1]).collect::<Vec<_>>());
+    }
+
+    #[test]
+    fn a_long_loop_is_kept() {
+        let n = 24;
+        let centres: Vec<DVec3> =
+            (0..n).map(|i| DVec3::new((i as f64 / n as f64 * 6.283).cos(), (i as f64 / n as f64 * 6.283).sin(), 0.0)).collect();
+        let mut links: Vec<[u32; 2]> = (0..n as u32).map(|i| [i.min((i + 1) % n as u32), i.max((i + 1) % n as u32)]).collect();
+        links.sort_unstable();
+        let g = ClusterGraph { support: vec![1; links.len()], links: links.clone() };
+        assert_eq!(remove_shortcuts(&centres, &g).links, links);
+    }
+
+    #[test]
+    fn many_mesh_edges_between_two_clusters_make_one_link() {
+        let edges: Vec<[u32; 2]> = (0..100).map(|i| [2 * i, 2 * i + 1]).collect();
+        let of: Vec<Option<u32>> = (0..200).map(|v| Some((v % 2) as u32)).collect();
+        let g = cluster_graph(&edges, &of);
+        assert_eq!(g.links, vec![[0, 1]]);
+        assert_eq!(g.support, vec![100]);
+    }
+}

@@ -1,0 +1,185 @@
+//! Surface shrinking (paper §4.1): every vertex climbs the field until the
+//! field stops rising.
+//!
+//! The step is normalised, x ← x + h·∇f/|∇f|, because |∇f| is about 100 at
+//! the surface and O(1) inside: a fixed multiple of the raw gradient either
+//! overshoots at the surface or crawls inside. The ascent stops at the first
+//! step that does not increase f, the paper's own rule; running on to the
+//! exact maximum lets points drift along the ridge and clump.
+
+use glam::DVec3;
+use rayon::prelude::*;
+use rbfskel_field::Field;
+
+/// Parameters of the ascent, in cube units.
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize)]
+pub struct ShrinkParams {
+    /// Step length h.
+    pub step: f64,
+    /// Iteration cap per point.
+    pub max_steps: usize,
+    /// Smallest final value for a point to count as converged: a point that
+    /// stops below the value of the normal constraints never got past the
+    /// offset shell into the interior.
+    pub min_value: f64,
+    /// Step halvings after the first non-increasing step. Each halving
+    /// retries from the last accepted point with half the step, which brings
+    /// the point within h/2ᵐ of the ridge across it without the long drift
+    /// along the ridge that a full ascent produces.
+    pub refinements: u32,
+}
+
+impl Default for ShrinkParams {
+    fn default() -> Self {
+        Self { step: 0.01, max_steps: 2000, min_value: 1.0, refinements: 2 }
+    }
+}
+
+/// How one ascent ended.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize)]
+pub enum Outcome {
+    /// Stopped by the rule, inside.
+    Converged,
+    /// Stopped by the rule, but below [`ShrinkParams::min_value`]: on or
+    /// outside the shell.
+    Escaped,
+    /// Hit the iteration cap.
+    Stalled,
+    /// The start point had no direction (zero gradient or not a surface
+    /// vertex).
+    Skipped,
+}
+
+/// The result of shrinking a set of points.
+#[derive(Clone, Debug)]
+pub struct Shrunk {
+    /// Final position of each point.
+    pub positions: Vec<DVec3>,
+    /// Field value there.
+    pub values: Vec<f64>,
+    /// How each ascent ended.
+    pub outcome: Vec<Outcome>,
+}
+
+/// Counts of each outcome, for the report.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Serialize)]
+pub struct ShrinkStats {
+    /// Converged inside.
+    pub converged: usize,
+    /// Ended on or outside the shell.
+    pub escaped: usize,
+    /// Hit the iteration cap.
+    pub stalled: usize,
+    /// Not started.
+    pub skipped: usize,
+}
+
+impl Shrunk {
+    /// Counts by outcome.
+    pub fn stats(&self) -> ShrinkStats {
+        let mut s = ShrinkStats::default();
+        for o in &self.outcome {
+            match o {
+                Outcome::Converged => s.converged += 1,
+                Outcome::Escaped => s.escaped += 1,
+                Outcome::Stalled => s.stalled += 1,
+                Outcome::Skipped => s.skipped += 1,
+            }
+        }
+        s
+    }
+}
+
+/// Climbs from one start point.
+pub fn ascend(field: &dyn Field, start: DVec3, params: &ShrinkParams) -> (DVec3, f64, Outcome) {
+    let mut x = start;
+    let (mut fx, mut g) = field.value_gradient(x);
+    let mut h = params.step;
+    let mut halvings = 0;
+    let judge = |fx: f64| if fx >= params.min_value { Outcome::Converged } else { Outcome::Escaped };
+    for _ in 0..params.max_steps {
+        let gl = g.length();
+        if !(gl > 0.0 && gl.is_finite()) {
+            // Exactly on a critical point (or a broken field): nowhere to go.
+            let o = if x == start { Outcome::Skipped } else { judge(fx) };
+            return (x, fx, o);
+        }
+        let y = x + g * (h / gl);
+        let (fy, gy) = field.value_gradient(y);
+        if fy > fx {
+            x = y;
+            fx = fy;
+            g = gy;
+        } else if halvings < params.refinements {
+            halvings += 1;
+            h *= 0.5;
+        } else {
+            return (x, fx, judge(fx));
+        }
+    }
+    (x, fx, Outcome::Stalled)
+}
+
+/// Shrinks every start point in parallel; `active[i] == false` skips point i.
+/// `progress` is called with the number of points finished, once per chunk.
+pub fn shrink(
+    field: &dyn Field,
+    starts: &[DVec3],
+    active: &[bool],
+    params: &ShrinkParams,
+    progress: &(dyn Fn(usize) + Sync),
+) -> Shrunk {
+    const CHUNK: usize = 256;
+    let results: Vec<(DVec3, f64, Outcome)> = starts
+        .par_chunks(CHUNK)
+        .zip(active.par_chunks(CHUNK))
+        .flat_map_iter(|(ps, act)| {
+            let out: Vec<_> = ps
+                .iter()
+                .zip(act)
+                .map(|(&p, &a)| if a { ascend(field, p, params) } else { (p, f64::NAN, Outcome::Skipped) })
+                .collect();
+            progress(out.len());
+            out
+        })
+        .collect();
+    Shrunk {
+        positions: results.iter().map(|r| r.0).collect(),
+        values: results.iter().map(|r| r.1).collect(),
+        outcome: results.iter().map(|r| r.2).collect(),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A capsule's "distance to the surface" as a field: its maximum ridge is
+    /// the axis segment, so ascents must end on the axis.
+    struct CapsuleDepth;
+    impl Field for CapsuleDepth {
+        fn value(&self, p: DVec3) -> f64 {
+            let q = DVec3::new(p.x.clamp(-0.5, 0.5), 0.0, 0.0);
+            0.3 - (p - q).length()
+        }
+        fn value_gradient(&self, p: DVec3) -> (f64, DVec3) {
+            let q = DVec3::new(p.x.clamp(-0.5, 0.5), 0.0, 0.0);
+            let d = p - q;
+            (0.3 - d.length(), -d.normalize_or_zero())
+        }
+    }
+
+    #[test]
+    fn ascents_on_a_capsule_depth_field_end_on_the_axis() {
+        let params = ShrinkParams { min_value: 0.0, ..Default::default() };
+        for k in 0..20 {
+            let t = k as f64 * 0.31;
+            let start = DVec3::new(-0.4 + 0.04 * k as f64, 0.3 * t.cos(), 0.3 * t.sin());
+            let (x, _, o) = ascend(&CapsuleDepth, start, &params);
+            assert_eq!(o, Outcome::Converged);
+            let off_axis = (x.y * x.y + x.z * x.z).sqrt();
+            assert!(off_axis <= params.step, "ended {off_axis} from the axis");
+            assert!((x.x - start.x).abs() < 1e-9, "no drift along the axis on a flat ridge");
+        }
+    }
+}
