@@ -77,6 +77,9 @@ struct SkeletonArgs {
     /// Largest dense matrix, GiB.
     #[arg(long, default_value_t = 8.0)]
     max_dense_gib: f64,
+    /// Smallest constraint spacing of the scalable field, cube units.
+    #[arg(long, default_value_t = 0.012)]
+    pou_spacing: f64,
 }
 
 #[derive(Args)]
@@ -180,7 +183,7 @@ fn skeleton(a: &SkeletonArgs, quiet: bool) -> Result<(), Failure> {
             return Err(bad(format!("{name} must be a positive number (λ = 0 makes the system nearly singular), got {v}")));
         }
     }
-    for (name, v) in [("--offset", a.offset), ("--step", a.step), ("--max-dense-gib", a.max_dense_gib)] {
+    for (name, v) in [("--offset", a.offset), ("--step", a.step), ("--max-dense-gib", a.max_dense_gib), ("--pou-spacing", a.pou_spacing)] {
         if !(v > 0.0 && v.is_finite()) {
             return Err(bad(format!("{name} must be a positive number, got {v}")));
         }
@@ -204,6 +207,7 @@ fn skeleton(a: &SkeletonArgs, quiet: bool) -> Result<(), Failure> {
         cluster_range: a.cluster_range,
         snake: SnakeParams { alpha: a.snake_alpha, beta: a.snake_beta, gamma: a.snake_gamma, ..Default::default() },
         max_dense_bytes: (a.max_dense_gib * (1u64 << 30) as f64) as u64,
+        pou_spacing: a.pou_spacing,
     };
     let bars = Bars { bar: Mutex::new(None), quiet };
     let out = pipeline::run(&mesh, &params, &bars)

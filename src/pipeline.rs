@@ -4,12 +4,13 @@
 
 use glam::DVec3;
 use rayon::prelude::*;
-use rbfskel_field::{ConstraintParams, Constraints, DenseField, DenseParams, Field, FieldError};
-use rbfskel_mesh::spatial::SurfaceDistance;
+use rbfskel_field::{ConstraintParams, Constraints, DenseField, DenseParams, Field, FieldError, PouField, PouParams};
+use rbfskel_mesh::spatial::{grid_groups, SurfaceDistance};
 use rbfskel_mesh::{Components, EdgeTopology, Normalization, TriMesh};
 use rbfskel_skeleton::shrink::{ShrinkParams, ShrinkStats};
 use rbfskel_skeleton::snake::SnakeParams;
-use rbfskel_skeleton::{cluster, connect, shrink, Skeleton};
+use rbfskel_skeleton::prune::{PruneParams, PruneStats};
+use rbfskel_skeleton::{cluster, connect, prune, shrink, Skeleton};
 use serde::Serialize;
 use std::time::Instant;
 
@@ -21,7 +22,14 @@ pub enum Solver {
     Auto,
     /// The paper's dense solve: the reference, O(n³).
     Dense,
+    /// Partition of unity of small dense fits on medial patches: O(n).
+    #[value(alias = "sparse")]
+    Pou,
 }
+
+/// Above this many constraints `auto` leaves the dense solver: its O(n³)
+/// factorisation passes about ten seconds there on two cores.
+pub const DENSE_AUTO_MAX_CONSTRAINTS: usize = 6000;
 
 /// Every parameter of the method. Lengths are in cube units (the mesh
 /// scaled so its longest side is 2); `None` means "derive from the mesh".
@@ -43,8 +51,14 @@ pub struct Params {
     pub cluster_range: Option<f64>,
     /// Snake weights.
     pub snake: SnakeParams,
+    /// Clean-up of short cycles and spurs.
+    pub prune: PruneParams,
     /// Largest dense matrix allowed, bytes.
     pub max_dense_bytes: u64,
+    /// Smallest spacing of the scalable field's constraints: finer meshes
+    /// are thinned to it, so the field, and the skeleton, do not change with
+    /// the scan's resolution.
+    pub pou_spacing: f64,
 }
 
 impl Default for Params {
@@ -58,7 +72,9 @@ impl Default for Params {
             shrink: ShrinkParams::default(),
             cluster_range: None,
             snake: SnakeParams::default(),
+            prune: PruneParams::default(),
             max_dense_bytes: 8 << 30,
+            pou_spacing: 0.012,
         }
     }
 }
@@ -109,6 +125,8 @@ pub struct Report {
     pub n_links_raw: usize,
     /// Links kept.
     pub n_links: usize,
+    /// What the clean-up removed.
+    pub prune: PruneStats,
     /// Stage times.
     pub timings: Timings,
     /// Things the user should know.
@@ -195,23 +213,82 @@ pub fn run(input: &TriMesh, params: &Params, progress: &dyn Progress) -> Result<
 
     let t = Instant::now();
     progress.start("fitting the field", 1);
-    let dense = DenseField::fit(
-        &constraints,
-        &DenseParams {
-            rbf_radius,
-            lambda_surf: params.lambda_surf,
-            lambda_ex: params.lambda_ex,
-            max_matrix_bytes: params.max_dense_bytes,
-        },
-    )?;
+    let n_dense = constraints.len();
+    let use_dense = match params.solver {
+        Solver::Dense => true,
+        Solver::Pou => false,
+        Solver::Auto => n_dense <= DENSE_AUTO_MAX_CONSTRAINTS,
+    };
+    let octant = |n: DVec3| (n.x > 0.0) as u32 | ((n.y > 0.0) as u32) << 1 | ((n.z > 0.0) as u32) << 2;
+    let (field, solver, n_constraints, residual): (Box<dyn Field>, &'static str, usize, f64) = if use_dense {
+        let dense = DenseField::fit(
+            &constraints,
+            &DenseParams {
+                rbf_radius,
+                lambda_surf: params.lambda_surf,
+                lambda_ex: params.lambda_ex,
+                max_matrix_bytes: params.max_dense_bytes,
+            },
+        )?;
+        let r = dense.max_residual;
+        (Box::new(dense), "dense", n_dense, r)
+    } else {
+        // Thin the constraints to a fixed spacing: one vertex per cell and
+        // normal octant (so the two sides of a thin sheet stay apart), with
+        // the cell's mean normal.
+        let spacing = h.max(params.pou_spacing);
+        let (group, reps) = grid_groups(cube.positions(), |i| octant(normals[i]), spacing);
+        let mut nsum = vec![DVec3::ZERO; reps.len()];
+        for (i, &g) in group.iter().enumerate() {
+            nsum[g as usize] += normals[i];
+        }
+        let pts: Vec<DVec3> = reps.iter().map(|&i| cube.positions()[i]).collect();
+        let ns: Vec<DVec3> = nsum.iter().map(|n| n.normalize_or_zero()).collect();
+        let pou = PouField::fit(
+            &pts,
+            &ns,
+            &params.constraints,
+            &PouParams { rbf_radius, lambda_surf: params.lambda_surf, lambda_ex: params.lambda_ex, ..Default::default() },
+        )?;
+        if pou.info.uncovered_vertices > 0 {
+            warnings.push(format!("{} vertices are outside every field patch", pou.info.uncovered_vertices));
+        }
+        let n = (pou.info.mean_patch_constraints * pou.info.n_patches as f64) as usize;
+        (Box::new(pou), "pou", n, f64::NAN)
+    };
+    let field: &dyn Field = field.as_ref();
     progress.finish();
-    let field: &dyn Field = &dense;
     timings.construction = t.elapsed().as_secs_f64();
 
     let t = Instant::now();
     let active: Vec<bool> = normals.iter().map(|n| *n != DVec3::ZERO).collect();
-    progress.start("shrinking", cube.n_vertices() as u64);
-    let shrunk = shrink::shrink(field, cube.positions(), &active, &params.shrink, &|n| progress.advance(n as u64));
+    let shrunk = if use_dense {
+        progress.start("shrinking", cube.n_vertices() as u64);
+        shrink::shrink(field, cube.positions(), &active, &params.shrink, &|n| progress.advance(n as u64))
+    } else {
+        // The ascent resolves nothing finer than its step, so vertices closer
+        // than a step (same component and normal octant) share one ascent.
+        let (group, reps) = grid_groups(
+            cube.positions(),
+            |i| comps.vertex_label[i].wrapping_mul(8) | octant(normals[i]),
+            params.shrink.step,
+        );
+        let starts: Vec<DVec3> = reps.iter().map(|&i| cube.positions()[i]).collect();
+        let act: Vec<bool> = reps.iter().map(|&i| active[i]).collect();
+        progress.start("shrinking", starts.len() as u64);
+        let s = shrink::shrink(field, &starts, &act, &params.shrink, &|n| progress.advance(n as u64));
+        let mut out = shrink::Shrunk {
+            positions: group.iter().map(|&g| s.positions[g as usize]).collect(),
+            values: group.iter().map(|&g| s.values[g as usize]).collect(),
+            outcome: group.iter().map(|&g| s.outcome[g as usize]).collect(),
+        };
+        for (i, a) in active.iter().enumerate() {
+            if !a {
+                out.outcome[i] = shrink::Outcome::Skipped;
+            }
+        }
+        out
+    };
     progress.finish();
     let stats = shrunk.stats();
     timings.shrinking = t.elapsed().as_secs_f64();
@@ -236,14 +313,43 @@ pub fn run(input: &TriMesh, params: &Params, progress: &dyn Progress) -> Result<
     let edges = EdgeTopology::of(&cube).edges;
     let raw = connect::cluster_graph(&edges, &clusters.of_point);
     let graph = connect::remove_shortcuts(&clusters.centres, &raw);
+    let cube_dist = SurfaceDistance::new(&cube);
+    let crad: Vec<f64> = clusters.centres.par_iter().map(|&c| cube_dist.distance(c)).collect();
+    let mut cgroup = vec![0u32; clusters.centres.len()];
+    for (v, c) in clusters.of_point.iter().enumerate() {
+        if let Some(c) = c {
+            cgroup[*c as usize] = comps.vertex_label[v];
+        }
+    }
+    let (pruned, target, prune_stats) = prune::prune(&clusters.centres, &crad, &cgroup, &graph, &params.prune);
+    // Renumber the clusters that stand for themselves.
+    let mut new_id = vec![u32::MAX; target.len()];
+    let mut kept = Vec::new();
+    for (c, &t) in target.iter().enumerate() {
+        if t as usize == c {
+            new_id[c] = kept.len() as u32;
+            kept.push(clusters.centres[c]);
+        }
+    }
+    let links = connect::ClusterGraph {
+        links: pruned
+            .links
+            .iter()
+            .map(|l| {
+                let (a, b) = (new_id[l[0] as usize], new_id[l[1] as usize]);
+                [a.min(b), a.max(b)]
+            })
+            .collect(),
+        support: pruned.support.clone(),
+    };
     let snake_params = SnakeParams { spacing: cluster_range, ..params.snake };
-    let mut skel = connect::build_skeleton(field, &clusters.centres, &graph, &snake_params);
+    let mut skel = connect::build_skeleton(field, &kept, &links, &snake_params);
     for p in &mut skel.nodes {
         *p = norm.from_cube(*p);
     }
     let dist = SurfaceDistance::new(&mesh);
     skel.radius = skel.nodes.par_iter().map(|&p| dist.distance(p)).collect();
-    skel.correspondence = clusters.of_point.clone();
+    skel.correspondence = clusters.of_point.iter().map(|c| c.map(|c| new_id[target[c as usize] as usize])).collect();
     progress.finish();
     timings.skeleton_construction = t.elapsed().as_secs_f64();
     timings.total = t_all.elapsed().as_secs_f64();
@@ -252,16 +358,17 @@ pub fn run(input: &TriMesh, params: &Params, progress: &dyn Progress) -> Result<
         n_vertices: mesh.n_vertices(),
         n_components: comps.count,
         n_flipped_components: n_flipped,
-        n_constraints: constraints.len(),
-        solver: "dense",
+        n_constraints,
+        solver,
         rbf_radius,
         cluster_range,
         scale: norm.scale,
-        max_constraint_residual: dense.max_residual,
+        max_constraint_residual: residual,
         shrink: stats,
         n_clusters: clusters.centres.len(),
         n_links_raw: raw.links.len(),
-        n_links: graph.links.len(),
+        n_links: links.links.len(),
+        prune: prune_stats,
         timings,
         warnings,
     };

@@ -110,8 +110,7 @@ impl DenseField {
             rhs[r] = (0..n).map(|i| cvec(r, i) * cols[4][i]).sum();
         }
         let poly = solve4(s, rhs).ok_or(FieldError::Singular { pivot: n })?;
-        let weight: Vec<f64> =
-            (0..n).map(|i| cols[4][i] - (0..4).map(|k| cols[k][i] * poly[k]).sum::<f64>()).collect();
+        let weight: Vec<f64> = (0..n).map(|i| cols[4][i] - (0..4).map(|k| cols[k][i] * poly[k]).sum::<f64>()).collect();
         let mut field = Self {
             kernel,
             cx: pts.iter().map(|p| p.x).collect(),
@@ -123,11 +122,8 @@ impl DenseField {
         };
         // The residual includes λ's deliberate smoothing, so it measures
         // approximation, not just solver error; reported, not enforced.
-        field.max_residual = pts
-            .par_iter()
-            .zip(&constraints.values)
-            .map(|(&p, &h)| (field.value(p) - h).abs())
-            .reduce(|| 0.0, f64::max);
+        field.max_residual =
+            pts.par_iter().zip(&constraints.values).map(|(&p, &h)| (field.value(p) - h).abs()).reduce(|| 0.0, f64::max);
         Ok(field)
     }
 
@@ -146,10 +142,11 @@ fn solve4(mut a: [[f64; 4]; 4], mut b: [f64; 4]) -> Option<[f64; 4]> {
         }
         a.swap(col, piv);
         b.swap(col, piv);
+        let pivot_row = a[col];
         for r in col + 1..4 {
-            let f = a[r][col] / a[col][col];
-            for c in col..4 {
-                a[r][c] -= f * a[col][c];
+            let f = a[r][col] / pivot_row[col];
+            for (x, p) in a[r][col..].iter_mut().zip(&pivot_row[col..]) {
+                *x -= f * p;
             }
             b[r] -= f * b[col];
         }

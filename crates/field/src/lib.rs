@@ -8,9 +8,11 @@ pub mod constraints;
 pub mod dense;
 pub mod kernel;
 mod linalg;
+pub mod pou;
 
 pub use constraints::{ConstraintParams, Constraints};
 pub use dense::{DenseField, DenseParams};
+pub use pou::{PouField, PouInfo, PouParams};
 
 use glam::DVec3;
 

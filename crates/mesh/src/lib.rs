@@ -7,9 +7,10 @@
 //! rely on that and do not re-check.
 
 mod io;
+pub mod spatial;
 mod topology;
 
-pub use io::{read, write_obj, MeshError, MeshErrorKind, Warning};
+pub use io::{read, write_atomic, write_obj, write_off, write_ply, write_stl, MeshError, MeshErrorKind, Warning};
 pub use topology::{Components, EdgeTopology, TopologyReport};
 
 use glam::DVec3;
@@ -112,9 +113,7 @@ impl TriMesh {
 
     /// Axis-aligned bounding box `(min, max)`.
     pub fn bounds(&self) -> (DVec3, DVec3) {
-        self.positions
-            .iter()
-            .fold((DVec3::INFINITY, DVec3::NEG_INFINITY), |(lo, hi), &p| (lo.min(p), hi.max(p)))
+        self.positions.iter().fold((DVec3::INFINITY, DVec3::NEG_INFINITY), |(lo, hi), &p| (lo.min(p), hi.max(p)))
     }
 
     /// Length of the bounding-box diagonal.

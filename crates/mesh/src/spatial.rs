@@ -20,9 +20,8 @@ impl PointIndex {
     /// every query with nothing.
     pub fn new(points: &[DVec3]) -> Self {
         let pts: Vec<[f64; 3]> = points.iter().map(|p| p.to_array()).collect();
-        let tree = ImmutableKdTree::new_from_slice(&pts).unwrap_or_else(|_| {
-            ImmutableKdTree::new_from_slice(&[[f64::MAX; 3]]).expect("one-point tree")
-        });
+        let tree = ImmutableKdTree::new_from_slice(&pts)
+            .unwrap_or_else(|_| ImmutableKdTree::new_from_slice(&[[f64::MAX; 3]]).expect("one-point tree"));
         Self { tree, len: points.len() }
     }
 
@@ -77,37 +76,6 @@ impl PointIndex {
             .collect();
         v.sort_unstable_by_key(|e| e.0);
         v
-    }
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn matches_brute_force() {
-        let mut s = 12345u64;
-        let mut rnd = || {
-            s ^= s << 13;
-            s ^= s >> 7;
-            s ^= s << 17;
-            (s >> 11) as f64 / (1u64 << 53) as f64
-        };
-        let pts: Vec<DVec3> = (0..2000).map(|_| DVec3::new(rnd(), rnd(), rnd())).collect();
-        let idx = PointIndex::new(&pts);
-        for _ in 0..50 {
-            let q = DVec3::new(rnd(), rnd(), rnd());
-            let (bi, bd) = pts
-                .iter()
-                .enumerate()
-                .map(|(i, p)| (i, p.distance_squared(q)))
-                .min_by(|a, b| a.1.total_cmp(&b.1))
-                .unwrap();
-            assert_eq!(idx.nearest(q), Some((bi, bd)));
-            let got: Vec<usize> = idx.within(q, 0.1).into_iter().map(|e| e.0).collect();
-            let want: Vec<usize> = (0..pts.len()).filter(|&i| pts[i].distance(q) <= 0.1).collect();
-            assert_eq!(got, want);
-        }
     }
 }
 
@@ -182,4 +150,71 @@ pub fn closest_point_on_triangle(p: DVec3, a: DVec3, b: DVec3, c: DVec3) -> DVec
     }
     let denom = 1.0 / (va + vb + vc);
     a + ab * (vb * denom) + ac * (vc * denom)
+}
+
+/// Groups points by grid cell (cell size `cell`) and an extra key, and
+/// returns each point's group and each group's representative: the member
+/// nearest to the group's mean, ties by lowest index.
+///
+/// Groups are numbered in order of their lowest member, so the result does
+/// not depend on hashing or threads; the hash map is only looked up.
+pub fn grid_groups(points: &[DVec3], extra: impl Fn(usize) -> u32, cell: f64) -> (Vec<u32>, Vec<usize>) {
+    use std::collections::HashMap;
+    let mut map: HashMap<(i64, i64, i64, u32), u32> = HashMap::new();
+    let mut group = Vec::with_capacity(points.len());
+    let mut sums: Vec<(DVec3, u32)> = Vec::new();
+    for (i, p) in points.iter().enumerate() {
+        let q = *p / cell;
+        let k = (q.x.floor() as i64, q.y.floor() as i64, q.z.floor() as i64, extra(i));
+        let next = sums.len() as u32;
+        let g = *map.entry(k).or_insert(next);
+        if g == next {
+            sums.push((DVec3::ZERO, 0));
+        }
+        sums[g as usize].0 += *p;
+        sums[g as usize].1 += 1;
+        group.push(g);
+    }
+    let means: Vec<DVec3> = sums.iter().map(|(s, n)| *s / *n as f64).collect();
+    let mut rep: Vec<usize> = vec![usize::MAX; sums.len()];
+    for (i, &g) in group.iter().enumerate() {
+        let r = &mut rep[g as usize];
+        if *r == usize::MAX
+            || points[i].distance_squared(means[g as usize]) < points[*r].distance_squared(means[g as usize])
+        {
+            *r = i;
+        }
+    }
+    (group, rep)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn matches_brute_force() {
+        let mut s = 12345u64;
+        let mut rnd = || {
+            s ^= s << 13;
+            s ^= s >> 7;
+            s ^= s << 17;
+            (s >> 11) as f64 / (1u64 << 53) as f64
+        };
+        let pts: Vec<DVec3> = (0..2000).map(|_| DVec3::new(rnd(), rnd(), rnd())).collect();
+        let idx = PointIndex::new(&pts);
+        for _ in 0..50 {
+            let q = DVec3::new(rnd(), rnd(), rnd());
+            let (bi, bd) = pts
+                .iter()
+                .enumerate()
+                .map(|(i, p)| (i, p.distance_squared(q)))
+                .min_by(|a, b| a.1.total_cmp(&b.1))
+                .unwrap();
+            assert_eq!(idx.nearest(q), Some((bi, bd)));
+            let got: Vec<usize> = idx.within(q, 0.1).into_iter().map(|e| e.0).collect();
+            let want: Vec<usize> = (0..pts.len()).filter(|&i| pts[i].distance(q) <= 0.1).collect();
+            assert_eq!(got, want);
+        }
+    }
 }

@@ -1,1 +1,277 @@
-//! Shapes with known skeletons.
+//! Test shapes with known curve skeletons.
+//!
+//! Each [`Shape`] is a union of swept spheres ([`Primitive`]s: capsules and
+//! tubes around circular arcs), so its curve skeleton is known exactly: the
+//! primitives' axis curves, joined where they meet ([`Shape::truth`]). Tests
+//! of the skeletonizer mesh a shape ([`Shape::mesh`]) and compare what comes
+//! out with that truth.
+//!
+//! Meshing extracts the zero set of the exact signed distance with
+//! marching tetrahedra on a grid finer than asked for, then collapses edges
+//! down to the requested vertex count and improves triangle shapes, keeping
+//! every vertex on the exact surface. The result is closed, manifold,
+//! oriented outward, of the shape's genus, and deterministic (independent of
+//! the number of threads).
+
+mod off;
+mod primitive;
+mod remesh;
+mod rng;
+mod tetra;
+mod truth;
+
+pub use off::{off_string, write_atomic, write_off};
+pub use primitive::Primitive;
+pub use truth::{Truth, TruthEdge, TruthGraph, TRUTH_SPACING};
+
+use glam::DVec3;
+use rbfskel_mesh::TriMesh;
+
+/// Vertex count of the committed meshes in `data/shapes`: small enough for
+/// the dense RBF solver.
+pub const DEFAULT_VERTICES: usize = 2500;
+
+/// Seed of the noisy shape returned by [`all`] and [`by_name`].
+pub const DEFAULT_NOISE_SEED: u64 = 1;
+
+/// Random displacement of the mesh vertices along their normals.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Noise {
+    /// Seed of the deterministic generator.
+    pub seed: u64,
+    /// Largest displacement as a fraction of the mesh's bounding-box
+    /// diagonal; displacements are uniform in `[−a, a]`.
+    pub amplitude: f64,
+}
+
+/// A test shape: a union of swept spheres with a name.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Shape {
+    /// Name, also the file stem in `data/shapes`.
+    pub name: &'static str,
+    /// The primitives whose union is the solid.
+    pub primitives: Vec<Primitive>,
+    /// Noise applied to the mesh (not to [`Shape::sdf`] or the truth).
+    pub noise: Option<Noise>,
+}
+
+/// A mesh with the parameters it was made with.
+#[derive(Clone, Debug)]
+pub struct Meshed {
+    /// The mesh.
+    pub mesh: TriMesh,
+    /// Spacing of the extraction grid. Vertices lie on the exact surface to
+    /// rounding, far closer than this, unless noise was added.
+    pub grid_spacing: f64,
+    /// Edge length aimed at for the requested vertex count.
+    pub target_edge: f64,
+    /// Largest noise displacement in model units (0 without noise).
+    pub noise_amplitude: f64,
+}
+
+impl Shape {
+    /// Signed distance to the union's surface: the minimum over primitives
+    /// of the distance to the axis minus the radius. Exact outside and on
+    /// the surface; inside it is minus the depth in the deepest primitive.
+    pub fn sdf(&self, p: DVec3) -> f64 {
+        self.primitives.iter().map(|q| q.sdf(p)).fold(f64::INFINITY, f64::min)
+    }
+
+    /// [`Shape::sdf`] and its gradient (the nearest primitive's outward
+    /// normal).
+    pub fn sdf_grad(&self, p: DVec3) -> (f64, DVec3) {
+        self.primitives.iter().map(|q| q.sdf_grad(p)).fold((f64::INFINITY, DVec3::ZERO), |best, x| {
+            if x.0 < best.0 {
+                x
+            } else {
+                best
+            }
+        })
+    }
+
+    /// Axis-aligned bounds `(min, max)` of the solid.
+    pub fn bounds(&self) -> (DVec3, DVec3) {
+        self.primitives
+            .iter()
+            .map(Primitive::bounds)
+            .fold((DVec3::INFINITY, DVec3::NEG_INFINITY), |(lo, hi), (a, b)| (lo.min(a), hi.max(b)))
+    }
+
+    /// Sum of the primitives' areas: an overestimate of the surface area
+    /// (overlaps count twice), good enough to choose a grid spacing.
+    pub fn estimated_area(&self) -> f64 {
+        self.primitives.iter().map(Primitive::area).sum()
+    }
+
+    /// Meshes the surface with about `target_vertices` vertices (exactly,
+    /// unless the shape's thinnest part cannot be coarsened that far).
+    ///
+    /// # Panics
+    /// If the shape has no primitives.
+    pub fn mesh(&self, target_vertices: usize) -> TriMesh {
+        self.mesh_with_info(target_vertices).mesh
+    }
+
+    /// Like [`Shape::mesh`], also reporting the grid spacing and target edge
+    /// length used. Targets below 16 vertices are raised to 16.
+    ///
+    /// # Panics
+    /// If the shape has no primitives.
+    pub fn mesh_with_info(&self, target_vertices: usize) -> Meshed {
+        assert!(!self.primitives.is_empty(), "shape {} has no primitives", self.name);
+        let target = target_vertices.max(16);
+        // An equilateral mesh has twice as many triangles as vertices, so
+        // area ≈ V · (√3/2) · edge².
+        let target_edge = (self.estimated_area() / (0.5 * 3f64.sqrt() * target as f64)).sqrt();
+        let r_min = self.primitives.iter().map(Primitive::radius).fold(f64::INFINITY, f64::min);
+        // Finer than the target so collapses can pick good vertices, and at
+        // least three cells across the thinnest tube so the grid cannot break
+        // it apart or fuse neighbours.
+        let mut h = (0.5 * target_edge).min(r_min / 3.0);
+        let (lo, hi) = self.bounds();
+        let f = |p: DVec3| self.sdf(p);
+        let (pos, tris) = loop {
+            let (pos, tris) = tetra::extract(&f, lo, hi, h);
+            if pos.len() >= target + target / 2 || h < 1e-3 * target_edge {
+                break (pos, tris);
+            }
+            h *= 0.7;
+        };
+        let field = |p: DVec3| self.sdf_grad(p);
+        let mut r = remesh::Remesher::new(&field, pos, tris);
+        r.decimate(target);
+        r.improve(6);
+        let (mut pos, tris) = r.finish();
+        let tris: Vec<[u64; 3]> = tris.iter().map(|t| t.map(u64::from)).collect();
+        let (mut mesh, _) = TriMesh::new(pos.clone(), tris.clone()).expect("remeshing keeps triangles valid");
+        let mut noise_amplitude = 0.0;
+        if let Some(noise) = self.noise {
+            noise_amplitude = noise.amplitude * mesh.diagonal();
+            let normals = mesh.vertex_normals();
+            let mut state = noise.seed;
+            for (p, n) in pos.iter_mut().zip(&normals) {
+                *p += *n * noise_amplitude * (2.0 * rng::uniform(&mut state) - 1.0);
+            }
+            mesh = TriMesh::new(pos, tris).expect("noise keeps coordinates finite").0;
+        }
+        Meshed { mesh, grid_spacing: h, target_edge, noise_amplitude }
+    }
+
+    /// The known curve skeleton: the primitives' axes, split where one
+    /// axis ends on another, joined through degree-2 joints into branches.
+    pub fn truth(&self) -> Truth {
+        truth::truth_of(self)
+    }
+}
+
+fn v(x: f64, y: f64, z: f64) -> DVec3 {
+    DVec3::new(x, y, z)
+}
+
+/// A single capsule along x: segment (−0.75, 0, 0)–(0.75, 0, 0), radius
+/// 0.25. Skeleton: that segment (2 leaves).
+pub fn capsule() -> Shape {
+    Shape {
+        name: "capsule",
+        primitives: vec![Primitive::capsule(v(-0.75, 0.0, 0.0), v(0.75, 0.0, 0.0), 0.25)],
+        noise: None,
+    }
+}
+
+/// A tube of radius 0.15 around the half circle of radius 0.7 about the
+/// origin in the xy plane (angles 0..π, so y ≥ 0), with round caps.
+/// Skeleton: the half circle (2 leaves).
+pub fn bent_tube() -> Shape {
+    Shape {
+        name: "bent_tube",
+        primitives: vec![Primitive::arc(DVec3::ZERO, DVec3::X, DVec3::Y, 0.7, std::f64::consts::PI, 0.15)],
+        noise: None,
+    }
+}
+
+/// A torus around the z axis, R = 0.75, r = 0.25. Skeleton: the circle of
+/// radius 0.75 in the xy plane (1 loop, no leaves or junctions).
+pub fn torus() -> Shape {
+    Shape {
+        name: "torus",
+        primitives: vec![Primitive::circle(DVec3::ZERO, DVec3::X, DVec3::Y, 0.75, 0.25)],
+        noise: None,
+    }
+}
+
+/// A ball of radius 0.35 at the origin with eight arms (capsules of radius
+/// 0.07) from the centre to tips 1.1 away, every 45° around the y axis and
+/// tilted 25° below the xz plane (y is up).
+///
+/// Skeleton: eight segments from the centre (1 junction of degree 8, 8
+/// leaves); inside the body the arms' axes run on to the centre.
+pub fn octopus() -> Shape {
+    let tilt = 25f64.to_radians();
+    let mut primitives = vec![Primitive::sphere(DVec3::ZERO, 0.35)];
+    for k in 0..8 {
+        let a = k as f64 * std::f64::consts::FRAC_PI_4;
+        let dir = v(tilt.cos() * a.cos(), -tilt.sin(), tilt.cos() * a.sin());
+        primitives.push(Primitive::capsule(DVec3::ZERO, 1.1 * dir, 0.07));
+    }
+    Shape { name: "octopus", primitives, noise: None }
+}
+
+/// A four-legged animal facing +x with y up: body (−0.5,0,0)–(0.5,0,0)
+/// radius 0.2; legs of radius 0.07 from the body axis at x = ±0.4 to feet at
+/// (±0.4, −0.7, ±0.18); neck (0.5,0,0)–(0.75,0.35,0) radius 0.09; head
+/// (0.75,0.35,0)–(0.95,0.35,0) radius 0.12; tail (−0.5,0,0)–(−0.95,0.15,0)
+/// radius 0.04.
+///
+/// Skeleton: 2 junctions of degree 4 at (±0.4, 0, 0), where a pair of legs
+/// leaves the body axis; 6 leaves (4 feet, the tail tip, the head tip at
+/// (0.95, 0.35, 0)). Body end to neck and neck to head are degree-2 joints,
+/// so the branches are: tail tip → (−0.4,0,0) through (−0.5,0,0); the body
+/// between the junctions; (0.4,0,0) → head tip through the neck; four legs.
+pub fn quadruped() -> Shape {
+    let mut primitives = vec![Primitive::capsule(v(-0.5, 0.0, 0.0), v(0.5, 0.0, 0.0), 0.2)];
+    for x in [0.4, -0.4] {
+        for z in [0.18, -0.18] {
+            primitives.push(Primitive::capsule(v(x, 0.0, 0.0), v(x, -0.7, z), 0.07));
+        }
+    }
+    primitives.push(Primitive::capsule(v(0.5, 0.0, 0.0), v(0.75, 0.35, 0.0), 0.09));
+    primitives.push(Primitive::capsule(v(0.75, 0.35, 0.0), v(0.95, 0.35, 0.0), 0.12));
+    primitives.push(Primitive::capsule(v(-0.5, 0.0, 0.0), v(-0.95, 0.15, 0.0), 0.04));
+    Shape { name: "quadruped", primitives, noise: None }
+}
+
+/// [`quadruped`] with every mesh vertex moved along its normal by a uniform
+/// random amount of at most 0.3% of the bounding-box diagonal, reproducible
+/// from `seed`. The SDF and truth are the clean quadruped's.
+pub fn noisy_quadruped(seed: u64) -> Shape {
+    Shape { name: "noisy_quadruped", noise: Some(Noise { seed, amplitude: 0.003 }), ..quadruped() }
+}
+
+/// A "日"-like frame in the xy plane of tubes of radius 0.1: horizontal bars
+/// at y = ±0.5 from x = −0.8 to 0.8 and vertical bars at x = −0.8, 0, 0.8,
+/// so two holes (genus 2).
+///
+/// Skeleton: 2 junctions of degree 3 at (0, ±0.5); the corners are
+/// degree-2 joints. Three branches between the junctions (left, middle,
+/// right), so 2 loops and no leaves.
+pub fn genus2() -> Shape {
+    let mut primitives = Vec::new();
+    for y in [0.5, -0.5] {
+        primitives.push(Primitive::capsule(v(-0.8, y, 0.0), v(0.8, y, 0.0), 0.1));
+    }
+    for x in [-0.8, 0.0, 0.8] {
+        primitives.push(Primitive::capsule(v(x, -0.5, 0.0), v(x, 0.5, 0.0), 0.1));
+    }
+    Shape { name: "genus2", primitives, noise: None }
+}
+
+/// Every shape, in a fixed order (the noisy one with
+/// [`DEFAULT_NOISE_SEED`]).
+pub fn all() -> Vec<Shape> {
+    vec![capsule(), bent_tube(), torus(), octopus(), quadruped(), noisy_quadruped(DEFAULT_NOISE_SEED), genus2()]
+}
+
+/// The shape called `name` (as in [`Shape::name`]), if any.
+pub fn by_name(name: &str) -> Option<Shape> {
+    all().into_iter().find(|s| s.name == name)
+}

@@ -9,6 +9,7 @@ pub mod cluster;
 pub mod connect;
 mod graph;
 pub mod io;
+pub mod prune;
 pub mod shrink;
 pub mod snake;
 

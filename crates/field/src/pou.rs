@@ -1,0 +1,395 @@
+//! The scalable field: a partition of unity of small dense inverse
+//! multiquadric fits, each with its own linear polynomial, blended with
+//! normalised Wendland weights.
+//!
+//! Why this construction (FIELD-NOTES, and the measurements in issue 3's
+//! note): a compactly supported kernel with the paper's constraints gives a
+//! flat interior with maxima on the offset shell unless its support exceeds
+//! the local thickness, and then the matrix is dense. A partition of unity
+//! keeps the paper's kernel, whose maxima sit on the axis, and makes it local
+//! by cutting the domain instead of the kernel. Two conditions from the
+//! notes are built in:
+//!
+//! * every patch sees the whole cross-section it covers: patches are centred
+//!   on *medial* points (the centre of the largest inscribed ball at a
+//!   vertex, found by the shrinking-ball iteration of Ma, Bae and Choi 2012)
+//!   with a radius of [`PouParams::reach`] times the ball's radius, so a patch
+//!   reaches the surface on every side instead of seeing one side from deep
+//!   inside;
+//! * every patch has its own linear polynomial, without which the maxima
+//!   slide toward the shell.
+//!
+//! A point that no patch covers has no value: [`Field::value_gradient`]
+//! returns `−∞` and a zero gradient there, and the ascent treats it as
+//! having left the shape, instead of trusting a made-up value.
+
+use crate::dense::{DenseField, DenseParams};
+use crate::{ConstraintParams, Constraints, Field, FieldError};
+use glam::DVec3;
+use rayon::prelude::*;
+use rbfskel_mesh::spatial::PointIndex;
+use std::collections::HashMap;
+
+/// Parameters of the partition-of-unity field, cube units.
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize)]
+pub struct PouParams {
+    /// RBF radius c of every local fit.
+    pub rbf_radius: f64,
+    /// λ for surface constraints.
+    pub lambda_surf: f64,
+    /// λ for normal constraints.
+    pub lambda_ex: f64,
+    /// Patch radius over medial-ball radius.
+    pub reach: f64,
+    /// Patch centres are at least this many ball radii apart.
+    pub spacing: f64,
+    /// Vertices per patch fit, at most (subsampled on a grid beyond this).
+    pub max_patch_vertices: usize,
+    /// Smallest patch radius.
+    pub min_radius: f64,
+    /// Largest medial-ball radius considered (a vertex whose ball does not
+    /// close, on an open mesh, is capped here).
+    pub max_ball: f64,
+}
+
+impl Default for PouParams {
+    fn default() -> Self {
+        Self {
+            rbf_radius: 0.1,
+            lambda_surf: 0.1,
+            lambda_ex: 0.1,
+            reach: 1.7,
+            spacing: 0.7,
+            max_patch_vertices: 160,
+            min_radius: 0.05,
+            max_ball: 1.0,
+        }
+    }
+}
+
+/// Statistics of the construction.
+#[derive(Clone, Copy, Debug, Default, PartialEq, serde::Serialize)]
+pub struct PouInfo {
+    /// Number of patches.
+    pub n_patches: usize,
+    /// Mean constraints per patch.
+    pub mean_patch_constraints: f64,
+    /// Largest constraints in a patch.
+    pub max_patch_constraints: usize,
+    /// Vertices outside every patch after construction (0 unless broken).
+    pub uncovered_vertices: usize,
+}
+
+struct Patch {
+    centre: DVec3,
+    radius: f64,
+    fit: DenseField,
+}
+
+/// A fitted partition-of-unity field.
+pub struct PouField {
+    patches: Vec<Patch>,
+    index: PointIndex,
+    max_radius: f64,
+    /// Construction statistics.
+    pub info: PouInfo,
+}
+
+/// Wendland's C² function ψ(t) = (1 − t)⁴(4t + 1) on [0, 1] and its derivative.
+#[inline]
+fn wendland(t: f64) -> (f64, f64) {
+    if t >= 1.0 {
+        return (0.0, 0.0);
+    }
+    let u = 1.0 - t;
+    let u3 = u * u * u;
+    (u3 * u * (4.0 * t + 1.0), -20.0 * t * u3)
+}
+
+/// Medial-ball radius at each vertex by the shrinking-ball iteration: start
+/// with a large ball tangent at the vertex, and while its interior holds
+/// another vertex, shrink it to the ball through that vertex.
+pub fn medial_radii(points: &[DVec3], normals: &[DVec3], index: &PointIndex, max_ball: f64) -> Vec<f64> {
+    points
+        .par_iter()
+        .zip(normals)
+        .enumerate()
+        .map(|(i, (&p, &n))| {
+            if n == DVec3::ZERO {
+                return 0.0;
+            }
+            let mut r = max_ball;
+            for _ in 0..40 {
+                let c = p - r * n;
+                let Some((q, d2)) = index.nearest(c) else { return r };
+                if q == i || d2.sqrt() >= r * (1.0 - 1e-9) {
+                    break;
+                }
+                let pq = p - points[q];
+                let denom = 2.0 * n.dot(pq);
+                if denom <= 0.0 {
+                    break;
+                }
+                let r_new = pq.length_squared() / denom;
+                if r_new >= r {
+                    break;
+                }
+                r = r_new;
+            }
+            r
+        })
+        .collect()
+}
+
+impl PouField {
+    /// Fits the field to surface points with outward normals (cube units).
+    pub fn fit(
+        points: &[DVec3],
+        normals: &[DVec3],
+        constraint_params: &ConstraintParams,
+        params: &PouParams,
+    ) -> Result<Self, FieldError> {
+        let vindex = PointIndex::new(points);
+        // The ball cannot be thinner than the normal offset: noise below that
+        // scale would otherwise make pin-prick patches.
+        let radii: Vec<f64> = medial_radii(points, normals, &vindex, params.max_ball)
+            .into_iter()
+            .map(|r| r.max(constraint_params.offset * 2.0))
+            .collect();
+        // Patch centres: medial points from the largest ball down (ties by
+        // index), each kept unless an existing centre is within `spacing`
+        // of its radius. Sorted order makes the choice deterministic.
+        let mut order: Vec<usize> = (0..points.len()).filter(|&i| normals[i] != DVec3::ZERO).collect();
+        order.sort_by(|&a, &b| radii[b].total_cmp(&radii[a]).then(a.cmp(&b)));
+        let mut centres: Vec<(DVec3, f64)> = Vec::new();
+        let cell = params.min_radius.max(1e-3);
+        let key = |p: DVec3| ((p.x / cell).floor() as i64, (p.y / cell).floor() as i64, (p.z / cell).floor() as i64);
+        let mut grid: HashMap<(i64, i64, i64), Vec<u32>> = HashMap::new();
+        for &i in &order {
+            let m = points[i] - radii[i] * normals[i];
+            let r = radii[i];
+            let sep = params.spacing * r;
+            let reach = (sep / cell).ceil() as i64;
+            let (kx, ky, kz) = key(m);
+            let mut near = false;
+            'scan: for dx in -reach..=reach {
+                for dy in -reach..=reach {
+                    for dz in -reach..=reach {
+                        if let Some(list) = grid.get(&(kx + dx, ky + dy, kz + dz)) {
+                            for &j in list {
+                                let (cj, rj) = centres[j as usize];
+                                // Close to a centre of similar or larger size.
+                                if cj.distance(m) < sep.max(params.spacing * rj.min(r)) && rj >= r * 0.999 {
+                                    near = true;
+                                    break 'scan;
+                                }
+                            }
+                        }
+                    }
+                }
+            }
+            if !near {
+                grid.entry((kx, ky, kz)).or_default().push(centres.len() as u32);
+                centres.push((m, r));
+            }
+        }
+        let radius_of = |r: f64| (params.reach * r).max(params.min_radius);
+        // Make sure every vertex is covered well inside some patch; a vertex
+        // that is not gets a patch of its own.
+        let mut cindex = PointIndex::new(&centres.iter().map(|c| c.0).collect::<Vec<_>>());
+        let mut max_r = centres.iter().map(|c| radius_of(c.1)).fold(0.0, f64::max);
+        let covered = |p: DVec3, cs: &[(DVec3, f64)], ix: &PointIndex, max_r: f64| {
+            ix.within(p, max_r).iter().any(|&(j, d2)| d2.sqrt() < 0.8 * radius_of(cs[j].1))
+        };
+        let missing: Vec<usize> =
+            order.iter().copied().filter(|&i| !covered(points[i], &centres, &cindex, max_r)).collect();
+        if !missing.is_empty() {
+            let mut added = 0;
+            for &i in &missing {
+                if added > 0 && covered(points[i], &centres, &cindex, max_r) {
+                    continue;
+                }
+                centres.push((points[i] - radii[i] * normals[i], radii[i]));
+                max_r = max_r.max(radius_of(radii[i]));
+                cindex = PointIndex::new(&centres.iter().map(|c| c.0).collect::<Vec<_>>());
+                added += 1;
+            }
+        }
+        let uncovered = order.iter().filter(|&&i| !covered(points[i], &centres, &cindex, max_r)).count();
+
+        let dense = DenseParams {
+            rbf_radius: params.rbf_radius,
+            lambda_surf: params.lambda_surf,
+            lambda_ex: params.lambda_ex,
+            max_matrix_bytes: u64::MAX,
+        };
+        let fits: Vec<Result<(Patch, usize), FieldError>> = centres
+            .par_iter()
+            .map(|&(c, r)| {
+                let radius = radius_of(r);
+                let inside: Vec<usize> =
+                    vindex.within(c, radius).into_iter().map(|e| e.0).filter(|&i| normals[i] != DVec3::ZERO).collect();
+                let chosen = thin(points, &inside, radius, params.max_patch_vertices);
+                let pts: Vec<DVec3> = chosen.iter().map(|&i| points[i]).collect();
+                let ns: Vec<DVec3> = chosen.iter().map(|&i| normals[i]).collect();
+                let cons = Constraints::from_vertices(&pts, &ns, constraint_params);
+                let fit = DenseField::fit(&cons, &dense)?;
+                Ok((Patch { centre: c, radius, fit }, cons.len()))
+            })
+            .collect();
+        let mut patches = Vec::with_capacity(fits.len());
+        let mut total = 0usize;
+        let mut largest = 0usize;
+        for f in fits {
+            let (p, n) = f?;
+            total += n;
+            largest = largest.max(n);
+            patches.push(p);
+        }
+        let index = PointIndex::new(&patches.iter().map(|p| p.centre).collect::<Vec<_>>());
+        let info = PouInfo {
+            n_patches: patches.len(),
+            mean_patch_constraints: total as f64 / patches.len().max(1) as f64,
+            max_patch_constraints: largest,
+            uncovered_vertices: uncovered,
+        };
+        Ok(Self { patches, index, max_radius: max_r, info })
+    }
+}
+
+/// At most `max` of the given vertices, spread evenly: one per cell of a
+/// grid whose cell shrinks until the count fits. Cells are visited in sorted
+/// key order and each keeps its lowest index, so the choice is deterministic.
+fn thin(points: &[DVec3], idx: &[usize], radius: f64, max: usize) -> Vec<usize> {
+    if idx.len() <= max {
+        return idx.to_vec();
+    }
+    let mut cell = radius / 8.0;
+    loop {
+        let mut best: HashMap<(i64, i64, i64), usize> = HashMap::new();
+        for &i in idx {
+            let p = points[i] / cell;
+            let k = (p.x.floor() as i64, p.y.floor() as i64, p.z.floor() as i64);
+            best.entry(k).and_modify(|b| *b = (*b).min(i)).or_insert(i);
+        }
+        if best.len() <= max {
+            let mut v: Vec<usize> = best.into_values().collect();
+            v.sort_unstable();
+            return v;
+        }
+        cell *= 1.25;
+    }
+}
+
+impl Field for PouField {
+    fn value(&self, p: DVec3) -> f64 {
+        self.value_gradient(p).0
+    }
+
+    fn value_gradient(&self, p: DVec3) -> (f64, DVec3) {
+        // f = Σ ψⱼ fⱼ / Σ ψⱼ, so ∇f = (Σ ψⱼ∇fⱼ + Σ fⱼ∇ψⱼ − f Σ∇ψⱼ) / Σψⱼ.
+        let (mut sw, mut swf) = (0.0, 0.0);
+        let (mut sgw, mut sgwf, mut swgf) = (DVec3::ZERO, DVec3::ZERO, DVec3::ZERO);
+        for (j, d2) in self.index.within(p, self.max_radius) {
+            let patch = &self.patches[j];
+            let d = d2.sqrt();
+            if d >= patch.radius {
+                continue;
+            }
+            let (w, dw) = wendland(d / patch.radius);
+            let gw = if d > 0.0 { (p - patch.centre) * (dw / (d * patch.radius)) } else { DVec3::ZERO };
+            let (fj, gj) = patch.fit.value_gradient(p);
+            sw += w;
+            swf += w * fj;
+            sgw += gw;
+            sgwf += gw * fj;
+            swgf += gj * w;
+        }
+        if sw <= 0.0 {
+            return (f64::NEG_INFINITY, DVec3::ZERO);
+        }
+        let f = swf / sw;
+        (f, (swgf + sgwf - sgw * f) / sw)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A capped cylinder's surface points along x, radius 0.25, length 1.5.
+    fn cylinder(n_ring: usize, n_len: usize) -> (Vec<DVec3>, Vec<DVec3>) {
+        let (mut p, mut n) = (Vec::new(), Vec::new());
+        for i in 0..n_len {
+            let x = -0.75 + 1.5 * i as f64 / (n_len - 1) as f64;
+            for k in 0..n_ring {
+                let t = k as f64 / n_ring as f64 * std::f64::consts::TAU;
+                p.push(DVec3::new(x, 0.25 * t.cos(), 0.25 * t.sin()));
+                n.push(DVec3::new(0.0, t.cos(), t.sin()));
+            }
+        }
+        // Caps as hemispheres.
+        for s in [-1.0, 1.0] {
+            for a in 1..6 {
+                let phi = a as f64 / 6.0 * std::f64::consts::FRAC_PI_2;
+                for k in 0..n_ring {
+                    let t = k as f64 / n_ring as f64 * std::f64::consts::TAU;
+                    let d = DVec3::new(s * phi.sin(), phi.cos() * t.cos(), phi.cos() * t.sin());
+                    p.push(DVec3::new(s * 0.75, 0.0, 0.0) + 0.25 * d);
+                    n.push(d);
+                }
+            }
+            p.push(DVec3::new(s, 0.0, 0.0));
+            n.push(DVec3::new(s, 0.0, 0.0));
+        }
+        (p, n)
+    }
+
+    #[test]
+    fn medial_radius_of_a_cylinder_is_its_radius() {
+        let (p, n) = cylinder(40, 60);
+        let ix = PointIndex::new(&p);
+        let r = medial_radii(&p, &n, &ix, 1.0);
+        for i in (0..40 * 60).step_by(97) {
+            if p[i].x.abs() < 0.4 {
+                assert!((r[i] - 0.25).abs() < 0.02, "r = {} at {}", r[i], p[i]);
+            }
+        }
+    }
+
+    #[test]
+    fn cross_sections_of_a_cylinder_peak_on_its_axis() {
+        let (p, n) = cylinder(40, 60);
+        let f =
+            PouField::fit(&p, &n, &Default::default(), &PouParams { max_patch_vertices: 200, ..Default::default() })
+                .unwrap();
+        assert_eq!(f.info.uncovered_vertices, 0);
+        for x in [-0.3, 0.0, 0.25] {
+            let axis = f.value(DVec3::new(x, 0.0, 0.0));
+            for (y, z) in [(0.12, 0.0), (0.0, -0.15), (0.1, 0.1)] {
+                let off = f.value(DVec3::new(x, y, z));
+                assert!(off < axis, "f = {off} at ({x},{y},{z}) ≥ axis {axis}");
+            }
+            // Radial gradient points back to the axis.
+            let (_, g) = f.value_gradient(DVec3::new(x, 0.1, 0.0));
+            assert!(g.y < 0.0, "gradient {g} does not point to the axis");
+        }
+        assert_eq!(f.value(DVec3::new(0.0, 3.0, 0.0)), f64::NEG_INFINITY);
+    }
+
+    #[test]
+    fn gradient_matches_finite_differences() {
+        let (p, n) = cylinder(30, 40);
+        let f = PouField::fit(&p, &n, &Default::default(), &Default::default()).unwrap();
+        for q in [DVec3::new(0.1, 0.05, -0.02), DVec3::new(-0.5, 0.1, 0.1)] {
+            let (_, g) = f.value_gradient(q);
+            let e = 1e-6;
+            let fd = DVec3::new(
+                f.value(q + DVec3::X * e) - f.value(q - DVec3::X * e),
+                f.value(q + DVec3::Y * e) - f.value(q - DVec3::Y * e),
+                f.value(q + DVec3::Z * e) - f.value(q - DVec3::Z * e),
+            ) / (2.0 * e);
+            assert!((g - fd).length() < 1e-4 * (1.0 + g.length()), "{g} vs {fd}");
+        }
+    }
+}

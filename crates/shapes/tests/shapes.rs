@@ -1,0 +1,279 @@
+//! The shapes' meshes are valid test inputs and their truth is consistent.
+
+use glam::DVec3;
+use rbfskel_shapes::{self as shapes, Meshed, Shape, Truth, DEFAULT_VERTICES};
+use std::sync::OnceLock;
+
+/// Meshing every shape takes a few seconds, so the tests share one set.
+fn meshed() -> &'static [(Shape, Meshed)] {
+    static CELL: OnceLock<Vec<(Shape, Meshed)>> = OnceLock::new();
+    CELL.get_or_init(|| {
+        shapes::all()
+            .into_iter()
+            .map(|s| {
+                let m = s.mesh_with_info(DEFAULT_VERTICES);
+                (s, m)
+            })
+            .collect()
+    })
+}
+
+/// (name, components, loops, leaves, junctions) as documented on each
+/// constructor.
+const EXPECTED: [(&str, usize, usize, usize, usize); 7] = [
+    ("capsule", 1, 0, 2, 0),
+    ("bent_tube", 1, 0, 2, 0),
+    ("torus", 1, 1, 0, 0),
+    ("octopus", 1, 0, 8, 1),
+    ("quadruped", 1, 0, 6, 2),
+    ("noisy_quadruped", 1, 0, 6, 2),
+    ("genus2", 1, 2, 0, 2),
+];
+
+#[test]
+fn meshes_are_closed_manifolds_of_the_truth_genus() {
+    for (s, m) in meshed() {
+        let topo = m.mesh.topology();
+        let truth = s.truth();
+        assert!(topo.closed, "{}: {topo:?}", s.name);
+        assert_eq!(topo.components, 1, "{}", s.name);
+        assert_eq!(topo.genus, truth.loops as i64, "{}", s.name);
+        let vol = m.mesh.signed_volume_of(0..m.mesh.triangles().len());
+        assert!(vol > 0.0, "{}: normals point inward", s.name);
+    }
+}
+
+#[test]
+fn vertex_counts_are_near_the_target() {
+    for (s, m) in meshed() {
+        let n = m.mesh.n_vertices() as f64;
+        let t = DEFAULT_VERTICES as f64;
+        assert!((0.7 * t..=1.3 * t).contains(&n), "{}: {n} vertices", s.name);
+    }
+}
+
+#[test]
+fn vertices_lie_on_the_surface() {
+    for (s, m) in meshed() {
+        // Noise moves vertices along the mesh normal, which is close to but
+        // not exactly the SDF gradient.
+        let tol = 0.1 * m.grid_spacing + 1.01 * m.noise_amplitude;
+        for &p in m.mesh.positions() {
+            let d = s.sdf(p);
+            assert!(d.abs() < tol, "{}: vertex {p} at distance {d}", s.name);
+        }
+        if s.noise.is_none() {
+            let worst = m.mesh.positions().iter().map(|&p| s.sdf(p).abs()).fold(0.0, f64::max);
+            assert!(worst < 1e-9, "{}: {worst}", s.name);
+        } else {
+            assert!(m.noise_amplitude > 0.0);
+        }
+    }
+}
+
+#[test]
+fn triangles_are_well_shaped_and_face_outward() {
+    for (s, m) in meshed() {
+        let pos = m.mesh.positions();
+        let mut min_angle = f64::INFINITY;
+        let mut mean_edge = 0.0;
+        for t in m.mesh.triangles() {
+            let p = t.map(|v| pos[v as usize]);
+            for k in 0..3 {
+                let (a, b, c) = (p[k], p[(k + 1) % 3], p[(k + 2) % 3]);
+                min_angle = min_angle.min((b - a).angle_between(c - a).to_degrees());
+                mean_edge += (b - a).length();
+            }
+            // Noise can tilt triangles in the sharp crotch between legs past
+            // the nearest leg's normal; those are checked against the clean
+            // mesh instead.
+            if s.noise.is_none() {
+                let n = (p[1] - p[0]).cross(p[2] - p[0]).normalize();
+                let (_, g) = s.sdf_grad((p[0] + p[1] + p[2]) / 3.0);
+                assert!(n.dot(g) > 0.0, "{}: a triangle faces inward", s.name);
+            }
+        }
+        mean_edge /= 3.0 * m.mesh.triangles().len() as f64;
+        assert!(min_angle > 15.0, "{}: smallest angle {min_angle}°", s.name);
+        // No near-duplicate vertices (they make RBF systems singular).
+        for t in m.mesh.triangles() {
+            for k in 0..3 {
+                let e = pos[t[k] as usize] - pos[t[(k + 1) % 3] as usize];
+                assert!(e.length() > 0.05 * mean_edge, "{}: short edge {}", s.name, e.length());
+            }
+        }
+    }
+}
+
+#[test]
+fn noise_only_moves_vertices() {
+    let all = meshed();
+    let clean = &all.iter().find(|(s, _)| s.name == "quadruped").unwrap().1.mesh;
+    let (s, noisy) = all.iter().find(|(s, _)| s.name == "noisy_quadruped").unwrap();
+    let noisy = &noisy.mesh;
+    assert_eq!(clean.triangles(), noisy.triangles());
+    let amplitude = s.noise.unwrap().amplitude * clean.diagonal();
+    let mut moved = 0.0f64;
+    for (a, b) in clean.positions().iter().zip(noisy.positions()) {
+        moved = moved.max(a.distance(*b));
+    }
+    assert!(moved <= amplitude * (1.0 + 1e-9) && moved > 0.5 * amplitude);
+    let normal = |m: &rbfskel_mesh::TriMesh, t: [u32; 3]| {
+        let p = t.map(|v| m.positions()[v as usize]);
+        (p[1] - p[0]).cross(p[2] - p[0]).normalize()
+    };
+    for &t in clean.triangles() {
+        assert!(normal(clean, t).dot(normal(noisy, t)) > 0.5, "noise folded a triangle");
+    }
+    // Reproducible from the seed, different for another seed.
+    assert_eq!(&shapes::noisy_quadruped(shapes::DEFAULT_NOISE_SEED).mesh(DEFAULT_VERTICES), noisy);
+    assert_ne!(shapes::noisy_quadruped(7).mesh(DEFAULT_VERTICES).positions(), noisy.positions());
+}
+
+#[test]
+fn meshing_does_not_depend_on_thread_count() {
+    let s = shapes::quadruped();
+    let run = |threads| {
+        let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
+        pool.install(|| s.mesh(1200))
+    };
+    let (a, b) = (run(1), run(3));
+    assert_eq!(a, b);
+}
+
+#[test]
+fn other_targets_work() {
+    for (s, target) in [(shapes::torus(), 400), (shapes::genus2(), 6000)] {
+        let m = s.mesh(target);
+        let topo = m.topology();
+        assert!(topo.closed);
+        assert_eq!(topo.genus, s.truth().loops as i64);
+        let n = m.n_vertices() as f64;
+        assert!((0.75 * target as f64..=1.25 * target as f64).contains(&n), "{}: {n}", s.name);
+    }
+}
+
+#[test]
+fn truth_topology_is_as_documented() {
+    for (name, components, loops, leaves, junctions) in EXPECTED {
+        let t = shapes::by_name(name).unwrap().truth();
+        assert_eq!(t.name, name);
+        assert_eq!((t.components, t.loops, t.leaves, t.junctions), (components, loops, leaves, junctions), "{name}");
+        let g = t.truth_graph();
+        assert_eq!((g.components(), g.loops(), g.leaves(), g.junctions()), (components, loops, leaves, junctions));
+    }
+    assert_eq!(shapes::all().len(), EXPECTED.len());
+}
+
+#[test]
+fn truth_points_are_inside_with_their_radius() {
+    for s in shapes::all() {
+        let t = s.truth();
+        assert_eq!(t.polylines.len(), t.radius.len());
+        for (pl, rl) in t.polylines.iter().zip(&t.radius) {
+            assert_eq!(pl.len(), rl.len());
+            for w in pl.windows(2) {
+                let d = DVec3::from_array(w[0]).distance(DVec3::from_array(w[1]));
+                assert!(d <= shapes::TRUTH_SPACING + 1e-12 && d > 0.0, "{}: spacing {d}", s.name);
+            }
+            for (p, &r) in pl.iter().zip(rl) {
+                let d = s.sdf(DVec3::from_array(*p));
+                assert!(d < 0.0 && r > 0.0, "{}: {p:?}", s.name);
+                assert_eq!(r, -d);
+            }
+        }
+        let (pts, rad) = t.sample_points();
+        assert_eq!(pts.len(), rad.len());
+        assert!(pts.len() < t.polylines.iter().map(Vec::len).sum::<usize>() || t.polylines.len() == 1);
+    }
+}
+
+#[test]
+fn specific_truth_values() {
+    let t = shapes::octopus().truth();
+    let g = t.truth_graph();
+    let hub = g.degrees().iter().position(|&d| d == 8).unwrap();
+    assert!(g.nodes[hub].length() < 1e-12);
+    // Inside the body the arm's radius is the body's depth.
+    assert!((t.radius[0][0] - 0.35).abs() < 1e-12);
+
+    let t = shapes::torus().truth();
+    let pl = &t.polylines[0];
+    assert_eq!(pl.first(), pl.last());
+    for p in pl {
+        assert!((DVec3::from_array(*p).length() - 0.75).abs() < 1e-12);
+    }
+    assert!(t.radius[0].iter().all(|&r| (r - 0.25).abs() < 1e-12));
+
+    let g = shapes::quadruped().truth().truth_graph();
+    let mut junctions: Vec<DVec3> =
+        g.degrees().iter().zip(&g.nodes).filter(|(&d, _)| d >= 3).map(|(_, &p)| p).collect();
+    junctions.sort_by(|a, b| a.x.total_cmp(&b.x));
+    assert_eq!(junctions, vec![DVec3::new(-0.4, 0.0, 0.0), DVec3::new(0.4, 0.0, 0.0)]);
+    assert!(g.degrees().iter().filter(|&&d| d >= 3).all(|&d| d == 4));
+}
+
+fn assert_close(a: &Truth, b: &Truth) {
+    assert_eq!(a.name, b.name);
+    assert_eq!((a.components, a.loops, a.leaves, a.junctions), (b.components, b.loops, b.leaves, b.junctions));
+    assert_eq!(a.polylines.len(), b.polylines.len());
+    for (p, q) in a.polylines.iter().flatten().zip(b.polylines.iter().flatten()) {
+        assert!(DVec3::from_array(*p).distance(DVec3::from_array(*q)) < 1e-12);
+    }
+    for (p, q) in a.radius.iter().flatten().zip(b.radius.iter().flatten()) {
+        assert!((p - q).abs() < 1e-12);
+    }
+    assert_eq!(a.truth_graph().edges, b.truth_graph().edges);
+}
+
+#[test]
+fn truth_json_round_trips() {
+    for s in shapes::all() {
+        let t = s.truth();
+        let back: Truth = serde_json::from_str(&t.to_json()).unwrap();
+        assert_close(&t, &back);
+        let back: Truth = serde_json::from_str(&serde_json::to_string(&t).unwrap()).unwrap();
+        assert_close(&t, &back);
+    }
+}
+
+#[test]
+fn committed_truth_files_are_current() {
+    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../data/shapes");
+    for s in shapes::all() {
+        let path = dir.join(format!("{}.truth.json", s.name));
+        // Absent before the first `cargo xtask shapes`; nothing to compare.
+        let Ok(text) = std::fs::read_to_string(&path) else {
+            continue;
+        };
+        let on_disk: Truth = serde_json::from_str(&text).unwrap();
+        assert_close(&s.truth(), &on_disk);
+    }
+}
+
+#[test]
+fn off_output_is_well_formed() {
+    let (_, m) = &meshed()[0];
+    let off = shapes::off_string(&m.mesh);
+    let mut lines = off.lines();
+    assert_eq!(lines.next(), Some("OFF"));
+    let counts = format!("{} {} 0", m.mesh.n_vertices(), m.mesh.triangles().len());
+    assert_eq!(lines.next(), Some(counts.as_str()));
+    let first: Vec<f64> = lines.next().unwrap().split(' ').map(|x| x.parse().unwrap()).collect();
+    assert_eq!(first, m.mesh.positions()[0].to_array());
+    assert_eq!(off.lines().count(), 2 + m.mesh.n_vertices() + m.mesh.triangles().len());
+    assert!(off.lines().last().unwrap().starts_with("3 "));
+}
+
+#[test]
+fn names_are_unique_and_found() {
+    let all = shapes::all();
+    for s in &all {
+        assert_eq!(shapes::by_name(s.name).as_ref(), Some(s));
+    }
+    let mut names: Vec<_> = all.iter().map(|s| s.name).collect();
+    names.sort_unstable();
+    names.dedup();
+    assert_eq!(names.len(), all.len());
+    assert!(shapes::by_name("nope").is_none());
+}

@@ -1,0 +1,293 @@
+//! Cleaning the cluster graph into a curve skeleton: short cycles and spurs.
+//!
+//! Two documented rules, both in units of the local radius r (the distance
+//! from a cluster to the surface), so they do not depend on the mesh's scale
+//! or resolution:
+//!
+//! * **Short cycles.** A cycle shorter than `cycle_factor · 2π · r̄` (r̄ the
+//!   largest radius on it) cannot go around a hole of the shape: a loop of a
+//!   handle has to encircle a tube at least as thick as the local radius. Such
+//!   cycles appear where the vertices of a thick part shrink to two parallel
+//!   rows of clusters. The longest edge of each is removed, longest first,
+//!   which keeps the graph connected.
+//! * **Spurs.** A leaf branch (from a leaf to the first junction) shorter
+//!   than `spur_factor · r_j`, r_j the junction's radius, ends inside the
+//!   junction's own inscribed ball scaled by the factor: it is a bump on the
+//!   surface, not a limb. Its clusters are merged into the junction. Real
+//!   limbs stick out of the body by more than the body's radius.
+//!
+//! Both can be switched off (`--no-prune`).
+
+use crate::connect::ClusterGraph;
+use glam::DVec3;
+use std::cmp::Reverse;
+use std::collections::BinaryHeap;
+
+/// Parameters of the clean-up.
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize)]
+pub struct PruneParams {
+    /// Whether to clean at all.
+    pub enabled: bool,
+    /// Cycles shorter than this many local circumferences are removed.
+    pub cycle_factor: f64,
+    /// Leaf branches shorter than this many junction radii are removed.
+    pub spur_factor: f64,
+}
+
+impl Default for PruneParams {
+    fn default() -> Self {
+        Self { enabled: true, cycle_factor: 1.0, spur_factor: 1.5 }
+    }
+}
+
+/// What the clean-up removed.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Serialize)]
+pub struct PruneStats {
+    /// Links removed to break short cycles.
+    pub cycle_links: usize,
+    /// Clusters merged away as spurs.
+    pub spur_clusters: usize,
+    /// Isolated clusters merged into their component's nearest cluster.
+    pub isolated: usize,
+}
+
+fn adjacency(n: usize, links: &[[u32; 2]], alive: &[bool]) -> Vec<Vec<u32>> {
+    let mut adj = vec![Vec::new(); n];
+    for (k, l) in links.iter().enumerate() {
+        if alive[k] {
+            adj[l[0] as usize].push(k as u32);
+            adj[l[1] as usize].push(k as u32);
+        }
+    }
+    adj
+}
+
+/// Cleans the graph; returns the kept links and, for every cluster, the
+/// cluster that now stands for it (itself if kept).
+pub fn prune(centres: &[DVec3], radius: &[f64], group: &[u32], g: &ClusterGraph, params: &PruneParams) -> (ClusterGraph, Vec<u32>, PruneStats) {
+    let n = centres.len();
+    let mut stats = PruneStats::default();
+    let mut target: Vec<u32> = (0..n as u32).collect();
+    if !params.enabled {
+        return (g.clone(), target, stats);
+    }
+    let len = |l: &[u32; 2]| centres[l[0] as usize].distance(centres[l[1] as usize]);
+    let mut alive = vec![true; g.links.len()];
+
+    // Short cycles: longest link first (ties by index), a bounded Dijkstra
+    // for the shortest other path between its ends.
+    let mut by_len: Vec<usize> = (0..g.links.len()).collect();
+    by_len.sort_by(|&a, &b| len(&g.links[b]).total_cmp(&len(&g.links[a])).then(a.cmp(&b)));
+    let mut adj = adjacency(n, &g.links, &alive);
+    for &k in &by_len {
+        let [a, b] = g.links[k];
+        let lk = len(&g.links[k]);
+        let rmax = radius[a as usize].max(radius[b as usize]);
+        let limit = params.cycle_factor * std::f64::consts::TAU * rmax * 2.0;
+        if let Some((path_len, path_rmax)) = shortest_other_path(centres, radius, &g.links, &adj, &alive, k, limit) {
+            let cycle = path_len + lk;
+            if cycle < params.cycle_factor * std::f64::consts::TAU * path_rmax.max(rmax) {
+                alive[k] = false;
+                stats.cycle_links += 1;
+                adj = adjacency(n, &g.links, &alive);
+            }
+        }
+    }
+
+    // Spurs, in rounds until nothing changes: each round judges every leaf
+    // branch on the same graph.
+    let mut removed = vec![false; n];
+    loop {
+        let adj = adjacency(n, &g.links, &alive);
+        let deg = |v: usize| adj[v].len();
+        let other = |k: u32, v: u32| {
+            let l = g.links[k as usize];
+            if l[0] == v {
+                l[1]
+            } else {
+                l[0]
+            }
+        };
+        let mut cut: Vec<(Vec<u32>, Vec<u32>, u32)> = Vec::new();
+        for leaf in 0..n as u32 {
+            if removed[leaf as usize] || deg(leaf as usize) != 1 {
+                continue;
+            }
+            let mut path = vec![leaf];
+            let mut links = Vec::new();
+            let mut prev_link = adj[leaf as usize][0];
+            let mut cur = other(prev_link, leaf);
+            links.push(prev_link);
+            let mut length = len(&g.links[prev_link as usize]);
+            while deg(cur as usize) == 2 {
+                path.push(cur);
+                let next = adj[cur as usize].iter().copied().find(|&k| k != prev_link).expect("degree 2");
+                length += len(&g.links[next as usize]);
+                links.push(next);
+                prev_link = next;
+                cur = other(next, cur);
+            }
+            if deg(cur as usize) >= 3 && length < params.spur_factor * radius[cur as usize] {
+                cut.push((path, links, cur));
+            }
+        }
+        if cut.is_empty() {
+            break;
+        }
+        for (path, links, junction) in cut {
+            for k in links {
+                alive[k as usize] = false;
+            }
+            for v in path {
+                removed[v as usize] = true;
+                target[v as usize] = junction;
+                stats.spur_clusters += 1;
+            }
+        }
+    }
+
+    // Isolated clusters in a component that has linked clusters are noise:
+    // merge each into the nearest linked cluster of its own component.
+    let adj = adjacency(n, &g.links, &alive);
+    let linked: Vec<u32> = (0..n as u32).filter(|&v| !adj[v as usize].is_empty()).collect();
+    for v in 0..n {
+        if removed[v] || !adj[v].is_empty() {
+            continue;
+        }
+        let near = linked
+            .iter()
+            .copied()
+            .filter(|&u| group[u as usize] == group[v])
+            .min_by(|&a, &b| centres[a as usize].distance_squared(centres[v]).total_cmp(&centres[b as usize].distance_squared(centres[v])).then(a.cmp(&b)));
+        if let Some(u) = near {
+            target[v] = u;
+            removed[v] = true;
+            stats.isolated += 1;
+        }
+    }
+    // Follow chains (a spur merged into a junction that itself went away).
+    for v in 0..n {
+        let mut t = target[v];
+        for _ in 0..n {
+            if target[t as usize] == t {
+                break;
+            }
+            t = target[t as usize];
+        }
+        target[v] = t;
+    }
+    let mut out = ClusterGraph::default();
+    for (k, l) in g.links.iter().enumerate() {
+        if alive[k] {
+            out.links.push(*l);
+            out.support.push(g.support[k]);
+        }
+    }
+    (out, target, stats)
+}
+
+/// Length of the shortest path between the ends of link `skip` that does
+/// not use it, and the largest radius on that path; `None` beyond `limit`.
+fn shortest_other_path(
+    centres: &[DVec3],
+    radius: &[f64],
+    links: &[[u32; 2]],
+    adj: &[Vec<u32>],
+    alive: &[bool],
+    skip: usize,
+    limit: f64,
+) -> Option<(f64, f64)> {
+    let [src, dst] = links[skip];
+    let mut dist: std::collections::HashMap<u32, (f64, f64)> = std::collections::HashMap::new();
+    let mut heap = BinaryHeap::new();
+    dist.insert(src, (0.0, radius[src as usize]));
+    heap.push((Reverse(OrdF(0.0)), src));
+    while let Some((Reverse(OrdF(d)), v)) = heap.pop() {
+        if d > limit {
+            return None;
+        }
+        let (dv, rv) = dist[&v];
+        if d > dv {
+            continue;
+        }
+        if v == dst {
+            return Some((dv, rv));
+        }
+        for &k in &adj[v as usize] {
+            if k as usize == skip || !alive[k as usize] {
+                continue;
+            }
+            let l = links[k as usize];
+            let u = if l[0] == v { l[1] } else { l[0] };
+            let nd = dv + centres[v as usize].distance(centres[u as usize]);
+            let better = dist.get(&u).is_none_or(|&(du, _)| nd < du);
+            if better {
+                dist.insert(u, (nd, rv.max(radius[u as usize])));
+                heap.push((Reverse(OrdF(nd)), u));
+            }
+        }
+    }
+    None
+}
+
+#[derive(PartialEq, PartialOrd)]
+struct OrdF(f64);
+impl Eq for OrdF {}
+impl Ord for OrdF {
+    fn cmp(&self, o: &Self) -> std::cmp::Ordering {
+        self.0.total_cmp(&o.0)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn graph(links: &[[u32; 2]]) -> ClusterGraph {
+        ClusterGraph { links: links.to_vec(), support: vec![1; links.len()] }
+    }
+
+    #[test]
+    fn a_short_spur_goes_and_a_long_limb_stays() {
+        // A path 0..10 along x (radius 0.1) with a short spur at 5 (length
+        // 0.1) and a long branch at 2 (length 1.0).
+        let mut c: Vec<DVec3> = (0..10).map(|i| DVec3::new(i as f64 * 0.1, 0.0, 0.0)).collect();
+        c.push(DVec3::new(0.5, 0.1, 0.0)); // 10: spur tip
+        for k in 1..=5 {
+            c.push(DVec3::new(0.2, -0.2 * k as f64, 0.0)); // 11..15: limb
+        }
+        let mut links: Vec<[u32; 2]> = (0..9).map(|i| [i, i + 1]).collect();
+        links.push([5, 10]);
+        links.push([2, 11]);
+        for k in 11..15 {
+            links.push([k, k + 1]);
+        }
+        let r = vec![0.1; c.len()];
+        let (g, target, stats) = prune(&c, &r, &vec![0; c.len()], &graph(&links), &PruneParams::default());
+        assert_eq!(stats.spur_clusters, 1);
+        assert_eq!(target[10], 5);
+        assert!(g.links.contains(&[14, 15]));
+        assert!(!g.links.contains(&[5, 10]));
+    }
+
+    #[test]
+    fn a_small_cycle_is_broken_and_a_big_one_kept() {
+        // A big ring (radius 1, tube radius 0.1) with a small square on it.
+        let n = 40u32;
+        let mut c: Vec<DVec3> = (0..n).map(|i| {
+            let t = i as f64 / n as f64 * std::f64::consts::TAU;
+            DVec3::new(t.cos(), t.sin(), 0.0)
+        }).collect();
+        let mut links: Vec<[u32; 2]> = (0..n).map(|i| [i.min((i + 1) % n), i.max((i + 1) % n)]).collect();
+        c.push(c[0] + DVec3::new(0.0, 0.0, 0.1));
+        c.push(c[1] + DVec3::new(0.0, 0.0, 0.1));
+        links.push([0, n]);
+        links.push([n, n + 1]);
+        links.push([1, n + 1]);
+        let r = vec![0.1; c.len()];
+        let (g, _, stats) = prune(&c, &r, &vec![0; c.len()], &graph(&links), &PruneParams { spur_factor: 0.0, ..Default::default() });
+        assert_eq!(stats.cycle_links, 1);
+        // One loop left: E − V + C over the used nodes.
+        assert_eq!(g.links.len(), links.len() - 1);
+    }
+}
