@@ -1,4 +1,4 @@
-//! The `rbfskel` command line: `skeleton` and `eval`.
+//! The `rbfskel` command line: `skeleton`, `eval`, `render` and `slice`.
 
 use anyhow::Context;
 use clap::{Args, Parser, Subcommand};
@@ -31,6 +31,74 @@ enum Command {
     /// Measure a skeleton against its mesh (the paper's Appendix B) and,
     /// with --truth, against a known skeleton.
     Eval(EvalArgs),
+    /// Draw a mesh and its skeleton into a PNG: the mesh semi-transparent,
+    /// skeleton edges green, local maxima red.
+    Render(RenderArgs),
+    /// Draw a cross-section of the RBF field into a PNG: the value in
+    /// viridis (grey where undefined), the mesh outline black, the surface
+    /// f = 0 dashed white. Coordinates are the cube's (the mesh centred and
+    /// scaled so its longest side runs from -1 to 1).
+    Slice(SliceArgs),
+}
+
+/// A view for `render`; `auto` shows the most skeleton length.
+#[derive(Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+enum ViewArg {
+    Auto,
+    Front,
+    Side,
+    Top,
+    Iso,
+}
+
+/// The axis a slice is perpendicular to.
+#[derive(Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+enum AxisArg {
+    X,
+    Y,
+    Z,
+}
+
+#[derive(Args)]
+struct RenderArgs {
+    /// The mesh (.obj .ply .off .stl).
+    mesh: PathBuf,
+    /// Its skeleton (.obj .json .ply .swc; only .json marks the maxima).
+    skeleton: PathBuf,
+    /// Output picture (.png).
+    #[arg(short, long)]
+    output: PathBuf,
+    /// Direction to look from: front (+z), side (+x), top (+y), iso
+    /// (1,1,1), or auto: the one with the longest projected skeleton.
+    #[arg(long, value_enum, default_value_t = ViewArg::Auto)]
+    view: ViewArg,
+    /// Width and height in pixels.
+    #[arg(long, default_value_t = 800)]
+    size: u32,
+}
+
+#[derive(Args)]
+struct SliceArgs {
+    /// The mesh (.obj .ply .off .stl).
+    mesh: PathBuf,
+    /// Output picture (.png).
+    #[arg(short, long)]
+    output: PathBuf,
+    /// The axis the plane is perpendicular to.
+    #[arg(long, value_enum, default_value_t = AxisArg::Z)]
+    axis: AxisArg,
+    /// The plane's coordinate on that axis, cube units (-1 to 1).
+    #[arg(long, default_value_t = 0.0, allow_negative_numbers = true)]
+    at: f64,
+    /// Width and height in pixels (one field sample per pixel).
+    #[arg(long, default_value_t = 800)]
+    size: u32,
+    /// Field construction.
+    #[arg(long, value_enum, default_value_t = Solver::Auto)]
+    solver: Solver,
+    /// RBF radius c in cube units; default as for `skeleton`.
+    #[arg(long)]
+    rbf_radius: Option<f64>,
 }
 
 #[derive(Args)]
@@ -74,9 +142,18 @@ struct SkeletonArgs {
     /// Snake field weight γ.
     #[arg(long, default_value_t = 10.0)]
     snake_gamma: f64,
-    /// Largest dense matrix, GiB.
-    #[arg(long, default_value_t = 8.0)]
-    max_dense_gib: f64,
+    /// Most memory the run may use: bytes or a size like 16GiB, 512MiB,
+    /// 2G (K, M, G, T and KiB… are powers of 1024; KB, MB, GB, TB of 1000).
+    /// Checked against an estimate before fitting; default: 75% of the
+    /// machine's memory.
+    #[arg(long, value_name = "SIZE", value_parser = parse_size)]
+    max_memory: Option<u64>,
+    /// Keep spurs and short cycles (see `rbfskel_skeleton::prune`).
+    #[arg(long)]
+    no_prune: bool,
+    /// Spurs shorter than this many junction radii are removed.
+    #[arg(long, default_value_t = 1.5)]
+    spur_factor: f64,
     /// Smallest constraint spacing of the scalable field, cube units.
     #[arg(long, default_value_t = 0.012)]
     pou_spacing: f64,
@@ -154,6 +231,8 @@ fn main() -> ExitCode {
     let result = match &cli.command {
         Command::Skeleton(a) => skeleton(a, cli.quiet),
         Command::Eval(a) => eval(a),
+        Command::Render(a) => render(a),
+        Command::Slice(a) => slice(a, cli.quiet),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
@@ -168,6 +247,31 @@ fn main() -> ExitCode {
     }
 }
 
+/// Parses a `--max-memory` size: a positive number with an optional unit.
+fn parse_size(s: &str) -> Result<u64, String> {
+    let t = s.trim();
+    let split = t.find(|c: char| !(c.is_ascii_digit() || c == '.')).unwrap_or(t.len());
+    let (num, unit) = t.split_at(split);
+    let value: f64 = num.parse().map_err(|_| format!("{s:?} is not a size such as 16GiB, 512MB or 1000000"))?;
+    let mult: f64 = match unit.trim().to_ascii_lowercase().as_str() {
+        "" | "b" => 1.0,
+        "k" | "kib" => 1024.0,
+        "m" | "mib" => 1024f64.powi(2),
+        "g" | "gib" => 1024f64.powi(3),
+        "t" | "tib" => 1024f64.powi(4),
+        "kb" => 1e3,
+        "mb" => 1e6,
+        "gb" => 1e9,
+        "tb" => 1e12,
+        u => return Err(format!("unknown size unit {u:?}; use B, KiB, MiB, GiB, TiB, KB, MB, GB or TB")),
+    };
+    let bytes = value * mult;
+    if !(bytes >= 1.0 && bytes < u64::MAX as f64) {
+        return Err(format!("{s:?} must be at least 1 byte"));
+    }
+    Ok(bytes as u64)
+}
+
 fn read_mesh(path: &std::path::Path) -> Result<rbfskel::mesh::TriMesh, Failure> {
     let (mesh, warnings) = rbfskel::mesh::read(path).map_err(|e| Failure::BadInput(e.into()))?;
     for w in warnings {
@@ -180,10 +284,12 @@ fn skeleton(a: &SkeletonArgs, quiet: bool) -> Result<(), Failure> {
     let bad = |m: String| Failure::BadInput(anyhow::anyhow!(m));
     for (name, v) in [("--lambda-surf", a.lambda_surf), ("--lambda-ex", a.lambda_ex)] {
         if !(v > 0.0 && v.is_finite()) {
-            return Err(bad(format!("{name} must be a positive number (λ = 0 makes the system nearly singular), got {v}")));
+            return Err(bad(format!(
+                "{name} must be a positive number (λ = 0 makes the system nearly singular), got {v}"
+            )));
         }
     }
-    for (name, v) in [("--offset", a.offset), ("--step", a.step), ("--max-dense-gib", a.max_dense_gib), ("--pou-spacing", a.pou_spacing)] {
+    for (name, v) in [("--offset", a.offset), ("--step", a.step), ("--pou-spacing", a.pou_spacing)] {
         if !(v > 0.0 && v.is_finite()) {
             return Err(bad(format!("{name} must be a positive number, got {v}")));
         }
@@ -195,7 +301,9 @@ fn skeleton(a: &SkeletonArgs, quiet: bool) -> Result<(), Failure> {
             }
         }
     }
-    rbfskel::skeleton::io::check_extension(&a.output).map_err(|e| Failure::BadInput(e.into()))?;
+    if rbfskel::skeleton::io::Format::from_path(&a.output).is_none() {
+        return Err(bad(format!("{}: unknown output extension; use .obj, .json, .ply or .swc", a.output.display())));
+    }
     let mesh = read_mesh(&a.input)?;
     let params = Params {
         solver: a.solver,
@@ -206,8 +314,13 @@ fn skeleton(a: &SkeletonArgs, quiet: bool) -> Result<(), Failure> {
         shrink: ShrinkParams { step: a.step, max_steps: a.max_steps, ..Default::default() },
         cluster_range: a.cluster_range,
         snake: SnakeParams { alpha: a.snake_alpha, beta: a.snake_beta, gamma: a.snake_gamma, ..Default::default() },
-        max_dense_bytes: (a.max_dense_gib * (1u64 << 30) as f64) as u64,
+        max_memory_bytes: a.max_memory.unwrap_or_else(pipeline::default_max_memory_bytes),
         pou_spacing: a.pou_spacing,
+        prune: rbfskel::skeleton::prune::PruneParams {
+            enabled: !a.no_prune,
+            spur_factor: a.spur_factor,
+            ..Default::default()
+        },
     };
     let bars = Bars { bar: Mutex::new(None), quiet };
     let out = pipeline::run(&mesh, &params, &bars)
@@ -221,6 +334,7 @@ fn skeleton(a: &SkeletonArgs, quiet: bool) -> Result<(), Failure> {
         "params": params,
         "report": out.report,
         "stats": out.skeleton.stats(),
+        "peak_rss_bytes": peak_rss_bytes(),
     });
     rbfskel::skeleton::io::write(&out.skeleton, &meta, &a.output)
         .with_context(|| format!("writing {}", a.output.display()))
@@ -243,7 +357,10 @@ fn skeleton(a: &SkeletonArgs, quiet: bool) -> Result<(), Failure> {
             "shrinking: {} converged, {} escaped, {} stalled, {} skipped; {} clusters, {} links",
             r.shrink.converged, r.shrink.escaped, r.shrink.stalled, r.shrink.skipped, r.n_clusters, r.n_links
         );
-        eprintln!("{:>12} {:>10} {:>14} {:>10} {:>10} {:>10} {:>8}", "constraints", "RBF radius", "construction", "shrinking", "skeleton", "total", "");
+        eprintln!(
+            "{:>12} {:>10} {:>14} {:>10} {:>10} {:>10} {:>8}",
+            "constraints", "RBF radius", "construction", "shrinking", "skeleton", "total", ""
+        );
         eprintln!(
             "{:>12} {:>10.4} {:>13.3}s {:>9.3}s {:>9.3}s {:>9.3}s {:>8}",
             r.n_constraints, r.rbf_radius, t.construction, t.shrinking, t.skeleton_construction, t.total, r.solver
@@ -256,18 +373,128 @@ fn eval(a: &EvalArgs) -> Result<(), Failure> {
     let mesh = read_mesh(&a.mesh)?;
     let skel = rbfskel::skeleton::io::read(&a.skeleton).map_err(|e| Failure::BadInput(e.into()))?;
     let truth = match &a.truth {
-        Some(p) => Some(rbfskel::eval::Truth::read(p).map_err(|e| Failure::BadInput(e.into()))?),
+        Some(p) => Some(rbfskel::eval::Truth::load(p).map_err(|e| Failure::BadInput(e.into()))?),
         None => None,
     };
     if a.samples == 0 {
         return Err(Failure::BadInput(anyhow::anyhow!("--samples must be at least 1")));
     }
     let params = rbfskel::eval::EvalParams { n_samples: a.samples, seed: a.seed };
-    let report = rbfskel::eval::evaluate(&mesh, &skel, &params, truth.as_ref());
+    let report = rbfskel::eval::evaluate(&mesh, &skel, params, truth.as_ref());
     if a.json {
         println!("{}", serde_json::to_string_pretty(&report).map_err(|e| Failure::Runtime(e.into()))?);
     } else {
         print!("{}", report.to_text());
     }
     Ok(())
+}
+
+/// Checks what `render` and `slice` share: a .png output and a sane size.
+fn check_picture_args(output: &std::path::Path, size: u32) -> Result<(), Failure> {
+    let png = output.extension().and_then(|e| e.to_str()).is_some_and(|e| e.eq_ignore_ascii_case("png"));
+    if !png {
+        return Err(Failure::BadInput(anyhow::anyhow!("{}: the picture must be a .png", output.display())));
+    }
+    if !(16..=rbfskel_render::MAX_SIZE).contains(&size) {
+        return Err(Failure::BadInput(anyhow::anyhow!(
+            "--size must be between 16 and {} pixels, got {size}",
+            rbfskel_render::MAX_SIZE
+        )));
+    }
+    Ok(())
+}
+
+fn render(a: &RenderArgs) -> Result<(), Failure> {
+    use rbfskel_render::View;
+    check_picture_args(&a.output, a.size)?;
+    let mesh = read_mesh(&a.mesh)?;
+    let skel = rbfskel::skeleton::io::read(&a.skeleton).map_err(|e| Failure::BadInput(e.into()))?;
+    // A skeleton from another mesh (or in cube coordinates) would be drawn
+    // off the body, or off the picture: say so rather than leave a puzzle.
+    let (lo, hi) = mesh.bounds();
+    let slack = 0.05 * (hi - lo).length();
+    if skel.nodes.iter().any(|p| p.cmplt(lo - slack).any() || p.cmpgt(hi + slack).any()) {
+        eprintln!(
+            "rbfskel: warning: {}: some skeleton nodes lie outside the bounding box of {}; is it this mesh's skeleton?",
+            a.skeleton.display(),
+            a.mesh.display()
+        );
+    }
+    let view = match a.view {
+        ViewArg::Auto => None,
+        ViewArg::Front => Some(View::Front),
+        ViewArg::Side => Some(View::Side),
+        ViewArg::Top => Some(View::Top),
+        ViewArg::Iso => Some(View::Iso),
+    };
+    let opts = rbfskel_render::RenderOptions { view, width: a.size, height: a.size, ..Default::default() };
+    let pic = rbfskel_render::render(&mesh, &skel, &opts);
+    rbfskel_render::save_png(&a.output, &pic)
+        .with_context(|| format!("writing {}", a.output.display()))
+        .map_err(Failure::Runtime)
+}
+
+fn slice(a: &SliceArgs, quiet: bool) -> Result<(), Failure> {
+    use rbfskel_render::Axis;
+    check_picture_args(&a.output, a.size)?;
+    if !a.at.is_finite() {
+        return Err(Failure::BadInput(anyhow::anyhow!("--at must be a number, got {}", a.at)));
+    }
+    if let Some(c) = a.rbf_radius {
+        if !(c > 0.0 && c.is_finite()) {
+            return Err(Failure::BadInput(anyhow::anyhow!("--rbf-radius must be a positive number, got {c}")));
+        }
+    }
+    let axis = match a.axis {
+        AxisArg::X => Axis::X,
+        AxisArg::Y => Axis::Y,
+        AxisArg::Z => Axis::Z,
+    };
+    let mesh = read_mesh(&a.mesh)?;
+    // Checked before the fit, which can take seconds: a plane beside the
+    // mesh shows nothing.
+    let norm = rbfskel::mesh::Normalization::of(&mesh);
+    let (lo, hi) = mesh.bounds();
+    let (lo, hi) = (axis.of(norm.to_cube(lo)), axis.of(norm.to_cube(hi)));
+    if a.at < lo || a.at > hi {
+        return Err(Failure::BadInput(anyhow::anyhow!(
+            "--at {} misses the mesh: in cube units its {} runs from {lo:.3} to {hi:.3}",
+            a.at,
+            axis
+        )));
+    }
+    let params = Params { solver: a.solver, rbf_radius: a.rbf_radius, ..Default::default() };
+    let fitted = pipeline::fit_field(&mesh, &params)
+        .with_context(|| format!("{}", a.mesh.display()))
+        .map_err(Failure::Runtime)?;
+    for w in &fitted.warnings {
+        eprintln!("rbfskel: warning: {}: {w}", a.mesh.display());
+    }
+    let field = fitted.field.field.as_ref();
+    let pic = rbfskel_render::slice(field, &fitted.cube, axis, a.at, a.size);
+    rbfskel_render::save_png(&a.output, &pic)
+        .with_context(|| format!("writing {}", a.output.display()))
+        .map_err(Failure::Runtime)?;
+    if !quiet {
+        eprintln!(
+            "{}: {} = {} through the {} field ({} constraints, RBF radius {:.4}) -> {}",
+            a.mesh.display(),
+            axis,
+            a.at,
+            fitted.field.solver,
+            fitted.field.n_constraints,
+            fitted.rbf_radius,
+            a.output.display()
+        );
+    }
+    Ok(())
+}
+
+/// Peak resident memory of this process so far (Linux `VmHWM`), for the
+/// report and the benchmarks; `None` where /proc is not available.
+fn peak_rss_bytes() -> Option<u64> {
+    let status = std::fs::read_to_string("/proc/self/status").ok()?;
+    let line = status.lines().find(|l| l.starts_with("VmHWM:"))?;
+    let kib: u64 = line.split_whitespace().nth(1)?.parse().ok()?;
+    Some(kib * 1024)
 }

@@ -7,9 +7,9 @@ use rayon::prelude::*;
 use rbfskel_field::{ConstraintParams, Constraints, DenseField, DenseParams, Field, FieldError, PouField, PouParams};
 use rbfskel_mesh::spatial::{grid_groups, SurfaceDistance};
 use rbfskel_mesh::{Components, EdgeTopology, Normalization, TriMesh};
+use rbfskel_skeleton::prune::{PruneParams, PruneStats};
 use rbfskel_skeleton::shrink::{ShrinkParams, ShrinkStats};
 use rbfskel_skeleton::snake::SnakeParams;
-use rbfskel_skeleton::prune::{PruneParams, PruneStats};
 use rbfskel_skeleton::{cluster, connect, prune, shrink, Skeleton};
 use serde::Serialize;
 use std::time::Instant;
@@ -53,8 +53,11 @@ pub struct Params {
     pub snake: SnakeParams,
     /// Clean-up of short cycles and spurs.
     pub prune: PruneParams,
-    /// Largest dense matrix allowed, bytes.
-    pub max_dense_bytes: u64,
+    /// Most memory a run may use, bytes: checked against an estimate before
+    /// the field is fitted, so a run that cannot fit stops at once with a
+    /// message instead of being killed by the system much later. `auto`
+    /// avoids the dense solver when it would not fit.
+    pub max_memory_bytes: u64,
     /// Smallest spacing of the scalable field's constraints: finer meshes
     /// are thinned to it, so the field, and the skeleton, do not change with
     /// the scan's resolution.
@@ -73,7 +76,7 @@ impl Default for Params {
             cluster_range: None,
             snake: SnakeParams::default(),
             prune: PruneParams::default(),
-            max_dense_bytes: 8 << 30,
+            max_memory_bytes: default_max_memory_bytes(),
             pou_spacing: 0.012,
         }
     }
@@ -174,6 +177,80 @@ pub enum PipelineError {
         /// Stalled count.
         stalled: usize,
     },
+    /// The estimated memory of the run exceeds [`Params::max_memory_bytes`].
+    #[error("the {solver} solver needs {} for {count} {what}, more than --max-memory {}; {hint}", human_bytes(*needed), human_bytes(*limit))]
+    MemoryLimit {
+        /// `"dense"` or `"pou"`.
+        solver: &'static str,
+        /// Estimated bytes.
+        needed: u64,
+        /// The limit, bytes.
+        limit: u64,
+        /// Constraints (dense) or vertices (pou) the estimate is for.
+        count: usize,
+        /// What `count` counts.
+        what: &'static str,
+        /// How to proceed.
+        hint: &'static str,
+    },
+}
+
+/// [`Params::max_memory_bytes`] by default: three quarters of the machine's
+/// memory (`MemTotal` in `/proc/meminfo`), leaving room for the system and
+/// other programs; 8 GiB where that cannot be read.
+pub fn default_max_memory_bytes() -> u64 {
+    let total_kib = std::fs::read_to_string("/proc/meminfo").ok().and_then(|s| {
+        let line = s.lines().find(|l| l.starts_with("MemTotal:"))?;
+        line.split_whitespace().nth(1)?.parse::<u64>().ok()
+    });
+    match total_kib {
+        Some(k) if k > 0 => k.saturating_mul(1024) / 4 * 3,
+        _ => 8 << 30,
+    }
+}
+
+/// What every stage but the field fit holds per mesh vertex, bytes: the
+/// mesh copies, normals, constraints, edges, ascents, clusters and search
+/// trees. About two and a half times the measured growth of the peak
+/// resident size of pou runs (0.7–0.8 KiB per vertex from 10 000 to 160 000
+/// vertices), so the estimate errs on the side of stopping.
+pub const MEMORY_PER_VERTEX: u64 = 2048;
+
+/// What a run needs whatever the mesh: the program, its threads' stacks
+/// and the allocator's arenas.
+pub const MEMORY_BASE: u64 = 16 << 20;
+
+/// Estimated peak memory of a run with the dense solver: the n × n matrix,
+/// factorised in place, with 10% slack for the allocator, plus
+/// [`MEMORY_PER_VERTEX`] and [`MEMORY_BASE`].
+pub fn dense_memory_bytes(n_vertices: usize, n_constraints: usize) -> u64 {
+    let matrix = (n_constraints as f64).powi(2) * 8.0 * 1.1;
+    (matrix.min(u64::MAX as f64) as u64).saturating_add(per_vertex_bytes(n_vertices))
+}
+
+/// Estimated peak memory of a run with the scalable solver: each worker
+/// thread fits one patch's dense system at a time (at most twice
+/// [`PouParams::max_patch_vertices`] constraints), plus
+/// [`MEMORY_PER_VERTEX`] and [`MEMORY_BASE`].
+pub fn pou_memory_bytes(n_vertices: usize, threads: usize) -> u64 {
+    let k = 2 * PouParams::default().max_patch_vertices as u64;
+    let per_fit = k * k * 8 * 11 / 10;
+    per_fit.saturating_mul(threads.max(1) as u64).saturating_add(per_vertex_bytes(n_vertices))
+}
+
+fn per_vertex_bytes(n_vertices: usize) -> u64 {
+    MEMORY_PER_VERTEX.saturating_mul(n_vertices as u64).saturating_add(MEMORY_BASE)
+}
+
+/// A byte count for messages: `37.2 GiB`, `512.0 MiB`, `1000 B`.
+pub fn human_bytes(b: u64) -> String {
+    const UNITS: [(&str, u64); 3] = [("GiB", 1 << 30), ("MiB", 1 << 20), ("KiB", 1 << 10)];
+    for (unit, size) in UNITS {
+        if b >= size {
+            return format!("{:.1} {unit}", b as f64 / size as f64);
+        }
+    }
+    format!("{b} B")
 }
 
 /// RBF radius from the spacing: a few edge lengths, so the kernel spans
@@ -189,45 +266,66 @@ pub fn default_cluster_range(mean_edge_cube: f64, step: f64) -> f64 {
     (1.5 * mean_edge_cube).max(3.0 * step).min(0.1)
 }
 
-/// Runs the whole method on a mesh.
-pub fn run(input: &TriMesh, params: &Params, progress: &dyn Progress) -> Result<Output, PipelineError> {
-    let t_all = Instant::now();
-    let mut timings = Timings::default();
-    let mut warnings = Vec::new();
+/// A field fitted by [`fit_cube_field`].
+pub struct CubeField {
+    /// The field, in cube coordinates.
+    pub field: Box<dyn Field>,
+    /// `"dense"` or `"pou"`.
+    pub solver: &'static str,
+    /// Constraints the field was fitted to.
+    pub n_constraints: usize,
+    /// Largest |f − h| at the constraints; NaN where the solver does not
+    /// compute it.
+    pub max_residual: f64,
+    /// Whether the dense solver was used (the shrinking stage differs).
+    pub dense: bool,
+}
 
-    let t = Instant::now();
-    let mut mesh = input.clone();
-    let n_flipped = mesh.orient_outward();
-    let norm = Normalization::of(&mesh);
-    let cube = mesh.map_positions(|p| norm.to_cube(p));
-    let normals = cube.vertex_normals();
-    let constraints = Constraints::from_vertices(cube.positions(), &normals, &params.constraints);
-    let comps = Components::of(&cube);
-    timings.constraints = t.elapsed().as_secs_f64();
+/// Normal octant: the scalable field and the shrinking keep vertices of
+/// different octants apart, so the two sides of a thin sheet do not merge.
+fn octant(n: DVec3) -> u32 {
+    (n.x > 0.0) as u32 | ((n.y > 0.0) as u32) << 1 | ((n.z > 0.0) as u32) << 2
+}
 
-    let t = Instant::now();
-    let h = cube.mean_edge_length();
-    let rbf_radius = params.rbf_radius.unwrap_or_else(|| default_rbf_radius(h));
-    let cluster_range = params.cluster_range.unwrap_or_else(|| default_cluster_range(h, params.shrink.step));
-    timings.rbf_radius = t.elapsed().as_secs_f64();
-
-    let t = Instant::now();
-    progress.start("fitting the field", 1);
+/// The field stage of [`run`]: fits the solver `params.solver` picks to the
+/// cube mesh `cube` (its vertex `normals`, the `constraints` made from them,
+/// its mean edge length `h`), pushing what the user should know onto
+/// `warnings`.
+pub fn fit_cube_field(
+    cube: &TriMesh,
+    normals: &[DVec3],
+    constraints: &Constraints,
+    h: f64,
+    rbf_radius: f64,
+    params: &Params,
+    warnings: &mut Vec<String>,
+) -> Result<CubeField, PipelineError> {
     let n_dense = constraints.len();
+    let limit = params.max_memory_bytes;
+    let dense_bytes = dense_memory_bytes(cube.n_vertices(), n_dense);
     let use_dense = match params.solver {
         Solver::Dense => true,
         Solver::Pou => false,
-        Solver::Auto => n_dense <= DENSE_AUTO_MAX_CONSTRAINTS,
+        Solver::Auto => n_dense <= DENSE_AUTO_MAX_CONSTRAINTS && dense_bytes <= limit,
     };
-    let octant = |n: DVec3| (n.x > 0.0) as u32 | ((n.y > 0.0) as u32) << 1 | ((n.z > 0.0) as u32) << 2;
-    let (field, solver, n_constraints, residual): (Box<dyn Field>, &'static str, usize, f64) = if use_dense {
+    let (needed, count, what, hint) = if use_dense {
+        (dense_bytes, n_dense, "constraints", "use --solver pou")
+    } else {
+        let n = cube.n_vertices();
+        (pou_memory_bytes(n, rayon::current_num_threads()), n, "vertices", "raise --max-memory or decimate the mesh")
+    };
+    if needed > limit {
+        let solver = if use_dense { "dense" } else { "pou" };
+        return Err(PipelineError::MemoryLimit { solver, needed, limit, count, what, hint });
+    }
+    let (field, solver, n_constraints, max_residual): (Box<dyn Field>, &'static str, usize, f64) = if use_dense {
         let dense = DenseField::fit(
-            &constraints,
+            constraints,
             &DenseParams {
                 rbf_radius,
                 lambda_surf: params.lambda_surf,
                 lambda_ex: params.lambda_ex,
-                max_matrix_bytes: params.max_dense_bytes,
+                max_matrix_bytes: params.max_memory_bytes,
             },
         )?;
         let r = dense.max_residual;
@@ -248,7 +346,12 @@ pub fn run(input: &TriMesh, params: &Params, progress: &dyn Progress) -> Result<
             &pts,
             &ns,
             &params.constraints,
-            &PouParams { rbf_radius, lambda_surf: params.lambda_surf, lambda_ex: params.lambda_ex, ..Default::default() },
+            &PouParams {
+                rbf_radius,
+                lambda_surf: params.lambda_surf,
+                lambda_ex: params.lambda_ex,
+                ..Default::default()
+            },
         )?;
         if pou.info.uncovered_vertices > 0 {
             warnings.push(format!("{} vertices are outside every field patch", pou.info.uncovered_vertices));
@@ -256,6 +359,73 @@ pub fn run(input: &TriMesh, params: &Params, progress: &dyn Progress) -> Result<
         let n = (pou.info.mean_patch_constraints * pou.info.n_patches as f64) as usize;
         (Box::new(pou), "pou", n, f64::NAN)
     };
+    Ok(CubeField { field, solver, n_constraints, max_residual, dense: use_dense })
+}
+
+/// The field [`run`] would fit to `input`, with what it was fitted to.
+pub struct FittedField {
+    /// The field and how it was fitted.
+    pub field: CubeField,
+    /// `input` oriented outward and mapped into the cube: the field's
+    /// coordinates.
+    pub cube: TriMesh,
+    /// Input ↔ cube coordinates.
+    pub normalization: Normalization,
+    /// RBF radius used, cube units.
+    pub rbf_radius: f64,
+    /// Things the user should know.
+    pub warnings: Vec<String>,
+}
+
+/// Fits the field exactly as [`run`] does, without the later stages: for
+/// looking at the field itself (`rbfskel slice`).
+pub fn fit_field(input: &TriMesh, params: &Params) -> Result<FittedField, PipelineError> {
+    let mut mesh = input.clone();
+    mesh.orient_consistently();
+    mesh.orient_outward();
+    let norm = Normalization::of(&mesh);
+    let cube = mesh.map_positions(|p| norm.to_cube(p));
+    let normals = cube.vertex_normals();
+    let constraints = Constraints::from_vertices(cube.positions(), &normals, &params.constraints);
+    let h = cube.mean_edge_length();
+    let rbf_radius = params.rbf_radius.unwrap_or_else(|| default_rbf_radius(h));
+    let mut warnings = Vec::new();
+    let field = fit_cube_field(&cube, &normals, &constraints, h, rbf_radius, params, &mut warnings)?;
+    Ok(FittedField { field, cube, normalization: norm, rbf_radius, warnings })
+}
+
+/// Runs the whole method on a mesh.
+pub fn run(input: &TriMesh, params: &Params, progress: &dyn Progress) -> Result<Output, PipelineError> {
+    let t_all = Instant::now();
+    let mut timings = Timings::default();
+    let mut warnings = Vec::new();
+
+    let t = Instant::now();
+    let mut mesh = input.clone();
+    let n_reoriented = mesh.orient_consistently();
+    let n_flipped = mesh.orient_outward();
+    let norm = Normalization::of(&mesh);
+    let cube = mesh.map_positions(|p| norm.to_cube(p));
+    let normals = cube.vertex_normals();
+    let constraints = Constraints::from_vertices(cube.positions(), &normals, &params.constraints);
+    let comps = Components::of(&cube);
+    let closed = cube.topology().closed;
+    if n_reoriented > 0 {
+        warnings.push(format!("reversed {n_reoriented} faces whose winding disagreed with their neighbours'"));
+    }
+    timings.constraints = t.elapsed().as_secs_f64();
+
+    let t = Instant::now();
+    let h = cube.mean_edge_length();
+    let rbf_radius = params.rbf_radius.unwrap_or_else(|| default_rbf_radius(h));
+    let cluster_range = params.cluster_range.unwrap_or_else(|| default_cluster_range(h, params.shrink.step));
+    timings.rbf_radius = t.elapsed().as_secs_f64();
+
+    let t = Instant::now();
+    progress.start("fitting the field", 1);
+    let fitted = fit_cube_field(&cube, &normals, &constraints, h, rbf_radius, params, &mut warnings)?;
+    let (field, solver, n_constraints, residual, use_dense) =
+        (fitted.field, fitted.solver, fitted.n_constraints, fitted.max_residual, fitted.dense);
     let field: &dyn Field = field.as_ref();
     progress.finish();
     timings.construction = t.elapsed().as_secs_f64();
@@ -312,7 +482,24 @@ pub fn run(input: &TriMesh, params: &Params, progress: &dyn Progress) -> Result<
     let clusters = cluster::cluster(&shrunk.positions, &shrunk.values, &keep, &comps.vertex_label, cluster_range);
     let edges = EdgeTopology::of(&cube).edges;
     let raw = connect::cluster_graph(&edges, &clusters.of_point);
-    let graph = connect::remove_shortcuts(&clusters.centres, &raw);
+    // Exiting links go first: the shortcut rule below would otherwise
+    // keep an exiting link and drop the good one of the same triangle.
+    let graph = raw.clone();
+    // Score each link by its lowest field value, −∞ where it leaves a closed
+    // mesh (the field alone can bridge a narrow gap between two limbs).
+    let (link_pts, ranges) = connect::link_samples(&clusters.centres, &graph, params.shrink.step);
+    let link_f = field.values(&link_pts);
+    let link_in =
+        if closed { rbfskel_mesh::inside::inside_flags(&cube, &link_pts) } else { vec![true; link_pts.len()] };
+    let depth: Vec<f64> = ranges
+        .iter()
+        .map(|r| {
+            r.clone().map(|i| if link_in[i] { link_f[i] } else { f64::NEG_INFINITY }).fold(f64::INFINITY, f64::min)
+        })
+        .collect();
+    let graph =
+        connect::remove_exiting_links(clusters.centres.len(), &graph, &depth, 0.5 * params.constraints.inner_value);
+    let graph = connect::remove_shortcuts(&clusters.centres, &graph);
     let cube_dist = SurfaceDistance::new(&cube);
     let crad: Vec<f64> = clusters.centres.par_iter().map(|&c| cube_dist.distance(c)).collect();
     let mut cgroup = vec![0u32; clusters.centres.len()];

@@ -1,11 +1,15 @@
-//! `cargo xtask`: project automation (generating the test shapes; dataset
-//! runs and benchmark reports are to come).
+//! `cargo xtask`: project automation (generating the test shapes, dataset
+//! runs and comparing them; benchmark reports are to come).
 //!
 //! Arguments are parsed by hand with `std::env::args` to keep this crate's
 //! dependencies few; each subcommand lives in its own module with a
 //! `run(args)` entry point.
 
+mod bench;
+mod compare;
+mod dataset;
 mod shapes;
+mod subdivide;
 
 use std::path::PathBuf;
 
@@ -13,7 +17,13 @@ const USAGE: &str = "usage: cargo xtask <command> [options]
 
 commands:
   shapes    write the test meshes and their ground-truth skeletons
-            (run `cargo xtask shapes --help` for options)";
+            (run `cargo xtask shapes --help` for options)
+  dataset   skeletonize, evaluate and draw every mesh of a folder:
+            cargo xtask dataset DIR -o OUTDIR [--resume] [--shard I/N] [--jobs N]
+  compare   compare two dataset runs: cargo xtask compare OUT_A OUT_B
+  bench     the scale benchmark: the armadillo Loop-subdivided to 1.66M
+            vertices, end to end [--levels 3] [--solver auto]
+  subdivide Loop-subdivide a mesh: cargo xtask subdivide IN OUT [--levels N]";
 
 fn main() -> anyhow::Result<()> {
     let args: Vec<String> = std::env::args().skip(1).collect();
@@ -23,6 +33,22 @@ fn main() -> anyhow::Result<()> {
     };
     match command.as_str() {
         "shapes" => shapes::run(rest),
+        "bench" => bench::run(rest),
+        "subdivide" => subdivide::run(rest),
+        "dataset" => {
+            if !dataset::run(rest)? {
+                std::process::exit(1);
+            }
+            Ok(())
+        }
+        // Internal: one mesh of `dataset`, in its own process.
+        "dataset-one" => dataset::run_one(rest),
+        "compare" => {
+            if !compare::run(rest)? {
+                std::process::exit(1);
+            }
+            Ok(())
+        }
         "help" | "--help" | "-h" => {
             println!("{USAGE}");
             Ok(())

@@ -18,16 +18,11 @@ pub fn run(args: &[String]) -> anyhow::Result<()> {
     let mut only: Vec<String> = Vec::new();
     let mut it = args.iter();
     while let Some(arg) = it.next() {
-        let mut value = || {
-            it.next()
-                .with_context(|| format!("{arg} needs a value\n\n{USAGE}"))
-        };
+        let mut value = || it.next().with_context(|| format!("{arg} needs a value\n\n{USAGE}"));
         match arg.as_str() {
             "--vertices" => {
                 let v = value()?;
-                vertices = v
-                    .parse()
-                    .with_context(|| format!("--vertices: `{v}` is not a count"))?;
+                vertices = v.parse().with_context(|| format!("--vertices: `{v}` is not a count"))?;
             }
             "--out" => out = PathBuf::from(value()?),
             "--only" => only.push(value()?.clone()),
@@ -67,12 +62,7 @@ pub fn run(args: &[String]) -> anyhow::Result<()> {
             meshed.grid_spacing
         );
         if !topo.closed || topo.components != 1 || topo.genus != truth.loops as i64 {
-            bail!(
-                "{}: mesh topology {:?} does not match the truth ({} loops)",
-                shape.name,
-                topo,
-                truth.loops
-            );
+            bail!("{}: mesh topology {:?} does not match the truth ({} loops)", shape.name, topo, truth.loops);
         }
     }
     println!("wrote {} shapes to {}", selected.len(), out.display());

@@ -1,1 +1,267 @@
-//! Skeleton quality measures.
+//! Skeleton quality measures for rbfskel: the paper's Appendix B error,
+//! whether the skeleton stays inside the mesh, its topology beside the
+//! mesh's, and, for shapes with a known answer, the distance to and coverage
+//! of a ground-truth skeleton.
+//!
+//! Everything is computed in the input mesh's own units (the pipeline
+//! returns skeletons in mesh coordinates). Nothing here prints; the CLI
+//! shows [`EvalReport::to_text`] or serialises the report.
+//!
+//! Appendix B in brief (details in [`appendix_b()`]): sample the surface,
+//! map each sample `v` to its nearest skeleton point `k`, `ρ(v)` = their
+//! distance, `r(k)` = smallest `ρ` mapped to `k`, `e(v) = ρ(v) / r(k)`. The
+//! paper reports `rms_e = sqrt(mean(e²))`; because `e ≥ 1` by construction
+//! we headline `deviation = sqrt(mean((e − 1)²))`, 0 for a perfectly centred
+//! skeleton.
+
+mod appendix_b;
+mod sample;
+mod segments;
+mod truth;
+
+pub use appendix_b::{appendix_b, AppendixB, BIN_STEP};
+pub use rbfskel_mesh::inside::{inside_flags, inside_fraction};
+pub use sample::{sample_surface, SplitMix64, DEFAULT_SAMPLES};
+pub use truth::{compare_truth, Truth, TruthError, TruthReport};
+
+use rbfskel_mesh::TriMesh;
+use rbfskel_skeleton::{GraphStats, Skeleton};
+use std::fmt::Write as _;
+
+/// Settings of [`evaluate`].
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+pub struct EvalParams {
+    /// Surface samples for Appendix B.
+    pub n_samples: usize,
+    /// Seed of the surface sampling.
+    pub seed: u64,
+}
+
+impl Default for EvalParams {
+    fn default() -> Self {
+        Self { n_samples: DEFAULT_SAMPLES, seed: 0x5EED }
+    }
+}
+
+/// Spacing of the skeleton points tested for being inside the mesh, as a
+/// fraction of the diagonal: edges are tested too, not only nodes.
+pub const INSIDE_STEP: f64 = 0.01;
+
+/// The mesh measured against.
+#[derive(Clone, Debug, PartialEq, serde::Serialize)]
+pub struct MeshSummary {
+    /// Vertices.
+    pub vertices: usize,
+    /// Triangles.
+    pub triangles: usize,
+    /// Surface area.
+    pub area: f64,
+    /// Bounding-box diagonal.
+    pub diagonal: f64,
+}
+
+/// How much of the skeleton lies inside the mesh.
+#[derive(Clone, Debug, PartialEq, serde::Serialize)]
+pub struct InsideReport {
+    /// Skeleton points tested: nodes plus points along the edges every
+    /// [`INSIDE_STEP`] × diagonal.
+    pub points: usize,
+    /// Fraction of them inside.
+    pub fraction: f64,
+    /// Whether the mesh is closed; if not, `fraction` is approximate.
+    pub exact: bool,
+}
+
+/// The skeleton's graph topology beside the mesh's surface topology.
+///
+/// A curve skeleton should have one component per mesh component and, for
+/// a closed surface, one independent loop per handle (genus).
+#[derive(Clone, Debug, PartialEq, serde::Serialize)]
+pub struct TopologyComparison {
+    /// The skeleton's counts.
+    pub skeleton: GraphStats,
+    /// Mesh connected components.
+    pub mesh_components: usize,
+    /// Whether every mesh edge is on exactly two triangles.
+    pub mesh_closed: bool,
+    /// Mesh genus (sum over components; meaningful for closed meshes).
+    pub mesh_genus: i64,
+    /// Mesh boundary edges.
+    pub mesh_boundary_edges: usize,
+    /// Whether skeleton and mesh have as many components.
+    pub components_match: bool,
+    /// Whether the skeleton has as many loops as the mesh has handles.
+    pub loops_match: bool,
+}
+
+/// Topology of `skel` beside that of `mesh`.
+pub fn topology(mesh: &TriMesh, skel: &Skeleton) -> TopologyComparison {
+    let t = mesh.topology();
+    let s = skel.stats();
+    TopologyComparison {
+        skeleton: s,
+        mesh_components: t.components,
+        mesh_closed: t.closed,
+        mesh_genus: t.genus,
+        mesh_boundary_edges: t.boundary_edges,
+        components_match: s.components == t.components,
+        loops_match: s.loops as i64 == t.genus,
+    }
+}
+
+/// Every measure of one skeleton.
+#[derive(Clone, Debug, PartialEq, serde::Serialize)]
+pub struct EvalReport {
+    /// The mesh.
+    pub mesh: MeshSummary,
+    /// The settings used.
+    pub params: EvalParams,
+    /// Appendix B; `None` for a skeleton without nodes.
+    pub appendix_b: Option<AppendixB>,
+    /// Skeleton inside the mesh; `None` for a skeleton without nodes.
+    pub inside: Option<InsideReport>,
+    /// Topology of skeleton and mesh.
+    pub topology: TopologyComparison,
+    /// Ground-truth comparison, when a truth was given.
+    pub truth: Option<TruthReport>,
+}
+
+/// Measures `skel` (in `mesh`'s coordinates) against `mesh`, and against
+/// `truth` when given. Deterministic for given inputs and `params`.
+pub fn evaluate(mesh: &TriMesh, skel: &Skeleton, params: EvalParams, truth: Option<&Truth>) -> EvalReport {
+    let diagonal = mesh.diagonal();
+    let samples = sample_surface(mesh, params.n_samples, params.seed);
+    let appendix_b = appendix_b(skel, &samples, diagonal);
+    let topology = topology(mesh, skel);
+    let inside = if skel.nodes.is_empty() {
+        None
+    } else {
+        let pts = skel.sample(INSIDE_STEP * diagonal);
+        Some(InsideReport { points: pts.len(), fraction: inside_fraction(mesh, &pts), exact: topology.mesh_closed })
+    };
+    EvalReport {
+        mesh: MeshSummary {
+            vertices: mesh.n_vertices(),
+            triangles: mesh.triangles().len(),
+            area: mesh.area(),
+            diagonal,
+        },
+        params,
+        appendix_b,
+        inside,
+        topology,
+        truth: truth.map(|t| compare_truth(skel, t)),
+    }
+}
+
+fn yes_no(b: bool) -> &'static str {
+    if b {
+        "yes"
+    } else {
+        "no"
+    }
+}
+
+fn opt(x: Option<usize>) -> String {
+    x.map_or_else(|| "?".into(), |x| x.to_string())
+}
+
+impl EvalReport {
+    /// A human-readable summary, several lines, ending in a newline.
+    pub fn to_text(&self) -> String {
+        let mut s = String::new();
+        let m = &self.mesh;
+        let t = &self.topology;
+        let k = &t.skeleton;
+        let _ = writeln!(
+            s,
+            "mesh: {} vertices, {} triangles, area {:.6}, diagonal {:.6}",
+            m.vertices, m.triangles, m.area, m.diagonal
+        );
+        let _ = writeln!(
+            s,
+            "  topology: {} component(s), {}, genus {}",
+            t.mesh_components,
+            if t.mesh_closed {
+                "closed".to_string()
+            } else {
+                format!("open ({} boundary edges)", t.mesh_boundary_edges)
+            },
+            t.mesh_genus
+        );
+        let _ = writeln!(
+            s,
+            "skeleton: {} nodes, {} edges, {} component(s), {} loop(s), {} leaves, {} junctions",
+            k.nodes, k.edges, k.components, k.loops, k.leaves, k.junctions
+        );
+        let _ = writeln!(
+            s,
+            "  components match mesh: {}; loops match genus: {}",
+            yes_no(t.components_match),
+            yes_no(t.loops_match)
+        );
+        match &self.appendix_b {
+            Some(b) => {
+                let _ = writeln!(
+                    s,
+                    "Appendix B ({} surface samples, seed {}, bins every {:.3e}):",
+                    b.samples, self.params.seed, b.bin_step
+                );
+                let _ = writeln!(
+                    s,
+                    "  deviation = sqrt(mean((e-1)^2)) = {:.4}   (e = rho/r(k) >= 1; 0 is perfectly centred)",
+                    b.deviation
+                );
+                let _ = writeln!(s, "  rms e     = sqrt(mean(e^2))     = {:.4}   (the paper's figure)", b.rms_e);
+                let rel = if m.diagonal > 0.0 { 100.0 * b.mean_rho / m.diagonal } else { f64::NAN };
+                let _ = writeln!(s, "  mean rho = {:.6} ({:.2}% of diagonal), max e = {:.3}", b.mean_rho, rel, b.max_e);
+                if b.skipped_zero_radius > 0 {
+                    let _ = writeln!(
+                        s,
+                        "  {} sample(s) skipped: their skeleton point touches the surface (r(k) = 0)",
+                        b.skipped_zero_radius
+                    );
+                }
+            }
+            None => {
+                let _ = writeln!(s, "Appendix B: not computed (empty skeleton)");
+            }
+        }
+        if let Some(i) = &self.inside {
+            let _ = writeln!(
+                s,
+                "inside: {:.1}% of {} skeleton points are inside the mesh{}",
+                100.0 * i.fraction,
+                i.points,
+                if i.exact { "" } else { " (approximate: the mesh is open)" }
+            );
+        }
+        if let Some(r) = &self.truth {
+            let name = if r.name.is_empty() { String::new() } else { format!(" \"{}\"", r.name) };
+            let _ = writeln!(s, "truth{name}:");
+            let _ = writeln!(
+                s,
+                "  distance / local radius: mean {:.4}, max {:.4}; coverage {:.1}% (within 0.5 r)",
+                r.mean_dist_r,
+                r.max_dist_r,
+                100.0 * r.coverage
+            );
+            let mark = |m: Option<bool>| m.map_or("", |m| if m { " (match)" } else { " (MISMATCH)" });
+            let _ = writeln!(
+                s,
+                "  components {} vs truth {}{}; loops {} vs {}{}; leaves {} vs {}; junctions {} vs {}",
+                r.skeleton_stats.components,
+                opt(r.truth_components),
+                mark(r.components_match),
+                r.skeleton_stats.loops,
+                opt(r.truth_loops),
+                mark(r.loops_match),
+                r.skeleton_stats.leaves,
+                opt(r.truth_leaves),
+                r.skeleton_stats.junctions,
+                opt(r.truth_junctions)
+            );
+        }
+        s
+    }
+}

@@ -58,9 +58,9 @@ impl Default for PouParams {
             rbf_radius: 0.1,
             lambda_surf: 0.1,
             lambda_ex: 0.1,
-            reach: 1.7,
-            spacing: 0.7,
-            max_patch_vertices: 160,
+            reach: std::env::var("POU_REACH").ok().and_then(|v| v.parse().ok()).unwrap_or(1.7),
+            spacing: std::env::var("POU_SPACING").ok().and_then(|v| v.parse().ok()).unwrap_or(0.7),
+            max_patch_vertices: std::env::var("POU_MAXV").ok().and_then(|v| v.parse().ok()).unwrap_or(160),
             min_radius: 0.05,
             max_ball: 1.0,
         }
@@ -266,14 +266,24 @@ fn thin(points: &[DVec3], idx: &[usize], radius: f64, max: usize) -> Vec<usize> 
     }
     let mut cell = radius / 8.0;
     loop {
-        let mut best: HashMap<(i64, i64, i64), usize> = HashMap::new();
+        // Per cell, the vertex nearest the cell's centre: picking by index
+        // instead biases the sample toward one side and shifts the ridge.
+        let mut best: HashMap<(i64, i64, i64), (f64, usize)> = HashMap::new();
         for &i in idx {
             let p = points[i] / cell;
             let k = (p.x.floor() as i64, p.y.floor() as i64, p.z.floor() as i64);
-            best.entry(k).and_modify(|b| *b = (*b).min(i)).or_insert(i);
+            let centre = DVec3::new(k.0 as f64 + 0.5, k.1 as f64 + 0.5, k.2 as f64 + 0.5);
+            let d = p.distance_squared(centre);
+            best.entry(k)
+                .and_modify(|b| {
+                    if d < b.0 || (d == b.0 && i < b.1) {
+                        *b = (d, i)
+                    }
+                })
+                .or_insert((d, i));
         }
         if best.len() <= max {
-            let mut v: Vec<usize> = best.into_values().collect();
+            let mut v: Vec<usize> = best.into_values().map(|b| b.1).collect();
             v.sort_unstable();
             return v;
         }

@@ -6,11 +6,14 @@
 //! finite coordinates, indices in range, no degenerate triangles. Later stages
 //! rely on that and do not re-check.
 
+pub mod inside;
 mod io;
 pub mod spatial;
 mod topology;
 
-pub use io::{read, write_atomic, write_obj, write_off, write_ply, write_stl, MeshError, MeshErrorKind, Warning};
+pub use io::{
+    read, read_bytes, write_atomic, write_obj, write_off, write_ply, write_stl, MeshError, MeshErrorKind, Warning,
+};
 pub use topology::{Components, EdgeTopology, TopologyReport};
 
 use glam::DVec3;

@@ -149,6 +149,82 @@ impl TriMesh {
         }
     }
 
+    /// Makes neighbouring triangles agree on orientation: across every
+    /// manifold edge (on exactly two triangles) the two must traverse the
+    /// edge in opposite directions. Returns how many triangles were flipped.
+    ///
+    /// Files with a random subset of faces reversed are common (exports that
+    /// ignore winding, meshes stitched from parts), and vertex normals, hence
+    /// the field's constraints, are meaningless without a consistent winding.
+    /// Orientation spreads breadth-first over manifold edges only, because a
+    /// non-manifold edge has no "other side" to agree with. In each region so
+    /// reached the majority of the triangles keeps its winding, so a mostly
+    /// right open mesh stays right; which way a closed surface faces is left
+    /// to [`TriMesh::orient_outward`]. On a non-orientable region (a Möbius
+    /// band) the first assignment wins and the contradiction stays.
+    pub fn orient_consistently(&mut self) -> usize {
+        let nt = self.triangles.len();
+        // Every directed edge as (undirected key, triangle, runs low→high).
+        let mut half: Vec<([u32; 2], u32, bool)> = Vec::with_capacity(3 * nt);
+        for (t, tri) in self.triangles.iter().enumerate() {
+            for k in 0..3 {
+                let (a, b) = (tri[k], tri[(k + 1) % 3]);
+                half.push(([a.min(b), a.max(b)], t as u32, a < b));
+            }
+        }
+        half.sort_unstable();
+        // Neighbours across manifold edges, with whether the pair agrees now.
+        let mut adj: Vec<Vec<(u32, bool)>> = vec![Vec::new(); nt];
+        let mut i = 0;
+        while i < half.len() {
+            let mut j = i + 1;
+            while j < half.len() && half[j].0 == half[i].0 {
+                j += 1;
+            }
+            if j - i == 2 {
+                let ((_, t1, f1), (_, t2, f2)) = (half[i], half[i + 1]);
+                let agree = f1 != f2;
+                adj[t1 as usize].push((t2, agree));
+                adj[t2 as usize].push((t1, agree));
+            }
+            i = j;
+        }
+        drop(half);
+        let mut flip: Vec<Option<bool>> = vec![None; nt];
+        let mut queue = std::collections::VecDeque::new();
+        let mut region = Vec::new();
+        let mut n_flipped = 0;
+        for seed in 0..nt {
+            if flip[seed].is_some() {
+                continue;
+            }
+            flip[seed] = Some(false);
+            queue.push_back(seed);
+            region.clear();
+            while let Some(t) = queue.pop_front() {
+                region.push(t);
+                let ft = flip[t].expect("queued after assignment");
+                for &(u, agree) in &adj[t] {
+                    if flip[u as usize].is_none() {
+                        // A pair that agrees now must stay alike; one that
+                        // disagrees must end up different.
+                        flip[u as usize] = Some(if agree { ft } else { !ft });
+                        queue.push_back(u as usize);
+                    }
+                }
+            }
+            let flipped = region.iter().filter(|&&t| flip[t] == Some(true)).count();
+            let invert = 2 * flipped > region.len();
+            for &t in &region {
+                let f = flip[t] == Some(true);
+                flip[t] = Some(f != invert);
+            }
+            n_flipped += if invert { region.len() - flipped } else { flipped };
+        }
+        self.flip_triangles(|t| flip[t] == Some(true));
+        n_flipped
+    }
+
     /// Flips every closed component whose signed volume is negative, so that
     /// normals point outward. Returns how many components were flipped.
     ///
@@ -178,5 +254,60 @@ impl TriMesh {
         let labels = comps.triangle_label;
         self.flip_triangles(|t| flip[labels[t] as usize]);
         n
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use glam::DVec3;
+
+    fn octahedron() -> TriMesh {
+        let v = DVec3::new;
+        let pos = vec![v(1., 0., 0.), v(-1., 0., 0.), v(0., 1., 0.), v(0., -1., 0.), v(0., 0., 1.), v(0., 0., -1.)];
+        let tris: [[u64; 3]; 8] =
+            [[0, 2, 4], [2, 1, 4], [1, 3, 4], [3, 0, 4], [2, 0, 5], [1, 2, 5], [3, 1, 5], [0, 3, 5]];
+        TriMesh::new(pos, tris.to_vec()).unwrap().0
+    }
+
+    #[test]
+    fn consistent_mesh_is_left_alone() {
+        let mut m = octahedron();
+        let before = m.clone();
+        assert_eq!(m.orient_consistently(), 0);
+        assert_eq!(m, before);
+    }
+
+    #[test]
+    fn minority_of_flipped_faces_is_restored() {
+        let mut m = octahedron();
+        let want = m.clone();
+        m.flip_triangles(|t| t == 1 || t == 6);
+        assert_eq!(m.orient_consistently(), 2);
+        assert_eq!(m, want);
+    }
+
+    #[test]
+    fn majority_winds_the_region_and_orient_outward_fixes_the_sign() {
+        let mut m = octahedron();
+        let want = m.clone();
+        m.flip_triangles(|t| t != 3);
+        assert_eq!(m.orient_consistently(), 1);
+        assert!(m.signed_volume_of(0..8) < 0.0);
+        assert_eq!(m.orient_outward(), 1);
+        assert_eq!(m, want);
+    }
+
+    #[test]
+    fn orientation_does_not_cross_nonmanifold_edges() {
+        // Three triangles on one edge: none is the other side of another, so
+        // each keeps its winding.
+        let v = DVec3::new;
+        let pos = vec![v(0., 0., 0.), v(1., 0., 0.), v(0., 1., 0.), v(0., -1., 0.), v(0., 0., 1.)];
+        let tris = vec![[0, 1, 2], [0, 1, 3], [1, 0, 4]];
+        let mut m = TriMesh::new(pos, tris).unwrap().0;
+        let before = m.clone();
+        assert_eq!(m.orient_consistently(), 0);
+        assert_eq!(m, before);
     }
 }

@@ -96,7 +96,8 @@ mod tests {
 
     #[test]
     fn same_clusters_whatever_the_input_order() {
-        let pts: Vec<DVec3> = (0..200).map(|i| DVec3::new((i as f64 * 0.173).sin(), (i as f64 * 0.37).cos(), 0.0)).collect();
+        let pts: Vec<DVec3> =
+            (0..200).map(|i| DVec3::new((i as f64 * 0.173).sin(), (i as f64 * 0.37).cos(), 0.0)).collect();
         let vals: Vec<f64> = pts.iter().map(|p| -p.length()).collect();
         let keep = vec![true; pts.len()];
         let group = vec![0; pts.len()];

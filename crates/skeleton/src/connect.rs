@@ -75,7 +75,9 @@ pub fn remove_shortcuts(centres: &[DVec3], g: &ClusterGraph) -> ClusterGraph {
                     std::cmp::Ordering::Greater => j += 1,
                     std::cmp::Ordering::Equal => {
                         let c = centres[na[i] as usize];
-                        if c.distance_squared(centres[a as usize]) < lab && c.distance_squared(centres[b as usize]) < lab {
+                        if c.distance_squared(centres[a as usize]) < lab
+                            && c.distance_squared(centres[b as usize]) < lab
+                        {
                             return false;
                         }
                         i += 1;
@@ -101,11 +103,8 @@ pub fn remove_shortcuts(centres: &[DVec3], g: &ClusterGraph) -> ClusterGraph {
 /// further nodes. Snakes run in parallel; their results are placed in link
 /// order, so node numbering is deterministic.
 pub fn build_skeleton(field: &dyn Field, centres: &[DVec3], g: &ClusterGraph, params: &SnakeParams) -> Skeleton {
-    let snakes: Vec<Vec<DVec3>> = g
-        .links
-        .par_iter()
-        .map(|&[a, b]| snake::run(field, centres[a as usize], centres[b as usize], params))
-        .collect();
+    let snakes: Vec<Vec<DVec3>> =
+        g.links.par_iter().map(|&[a, b]| snake::run(field, centres[a as usize], centres[b as usize], params)).collect();
     let mut sk = Skeleton { nodes: centres.to_vec(), is_maximum: vec![true; centres.len()], ..Default::default() };
     for (&[a, b], pts) in g.links.iter().zip(&snakes) {
         let mut prev = a;
@@ -148,9 +147,11 @@ mod tests {
     #[test]
     fn a_long_loop_is_kept() {
         let n = 24;
-        let centres: Vec<DVec3> =
-            (0..n).map(|i| DVec3::new((i as f64 / n as f64 * 6.283).cos(), (i as f64 / n as f64 * 6.283).sin(), 0.0)).collect();
-        let mut links: Vec<[u32; 2]> = (0..n as u32).map(|i| [i.min((i + 1) % n as u32), i.max((i + 1) % n as u32)]).collect();
+        let centres: Vec<DVec3> = (0..n)
+            .map(|i| DVec3::new((i as f64 / n as f64 * 6.283).cos(), (i as f64 / n as f64 * 6.283).sin(), 0.0))
+            .collect();
+        let mut links: Vec<[u32; 2]> =
+            (0..n as u32).map(|i| [i.min((i + 1) % n as u32), i.max((i + 1) % n as u32)]).collect();
         links.sort_unstable();
         let g = ClusterGraph { support: vec![1; links.len()], links: links.clone() };
         assert_eq!(remove_shortcuts(&centres, &g).links, links);
@@ -164,4 +165,70 @@ mod tests {
         assert_eq!(g.links, vec![[0, 1]]);
         assert_eq!(g.support, vec![100]);
     }
+}
+
+/// Points every `step` along each link (ends excluded), and the range of
+/// each link's points in the returned list: what [`remove_exiting_links`]
+/// needs tested.
+pub fn link_samples(centres: &[DVec3], g: &ClusterGraph, step: f64) -> (Vec<DVec3>, Vec<std::ops::Range<usize>>) {
+    let mut pts = Vec::new();
+    let mut ranges = Vec::with_capacity(g.links.len());
+    for &[a, b] in &g.links {
+        let (pa, pb) = (centres[a as usize], centres[b as usize]);
+        let n = (pa.distance(pb) / step).ceil().max(1.0) as usize;
+        let start = pts.len();
+        pts.extend((1..n).map(|k| pa.lerp(pb, k as f64 / n as f64)));
+        ranges.push(start..pts.len());
+    }
+    (pts, ranges)
+}
+
+/// Removes links that leave the shape, unless the link is needed to keep
+/// its component connected. `depth[k]` scores link k: the lowest field value
+/// along it, or −∞ where a sample is outside the mesh; a link exits when
+/// its score is below `min_value`.
+///
+/// Mesh edges join clusters across narrow gaps, for instance between two
+/// legs where they meet the body; the segment between such clusters crosses
+/// the outside, and a skeleton point outside the shape is wrong by
+/// definition. Needed links are put back from the deepest down, Kruskal
+/// style, so the choice is deterministic.
+pub fn remove_exiting_links(n_clusters: usize, g: &ClusterGraph, depth: &[f64], min_value: f64) -> ClusterGraph {
+    let low = depth;
+    let mut parent: Vec<u32> = (0..n_clusters as u32).collect();
+    fn find(p: &mut [u32], mut x: u32) -> u32 {
+        while p[x as usize] != x {
+            p[x as usize] = p[p[x as usize] as usize];
+            x = p[x as usize];
+        }
+        x
+    }
+    let mut keep = vec![false; g.links.len()];
+    for (k, l) in g.links.iter().enumerate() {
+        if low[k] >= min_value {
+            keep[k] = true;
+            let (a, b) = (find(&mut parent, l[0]), find(&mut parent, l[1]));
+            if a != b {
+                parent[a.max(b) as usize] = a.min(b);
+            }
+        }
+    }
+    let mut exiting: Vec<usize> = (0..g.links.len()).filter(|&k| !keep[k]).collect();
+    exiting.sort_by(|&a, &b| low[b].total_cmp(&low[a]).then(a.cmp(&b)));
+    for k in exiting {
+        let l = g.links[k];
+        let (a, b) = (find(&mut parent, l[0]), find(&mut parent, l[1]));
+        if a != b {
+            parent[a.max(b) as usize] = a.min(b);
+            keep[k] = true;
+        }
+    }
+    let mut out = ClusterGraph::default();
+    for (k, &kp) in keep.iter().enumerate() {
+        if kp {
+            out.links.push(g.links[k]);
+            out.support.push(g.support[k]);
+        }
+    }
+    out
 }

@@ -72,13 +72,13 @@ impl Skeleton {
         let mut label = vec![u32::MAX; n];
         let mut out = vec![0u32; n];
         let mut count = 0;
-        for v in 0..n {
+        for (v, o) in out.iter_mut().enumerate() {
             let r = find(&mut parent, v as u32) as usize;
             if label[r] == u32::MAX {
                 label[r] = count;
                 count += 1;
             }
-            out[v] = label[r];
+            *o = label[r];
         }
         (out, count as usize)
     }

@@ -64,7 +64,13 @@ fn adjacency(n: usize, links: &[[u32; 2]], alive: &[bool]) -> Vec<Vec<u32>> {
 
 /// Cleans the graph; returns the kept links and, for every cluster, the
 /// cluster that now stands for it (itself if kept).
-pub fn prune(centres: &[DVec3], radius: &[f64], group: &[u32], g: &ClusterGraph, params: &PruneParams) -> (ClusterGraph, Vec<u32>, PruneStats) {
+pub fn prune(
+    centres: &[DVec3],
+    radius: &[f64],
+    group: &[u32],
+    g: &ClusterGraph,
+    params: &PruneParams,
+) -> (ClusterGraph, Vec<u32>, PruneStats) {
     let n = centres.len();
     let mut stats = PruneStats::default();
     let mut target: Vec<u32> = (0..n as u32).collect();
@@ -154,11 +160,12 @@ pub fn prune(centres: &[DVec3], radius: &[f64], group: &[u32], g: &ClusterGraph,
         if removed[v] || !adj[v].is_empty() {
             continue;
         }
-        let near = linked
-            .iter()
-            .copied()
-            .filter(|&u| group[u as usize] == group[v])
-            .min_by(|&a, &b| centres[a as usize].distance_squared(centres[v]).total_cmp(&centres[b as usize].distance_squared(centres[v])).then(a.cmp(&b)));
+        let near = linked.iter().copied().filter(|&u| group[u as usize] == group[v]).min_by(|&a, &b| {
+            centres[a as usize]
+                .distance_squared(centres[v])
+                .total_cmp(&centres[b as usize].distance_squared(centres[v]))
+                .then(a.cmp(&b))
+        });
         if let Some(u) = near {
             target[v] = u;
             removed[v] = true;
@@ -230,9 +237,18 @@ fn shortest_other_path(
     None
 }
 
-#[derive(PartialEq, PartialOrd)]
 struct OrdF(f64);
+impl PartialEq for OrdF {
+    fn eq(&self, o: &Self) -> bool {
+        self.0.total_cmp(&o.0).is_eq()
+    }
+}
 impl Eq for OrdF {}
+impl PartialOrd for OrdF {
+    fn partial_cmp(&self, o: &Self) -> Option<std::cmp::Ordering> {
+        Some(self.cmp(o))
+    }
+}
 impl Ord for OrdF {
     fn cmp(&self, o: &Self) -> std::cmp::Ordering {
         self.0.total_cmp(&o.0)
@@ -274,10 +290,12 @@ mod tests {
     fn a_small_cycle_is_broken_and_a_big_one_kept() {
         // A big ring (radius 1, tube radius 0.1) with a small square on it.
         let n = 40u32;
-        let mut c: Vec<DVec3> = (0..n).map(|i| {
-            let t = i as f64 / n as f64 * std::f64::consts::TAU;
-            DVec3::new(t.cos(), t.sin(), 0.0)
-        }).collect();
+        let mut c: Vec<DVec3> = (0..n)
+            .map(|i| {
+                let t = i as f64 / n as f64 * std::f64::consts::TAU;
+                DVec3::new(t.cos(), t.sin(), 0.0)
+            })
+            .collect();
         let mut links: Vec<[u32; 2]> = (0..n).map(|i| [i.min((i + 1) % n), i.max((i + 1) % n)]).collect();
         c.push(c[0] + DVec3::new(0.0, 0.0, 0.1));
         c.push(c[1] + DVec3::new(0.0, 0.0, 0.1));
@@ -285,7 +303,8 @@ mod tests {
         links.push([n, n + 1]);
         links.push([1, n + 1]);
         let r = vec![0.1; c.len()];
-        let (g, _, stats) = prune(&c, &r, &vec![0; c.len()], &graph(&links), &PruneParams { spur_factor: 0.0, ..Default::default() });
+        let (g, _, stats) =
+            prune(&c, &r, &vec![0; c.len()], &graph(&links), &PruneParams { spur_factor: 0.0, ..Default::default() });
         assert_eq!(stats.cycle_links, 1);
         // One loop left: E − V + C over the used nodes.
         assert_eq!(g.links.len(), links.len() - 1);

@@ -203,13 +203,16 @@ impl Format {
         let Some(ext) = path.extension() else {
             return Err(MeshErrorKind::NoExtension);
         };
-        let ext = ext.to_string_lossy();
+        Self::of_ext(&ext.to_string_lossy())
+    }
+
+    fn of_ext(ext: &str) -> Result<Self, MeshErrorKind> {
         match ext.to_ascii_lowercase().as_str() {
             "obj" => Ok(Self::Obj),
             "ply" => Ok(Self::Ply),
             "off" => Ok(Self::Off),
             "stl" => Ok(Self::Stl),
-            _ => Err(MeshErrorKind::UnknownExtension(ext.into_owned())),
+            _ => Err(MeshErrorKind::UnknownExtension(ext.to_owned())),
         }
     }
 }
@@ -265,22 +268,43 @@ pub(crate) fn mismatch(expected: &'static str, data: &[u8], what: &str) -> MeshE
 /// than the file size justifies.
 pub fn read(path: &Path) -> Result<(TriMesh, Vec<Warning>), MeshError> {
     let err = |kind| MeshError { path: path.to_path_buf(), kind };
+    // The extension is checked before the file is opened, so a missing file
+    // with an unsupported extension reports the extension.
     let format = Format::of(path).map_err(err)?;
     let data = std::fs::read(path).map_err(|e| err(MeshErrorKind::Io(e)))?;
+    parse_bytes(&data, format).map_err(err)
+}
+
+/// Reads a mesh from memory: what [`read`] does after loading the file, with
+/// the format chosen by `ext` (case-insensitive, with or without the leading
+/// dot) instead of a path's extension. `name` only labels errors.
+///
+/// This is the entry point for data that never was a file (an upload, a
+/// fuzzer's input); every guarantee of [`read`] holds.
+pub fn read_bytes(bytes: &[u8], ext: &str, name: &Path) -> Result<(TriMesh, Vec<Warning>), MeshError> {
+    let err = |kind| MeshError { path: name.to_path_buf(), kind };
+    let ext = ext.strip_prefix('.').unwrap_or(ext);
+    if ext.is_empty() {
+        return Err(err(MeshErrorKind::NoExtension));
+    }
+    let format = Format::of_ext(ext).map_err(err)?;
+    parse_bytes(bytes, format).map_err(err)
+}
+
+fn parse_bytes(data: &[u8], format: Format) -> Result<(TriMesh, Vec<Warning>), MeshErrorKind> {
     if data.is_empty() {
-        return Err(err(MeshErrorKind::Empty));
+        return Err(MeshErrorKind::Empty);
     }
     let mut warnings = Vec::new();
     let soup = match format {
-        Format::Obj => obj::parse(&data),
-        Format::Ply => ply::parse(&data),
-        Format::Off => off::parse(&data),
-        Format::Stl => stl::parse(&data, &mut warnings),
-    }
-    .map_err(err)?;
+        Format::Obj => obj::parse(data),
+        Format::Ply => ply::parse(data),
+        Format::Off => off::parse(data),
+        Format::Stl => stl::parse(data, &mut warnings),
+    }?;
     // STL stores every triangle's corners separately, so welding there is the
     // normal way to recover connectivity, not a repair worth mentioning.
-    let mesh = finish(soup, format != Format::Stl, &mut warnings).map_err(err)?;
+    let mesh = finish(soup, format != Format::Stl, &mut warnings)?;
     Ok((mesh, warnings))
 }
 

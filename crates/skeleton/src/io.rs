@@ -1,1 +1,0 @@
-//! Skeleton file formats (placeholder until written).

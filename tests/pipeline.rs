@@ -1,0 +1,156 @@
+//! End to end on the shipped shapes with known skeletons: the skeleton lies
+//! on the axis, covers it, and has the shape's topology, with the dense
+//! reference and with the scalable field.
+
+mod common;
+use common::*;
+use glam::DVec3;
+use rbfskel::pipeline::Solver;
+
+const SHAPES: [&str; 7] = ["capsule", "bent_tube", "torus", "octopus", "quadruped", "noisy_quadruped", "genus2"];
+
+#[test]
+fn scalable_field_meets_the_bars_on_every_shape() {
+    for name in SHAPES {
+        let (mesh, truth) = shape(name);
+        let out = skeletonize(&mesh, Solver::Pou);
+        assert_meets_bars(name, &eval(&mesh, &out, &truth), 0.25, 0.9);
+    }
+}
+
+#[test]
+fn dense_reference_meets_the_bars_on_every_shape() {
+    for name in SHAPES {
+        let (mesh, truth) = shape(name);
+        let out = skeletonize(&mesh, Solver::Dense);
+        assert_eq!(out.report.solver, "dense");
+        assert_meets_bars(name, &eval(&mesh, &out, &truth), 0.25, 0.9);
+    }
+}
+
+#[test]
+fn scalable_skeleton_stays_near_the_dense_reference() {
+    // The oracle: the scalable field must not move the skeleton away from
+    // what the paper's own dense solve gives, in units of the local radius.
+    for name in ["capsule", "torus", "quadruped"] {
+        let (mesh, truth) = shape(name);
+        let d = eval(&mesh, &skeletonize(&mesh, Solver::Dense), &truth);
+        let p = eval(&mesh, &skeletonize(&mesh, Solver::Pou), &truth);
+        let (d, p) = (d.truth.unwrap(), p.truth.unwrap());
+        assert!(p.mean_dist_r <= d.mean_dist_r + 0.1, "{name}: pou {:.3} vs dense {:.3}", p.mean_dist_r, d.mean_dist_r);
+        assert!(p.coverage >= d.coverage - 0.05, "{name}: pou coverage {:.3} vs dense {:.3}", p.coverage, d.coverage);
+    }
+}
+
+#[test]
+fn torus_gives_one_loop_and_genus_two_gives_two() {
+    for (name, loops) in [("torus", 1), ("genus2", 2)] {
+        let (mesh, _) = shape(name);
+        for solver in [Solver::Pou, Solver::Dense] {
+            let s = skeletonize(&mesh, solver).skeleton.stats();
+            assert_eq!((s.components, s.loops), (1, loops), "{name} with {solver:?}: {s:?}");
+        }
+    }
+}
+
+#[test]
+fn octopus_is_a_hub_with_eight_branches() {
+    let (mesh, _) = shape("octopus");
+    for solver in [Solver::Pou, Solver::Dense] {
+        let sk = skeletonize(&mesh, solver).skeleton;
+        let s = sk.stats();
+        assert_eq!((s.components, s.loops, s.leaves), (1, 0, 8), "{solver:?}: {s:?}");
+        // Every branching point is inside the body (radius 0.35 at the
+        // origin), and the eight tips are at the arms' ends.
+        let deg = sk.degrees();
+        for (i, &d) in deg.iter().enumerate() {
+            if d >= 3 {
+                assert!(sk.nodes[i].length() < 0.35, "{solver:?}: junction at {} outside the body", sk.nodes[i]);
+            }
+            if d == 1 {
+                assert!(sk.nodes[i].length() > 0.8, "{solver:?}: tip at {} short of the arm's end", sk.nodes[i]);
+            }
+        }
+    }
+}
+
+#[test]
+fn same_skeleton_with_one_and_two_threads() {
+    let (mesh, _) = shape("quadruped");
+    for solver in [Solver::Pou, Solver::Dense] {
+        let with = |n: usize| {
+            rayon::ThreadPoolBuilder::new()
+                .num_threads(n)
+                .build()
+                .unwrap()
+                .install(|| skeletonize(&mesh, solver).skeleton)
+        };
+        assert_eq!(with(1), with(2), "{solver:?}: thread count changed the skeleton");
+    }
+}
+
+#[test]
+fn skeleton_is_in_the_input_coordinates_and_follows_a_similarity() {
+    // Moving and scaling the mesh moves and scales the skeleton the same way:
+    // the method works in the normalised cube and maps back.
+    let (mesh, _) = shape("bent_tube");
+    let (s, t) = (37.5, DVec3::new(1000.0, -20.0, 3.0));
+    let moved = mesh.map_positions(|p| p * s + t);
+    let a = skeletonize(&mesh, Solver::Pou).skeleton;
+    let b = skeletonize(&moved, Solver::Pou).skeleton;
+    // Cells of the constraint and ascent grids can flip for points that sit
+    // on a cell boundary, so compare as point sets, not node by node.
+    let mapped: Vec<DVec3> = a.sample(0.01).iter().map(|p| *p * s + t).collect();
+    let bs = b.sample(0.01 * s);
+    let far = |from: &[DVec3], to: &[DVec3]| {
+        from.iter().map(|p| to.iter().map(|q| p.distance(*q)).fold(f64::INFINITY, f64::min)).fold(0.0, f64::max)
+    };
+    let hausdorff = far(&mapped, &bs).max(far(&bs, &mapped));
+    assert!(hausdorff < 0.02 * moved.diagonal(), "skeletons differ by {hausdorff}");
+    let (sa, sb) = (a.stats(), b.stats());
+    assert_eq!((sa.components, sa.loops, sa.leaves), (sb.components, sb.loops, sb.leaves));
+}
+
+#[test]
+fn each_component_gets_its_own_skeleton() {
+    let (mesh, _) = shape("capsule");
+    let (torus, _) = shape("torus");
+    // Two separate bodies in one mesh: the capsule and a torus beside it.
+    let mut pos: Vec<DVec3> = mesh.positions().to_vec();
+    let mut tris: Vec<[u64; 3]> = mesh.triangles().iter().map(|t| t.map(u64::from)).collect();
+    let off = pos.len() as u64;
+    pos.extend(torus.positions().iter().map(|p| *p + DVec3::new(3.0, 0.0, 0.0)));
+    tris.extend(torus.triangles().iter().map(|t| t.map(|i| i as u64 + off)));
+    let (both, _) = rbfskel::mesh::TriMesh::new(pos, tris).unwrap();
+    let out = skeletonize(&both, Solver::Pou);
+    let s = out.skeleton.stats();
+    assert_eq!((s.components, s.loops), (2, 1), "{s:?}");
+    // Each skeleton component lies in its own body.
+    for (v, node) in out.skeleton.correspondence.iter().enumerate() {
+        if let Some(n) = node {
+            let x = out.skeleton.nodes[*n as usize].x;
+            assert_eq!(v as u64 >= off, x > 1.5, "vertex {v} maps to a node of the other body");
+        }
+    }
+}
+
+#[test]
+fn an_open_mesh_still_gives_its_skeleton() {
+    // A capsule with one cap's tip cut away: open, like many scans.
+    let (mesh, _) = shape("capsule");
+    let tris: Vec<[u64; 3]> = mesh
+        .triangles()
+        .iter()
+        .filter(|t| t.iter().all(|&v| mesh.positions()[v as usize].x < 0.95))
+        .map(|t| t.map(u64::from))
+        .collect();
+    assert!(tris.len() < mesh.triangles().len());
+    let (open, _) = rbfskel::mesh::TriMesh::new(mesh.positions().to_vec(), tris).unwrap();
+    assert!(!open.topology().closed);
+    let s = skeletonize(&open, Solver::Pou).skeleton;
+    let st = s.stats();
+    assert_eq!((st.components, st.loops), (1, 0), "{st:?}");
+    for p in &s.nodes {
+        assert!(p.y.hypot(p.z) < 0.1, "node {p} off the capsule's axis");
+    }
+}

@@ -1,0 +1,85 @@
+//! `cargo xtask bench`: the scale benchmark of issue 3. The armadillo in
+//! `data/` Loop-subdivided 0–3 times (26k, 104k, 416k, 1.66M vertices), each
+//! run end to end by the release binary in its own process (read, fit,
+//! shrink, cluster, snakes, write), with the wall time, the per-stage times
+//! and the peak memory the binary reports.
+
+use anyhow::Context;
+use std::path::{Path, PathBuf};
+use std::process::Command;
+use std::time::Instant;
+
+/// Runs the benchmark and prints a Markdown table (also written to
+/// `target/bench/bench.md`).
+pub fn run(args: &[String]) -> anyhow::Result<()> {
+    let root = crate::workspace_root();
+    let levels: usize = match args.iter().position(|a| a == "--levels") {
+        Some(i) => args.get(i + 1).context("--levels needs a number")?.parse()?,
+        None => 3,
+    };
+    let solver = match args.iter().position(|a| a == "--solver") {
+        Some(i) => args.get(i + 1).context("--solver needs a value")?.clone(),
+        None => "auto".into(),
+    };
+    let dir = root.join("target/bench");
+    std::fs::create_dir_all(&dir)?;
+    let bin = rbfskel_binary(&root)?;
+    let (mut mesh, _) = rbfskel_mesh::read(&root.join("data/armadillo.off"))?;
+    let mut rows = Vec::new();
+    for level in 0..=levels {
+        if level > 0 {
+            mesh = crate::subdivide::loop_once(&mesh);
+        }
+        let input = dir.join(format!("armadillo-{level}.ply"));
+        if !input.exists() {
+            crate::subdivide::write_by_extension(&mesh, &input)?;
+        }
+        let output = dir.join(format!("armadillo-{level}.json"));
+        let t = Instant::now();
+        let status = Command::new(&bin)
+            .args(["skeleton", input.to_str().context("utf-8 path")?, "-o", output.to_str().context("utf-8 path")?])
+            .args(["--quiet", "--solver", &solver])
+            .status()?;
+        let wall = t.elapsed().as_secs_f64();
+        anyhow::ensure!(status.success(), "rbfskel failed on {}", input.display());
+        let json: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&output)?)?;
+        let meta = &json["meta"];
+        let r = &meta["report"];
+        let t = &r["timings"];
+        let f = |v: &serde_json::Value| v.as_f64().unwrap_or(f64::NAN);
+        rows.push(format!(
+            "| {} | {} | {} | {:.2} | {:.2} | {:.2} | {:.2} | {:.2} | {:.0} | {} | {} | {}/{} |",
+            r["n_vertices"],
+            r["solver"].as_str().unwrap_or("?"),
+            r["n_constraints"],
+            wall,
+            f(&t["constraints"]),
+            f(&t["construction"]),
+            f(&t["shrinking"]),
+            f(&t["skeleton_construction"]),
+            f(&meta["peak_rss_bytes"]) / (1u64 << 20) as f64,
+            r["n_clusters"],
+            meta["stats"]["nodes"],
+            meta["stats"]["leaves"],
+            meta["stats"]["loops"],
+        ));
+        eprintln!("{}", rows.last().expect("pushed"));
+    }
+    let table = format!(
+        "| vertices | solver | constraints | wall s | constraints s | fit s | shrink s | skeleton s | peak MiB | clusters | nodes | leaves/loops |\n|---|---|---|---|---|---|---|---|---|---|---|---|\n{}\n",
+        rows.join("\n")
+    );
+    println!("{table}");
+    std::fs::write(dir.join("bench.md"), &table)?;
+    Ok(())
+}
+
+/// The release `rbfskel` binary beside this xtask binary, built if missing.
+pub fn rbfskel_binary(root: &Path) -> anyhow::Result<PathBuf> {
+    let status = Command::new(std::env::var("CARGO").unwrap_or_else(|_| "cargo".into()))
+        .args(["build", "--release", "--quiet", "-p", "rbfskel"])
+        .current_dir(root)
+        .status()?;
+    anyhow::ensure!(status.success(), "building rbfskel failed");
+    Ok(root.join("target/release/rbfskel"))
+}
