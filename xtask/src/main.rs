@@ -7,6 +7,7 @@
 
 mod bench;
 mod compare;
+mod quality;
 mod dataset;
 mod shapes;
 mod subdivide;
@@ -23,6 +24,8 @@ commands:
   compare   compare two dataset runs: cargo xtask compare OUT_A OUT_B
   bench     the scale benchmark: the armadillo Loop-subdivided to 1.66M
             vertices, end to end [--levels 3] [--solver auto]
+  quality   every test shape against its truth, one table:
+            [--vertices 2500,40000] [--solver auto|dense|pou]
   subdivide Loop-subdivide a mesh: cargo xtask subdivide IN OUT [--levels N]";
 
 fn main() -> anyhow::Result<()> {
@@ -34,6 +37,7 @@ fn main() -> anyhow::Result<()> {
     match command.as_str() {
         "shapes" => shapes::run(rest),
         "bench" => bench::run(rest),
+        "quality" => quality::run(rest),
         "subdivide" => subdivide::run(rest),
         "dataset" => {
             if !dataset::run(rest)? {
