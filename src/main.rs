@@ -31,13 +31,15 @@ enum Command {
     /// Measure a skeleton against its mesh (the paper's Appendix B) and,
     /// with --truth, against a known skeleton.
     Eval(EvalArgs),
-    /// Draw a mesh and its skeleton into a PNG: the mesh semi-transparent,
-    /// skeleton edges green, local maxima red.
+    /// Draw a mesh and its skeleton into a PNG.
+    ///
+    /// The mesh semi-transparent, skeleton edges green, local maxima red.
     Render(RenderArgs),
-    /// Draw a cross-section of the RBF field into a PNG: the value in
-    /// viridis (grey where undefined), the mesh outline black, the surface
-    /// f = 0 dashed white. Coordinates are the cube's (the mesh centred and
-    /// scaled so its longest side runs from -1 to 1).
+    /// Draw a cross-section of the RBF field into a PNG.
+    ///
+    /// The value in viridis (grey where undefined), the mesh outline black,
+    /// the surface f = 0 dashed white. Coordinates are the cube's (the mesh
+    /// centred and scaled so its longest side runs from -1 to 1).
     Slice(SliceArgs),
 }
 

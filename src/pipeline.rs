@@ -432,7 +432,7 @@ pub fn run(input: &TriMesh, params: &Params, progress: &dyn Progress) -> Result<
 
     let t = Instant::now();
     let active: Vec<bool> = normals.iter().map(|n| *n != DVec3::ZERO).collect();
-    let shrunk = if use_dense {
+    let mut shrunk = if use_dense {
         progress.start("shrinking", cube.n_vertices() as u64);
         shrink::shrink(field, cube.positions(), &active, &params.shrink, &|n| progress.advance(n as u64))
     } else {
@@ -460,6 +460,16 @@ pub fn run(input: &TriMesh, params: &Params, progress: &dyn Progress) -> Result<
         out
     };
     progress.finish();
+    // A solid's skeleton lies inside its bounding box; an ascent that ends
+    // outside it followed a spurious rise (an open or flat mesh has no
+    // interior to stop in), so it counts as escaped.
+    let (lo, hi) = cube.bounds();
+    let slack = DVec3::splat(params.shrink.step);
+    for (o, p) in shrunk.outcome.iter_mut().zip(&shrunk.positions) {
+        if *o == shrink::Outcome::Converged && !(p.cmpge(lo - slack).all() && p.cmple(hi + slack).all()) {
+            *o = shrink::Outcome::Escaped;
+        }
+    }
     let stats = shrunk.stats();
     timings.shrinking = t.elapsed().as_secs_f64();
     if stats.converged == 0 {

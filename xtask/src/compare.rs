@@ -187,7 +187,7 @@ pub fn run(args: &[String]) -> anyhow::Result<bool> {
     } else {
         println!("{} mesh(es) got worse: {}", bad.len(), bad.join(", "));
     }
-    Ok(!(fail_on_worse && !bad.is_empty()))
+    Ok(!fail_on_worse || bad.is_empty())
 }
 
 #[cfg(test)]

@@ -499,7 +499,22 @@ pub fn run(args: &[String]) -> anyhow::Result<bool> {
                 loop {
                     let k = next.fetch_add(1, Ordering::SeqCst);
                     let Some(e) = todo.get(k) else { return Ok(()) };
-                    let rec = run_child(exe, e, o, threads)?;
+                    // Even a mesh that could not be started is a row, not the end of
+                    // the run.
+                    let rec = run_child(exe, e, o, threads).unwrap_or_else(|err| {
+                        let (mesh_bytes, mesh_mtime_ns) = mesh_stamp(&e.path);
+                        Record {
+                            version: RECORD_VERSION,
+                            mesh: e.rel.clone(),
+                            stem: e.stem.clone(),
+                            status: "failed".into(),
+                            error: Some(first_line(&format!("{err:#}"))),
+                            mesh_bytes,
+                            mesh_mtime_ns,
+                            wall_seconds: 0.0,
+                            result: None,
+                        }
+                    });
                     write_text(&record_path(&o.out, &e.stem), &serde_json::to_string_pretty(&rec)?)?;
                     if tx.send((k, rec)).is_err() {
                         return Ok(());

@@ -7,8 +7,8 @@
 
 mod bench;
 mod compare;
-mod quality;
 mod dataset;
+mod quality;
 mod shapes;
 mod subdivide;
 

@@ -58,9 +58,9 @@ impl Default for PouParams {
             rbf_radius: 0.1,
             lambda_surf: 0.1,
             lambda_ex: 0.1,
-            reach: std::env::var("POU_REACH").ok().and_then(|v| v.parse().ok()).unwrap_or(1.7),
-            spacing: std::env::var("POU_SPACING").ok().and_then(|v| v.parse().ok()).unwrap_or(0.7),
-            max_patch_vertices: std::env::var("POU_MAXV").ok().and_then(|v| v.parse().ok()).unwrap_or(160),
+            reach: 1.7,
+            spacing: 0.7,
+            max_patch_vertices: 160,
             min_radius: 0.05,
             max_ball: 1.0,
         }
@@ -80,6 +80,12 @@ pub struct PouInfo {
     pub uncovered_vertices: usize,
 }
 
+struct Level {
+    max_radius: f64,
+    index: PointIndex,
+    ids: Vec<usize>,
+}
+
 struct Patch {
     centre: DVec3,
     radius: f64,
@@ -89,8 +95,11 @@ struct Patch {
 /// A fitted partition-of-unity field.
 pub struct PouField {
     patches: Vec<Patch>,
-    index: PointIndex,
-    max_radius: f64,
+    /// Patches grouped by radius, each group with its own kd-tree queried
+    /// with the group's largest radius: one tree queried with the largest
+    /// radius overall would return hundreds of small patches that do not
+    /// reach the point.
+    levels: Vec<Level>,
     /// Construction statistics.
     pub info: PouInfo,
 }
@@ -194,6 +203,32 @@ impl PouField {
             }
         }
         let radius_of = |r: f64| (params.reach * r).max(params.min_radius);
+        // Drop a patch whose domain lies well inside a larger patch: noise on
+        // a scan makes many small medial balls near the surface of a thick
+        // part, whose patches would multiply the evaluation cost without
+        // adding anything the larger fit does not already see.
+        {
+            let cidx = PointIndex::new(&centres.iter().map(|c| c.0).collect::<Vec<_>>());
+            let rmax = centres.iter().map(|c| radius_of(c.1)).fold(0.0, f64::max);
+            let mut keep = vec![true; centres.len()];
+            // From the largest down, so a kept large patch can absorb smaller ones.
+            for (i, &(ci, ri)) in centres.iter().enumerate() {
+                if !keep[i] {
+                    continue;
+                }
+                let big = radius_of(ri);
+                for (j, d2) in cidx.within(ci, rmax.min(big)) {
+                    if j != i && keep[j] && centres[j].1 < ri && d2.sqrt() + radius_of(centres[j].1) < 0.9 * big {
+                        keep[j] = false;
+                    }
+                }
+            }
+            let mut k = 0;
+            centres.retain(|_| {
+                k += 1;
+                keep[k - 1]
+            });
+        }
         // Make sure every vertex is covered well inside some patch; a vertex
         // that is not gets a patch of its own.
         let mut cindex = PointIndex::new(&centres.iter().map(|c| c.0).collect::<Vec<_>>());
@@ -246,14 +281,25 @@ impl PouField {
             largest = largest.max(n);
             patches.push(p);
         }
-        let index = PointIndex::new(&patches.iter().map(|p| p.centre).collect::<Vec<_>>());
+        let mut groups: std::collections::BTreeMap<i32, Vec<usize>> = std::collections::BTreeMap::new();
+        for (i, p) in patches.iter().enumerate() {
+            groups.entry((p.radius / params.min_radius).log2().floor() as i32).or_default().push(i);
+        }
+        let levels: Vec<Level> = groups
+            .into_values()
+            .map(|ids| Level {
+                max_radius: ids.iter().map(|&i| patches[i].radius).fold(0.0, f64::max),
+                index: PointIndex::new(&ids.iter().map(|&i| patches[i].centre).collect::<Vec<_>>()),
+                ids,
+            })
+            .collect();
         let info = PouInfo {
             n_patches: patches.len(),
             mean_patch_constraints: total as f64 / patches.len().max(1) as f64,
             max_patch_constraints: largest,
             uncovered_vertices: uncovered,
         };
-        Ok(Self { patches, index, max_radius: max_r, info })
+        Ok(Self { patches, levels, info })
     }
 }
 
@@ -300,20 +346,22 @@ impl Field for PouField {
         // f = Σ ψⱼ fⱼ / Σ ψⱼ, so ∇f = (Σ ψⱼ∇fⱼ + Σ fⱼ∇ψⱼ − f Σ∇ψⱼ) / Σψⱼ.
         let (mut sw, mut swf) = (0.0, 0.0);
         let (mut sgw, mut sgwf, mut swgf) = (DVec3::ZERO, DVec3::ZERO, DVec3::ZERO);
-        for (j, d2) in self.index.within(p, self.max_radius) {
-            let patch = &self.patches[j];
-            let d = d2.sqrt();
-            if d >= patch.radius {
-                continue;
+        for level in &self.levels {
+            for (k, d2) in level.index.within(p, level.max_radius) {
+                let patch = &self.patches[level.ids[k]];
+                let d = d2.sqrt();
+                if d >= patch.radius {
+                    continue;
+                }
+                let (w, dw) = wendland(d / patch.radius);
+                let gw = if d > 0.0 { (p - patch.centre) * (dw / (d * patch.radius)) } else { DVec3::ZERO };
+                let (fj, gj) = patch.fit.value_gradient(p);
+                sw += w;
+                swf += w * fj;
+                sgw += gw;
+                sgwf += gw * fj;
+                swgf += gj * w;
             }
-            let (w, dw) = wendland(d / patch.radius);
-            let gw = if d > 0.0 { (p - patch.centre) * (dw / (d * patch.radius)) } else { DVec3::ZERO };
-            let (fj, gj) = patch.fit.value_gradient(p);
-            sw += w;
-            swf += w * fj;
-            sgw += gw;
-            sgwf += gw * fj;
-            swgf += gj * w;
         }
         if sw <= 0.0 {
             return (f64::NEG_INFINITY, DVec3::ZERO);

@@ -13,6 +13,7 @@ mod topology;
 
 pub use io::{
     read, read_bytes, write_atomic, write_obj, write_off, write_ply, write_stl, MeshError, MeshErrorKind, Warning,
+    MAX_COORDINATE,
 };
 pub use topology::{Components, EdgeTopology, TopologyReport};
 

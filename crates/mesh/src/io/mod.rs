@@ -90,6 +90,14 @@ pub enum MeshErrorKind {
         /// 0-based vertex number.
         vertex: usize,
     },
+    /// A vertex coordinate is so large that areas and normals overflow.
+    #[error(
+        "vertex {vertex} has a coordinate beyond ±{MAX_COORDINATE:e}, too large to compute areas and normals with"
+    )]
+    CoordinateTooLarge {
+        /// 0-based vertex number.
+        vertex: usize,
+    },
     /// The file declares no vertices.
     #[error("the file has no vertices")]
     NoVertices,
@@ -111,6 +119,12 @@ pub enum MeshErrorKind {
         msg: String,
     },
 }
+
+/// Largest coordinate magnitude accepted. A squared triangle area is a
+/// fourth power of coordinate differences and overflows `f64` from about
+/// 1e77, after which the zero-area test and every normal see NaN; 1e50 keeps
+/// a wide margin and is far beyond any real model's units.
+pub const MAX_COORDINATE: f64 = 1e50;
 
 fn describe_io(e: &io::Error) -> String {
     match e.kind() {
@@ -323,6 +337,9 @@ fn finish(soup: Soup, warn_welded: bool, warnings: &mut Vec<Warning>) -> Result<
     }
     if let Some(vertex) = positions.iter().position(|p| !p.is_finite()) {
         return Err(MeshErrorKind::NonFinite { vertex });
+    }
+    if let Some(vertex) = positions.iter().position(|p| p.abs().max_element() > MAX_COORDINATE) {
+        return Err(MeshErrorKind::CoordinateTooLarge { vertex });
     }
     if short_faces > 0 {
         warnings.push(Warning(format!("skipped {short_faces} faces with fewer than 3 vertices")));
