@@ -335,13 +335,21 @@ pub fn fit_cube_field(
         // normal octant (so the two sides of a thin sheet stay apart), with
         // the cell's mean normal.
         let spacing = h.max(params.pou_spacing);
-        let (group, reps) = grid_groups(cube.positions(), |i| octant(normals[i]), spacing);
+        // Vertices on no triangle have no normal and say nothing about the
+        // surface: a class of their own, left out below, so that they
+        // neither stand in for a cell nor get a patch of their own.
+        let class = |i: usize| if normals[i] == DVec3::ZERO { 8 } else { octant(normals[i]) };
+        let (group, reps) = grid_groups(cube.positions(), class, spacing);
         let mut nsum = vec![DVec3::ZERO; reps.len()];
         for (i, &g) in group.iter().enumerate() {
             nsum[g as usize] += normals[i];
         }
-        let pts: Vec<DVec3> = reps.iter().map(|&i| cube.positions()[i]).collect();
-        let ns: Vec<DVec3> = nsum.iter().map(|n| n.normalize_or_zero()).collect();
+        let (pts, ns): (Vec<DVec3>, Vec<DVec3>) = reps
+            .iter()
+            .zip(&nsum)
+            .filter(|(_, n)| **n != DVec3::ZERO)
+            .map(|(&i, n)| (cube.positions()[i], n.normalize_or_zero()))
+            .unzip();
         let pou = PouField::fit(
             &pts,
             &ns,
@@ -436,12 +444,14 @@ pub fn run(input: &TriMesh, params: &Params, progress: &dyn Progress) -> Result<
         progress.start("shrinking", cube.n_vertices() as u64);
         shrink::shrink(field, cube.positions(), &active, &params.shrink, &|n| progress.advance(n as u64))
     } else {
-        // The ascent resolves nothing finer than its step, so vertices closer
-        // than a step (same component and normal octant) share one ascent.
+        // The ascent resolves nothing finer than its step, and the field
+        // nothing finer than its constraint spacing: vertices closer than
+        // both (same component and normal octant) share one ascent. This
+        // bounds the shrinking cost by the surface area, not the vertex count.
         let (group, reps) = grid_groups(
             cube.positions(),
             |i| comps.vertex_label[i].wrapping_mul(8) | octant(normals[i]),
-            params.shrink.step,
+            params.shrink.step.max(1.5 * params.pou_spacing),
         );
         let starts: Vec<DVec3> = reps.iter().map(|&i| cube.positions()[i]).collect();
         let act: Vec<bool> = reps.iter().map(|&i| active[i]).collect();

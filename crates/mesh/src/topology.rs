@@ -225,20 +225,15 @@ impl TriMesh {
         n_flipped
     }
 
-    /// Flips every closed component whose signed volume is negative, so that
+    /// Flips every component whose signed volume is negative, so that
     /// normals point outward. Returns how many components were flipped.
     ///
-    /// Open components are left alone: their volume sign does not tell
-    /// inside from outside.
+    /// Open components are judged the same way: for a scan with a few holes
+    /// (the usual open mesh) the volume measured from the bounding-box
+    /// centre still has the sign of the enclosed volume, and an inside-out
+    /// open scan would otherwise put every maximum outside.
     pub fn orient_outward(&mut self) -> usize {
-        let et = EdgeTopology::of(self);
         let comps = Components::of(self);
-        let mut open = vec![false; comps.count];
-        for (edge, &c) in et.edges.iter().zip(&et.face_count) {
-            if c != 2 {
-                open[comps.vertex_label[edge[0] as usize] as usize] = true;
-            }
-        }
         let mut by_comp: Vec<Vec<usize>> = vec![Vec::new(); comps.count];
         for (t, &l) in comps.triangle_label.iter().enumerate() {
             by_comp[l as usize].push(t);
@@ -246,7 +241,7 @@ impl TriMesh {
         let mut flip = vec![false; comps.count];
         let mut n = 0;
         for c in 0..comps.count {
-            if !open[c] && self.signed_volume_of(by_comp[c].iter().copied()) < 0.0 {
+            if self.signed_volume_of(by_comp[c].iter().copied()) < 0.0 {
                 flip[c] = true;
                 n += 1;
             }

@@ -90,6 +90,10 @@ impl Shrunk {
     }
 }
 
+/// Half-width of the box, in cube units, beyond which an ascent counts as
+/// escaped: the mesh itself fits in [−1, 1]³.
+const ESCAPE_BOX: f64 = 1.5;
+
 /// Climbs from one start point.
 pub fn ascend(field: &dyn Field, start: DVec3, params: &ShrinkParams) -> (DVec3, f64, Outcome) {
     let mut x = start;
@@ -106,6 +110,11 @@ pub fn ascend(field: &dyn Field, start: DVec3, params: &ShrinkParams) -> (DVec3,
         }
         let y = x + g * (h / gl);
         let (fy, gy) = field.value_gradient(y);
+        if y.abs().max_element() > ESCAPE_BOX {
+            // Climbing away from the shape (an open mesh's field can rise
+            // without bound outside): the point has left, it has not stalled.
+            return (x, fx, Outcome::Escaped);
+        }
         if fy > fx {
             x = y;
             fx = fy;

@@ -1,0 +1,114 @@
+//! Replays the fuzzers' committed inputs with the fuzzers' own assertions,
+//! so `cargo test` covers them without cargo-fuzz: every seed in
+//! `fuzz/corpus/<target>/` and every crash input kept in
+//! `fuzz/regressions/<target>/`. Reader targets are named `read_<ext>`; the
+//! `pipeline` target's inputs are decoded into tiny meshes.
+//!
+//! Each crash the fuzzers found also has a test below named after what it
+//! guards, asserting the behaviour that replaced the crash.
+
+mod support;
+
+#[path = "../fuzz/src/lib.rs"]
+#[allow(dead_code)]
+mod fuzz_checks;
+
+use std::path::{Path, PathBuf};
+use support::root;
+
+/// Files of `fuzz/<kind>/<target>/`, sorted; none when the folder is absent.
+fn inputs(kind: &str, target: &str) -> Vec<PathBuf> {
+    let dir = root().join("fuzz").join(kind).join(target);
+    let mut v: Vec<PathBuf> = match std::fs::read_dir(&dir) {
+        Ok(rd) => rd.map(|e| e.expect("entry").path()).filter(|p| p.is_file()).collect(),
+        Err(_) => Vec::new(),
+    };
+    v.sort();
+    v
+}
+
+fn bytes(path: &Path) -> Vec<u8> {
+    std::fs::read(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()))
+}
+
+const READERS: [&str; 4] = ["obj", "ply", "off", "stl"];
+
+#[test]
+fn reader_seed_corpus_is_valid_and_replays_without_panic() {
+    for ext in READERS {
+        let seeds = inputs("corpus", &format!("read_{ext}"));
+        assert!(seeds.len() >= 3, "fuzz/corpus/read_{ext} has {} seeds", seeds.len());
+        for p in seeds {
+            let data = bytes(&p);
+            fuzz_checks::check_read(&data, ext);
+            // Seeds are valid files on purpose: they show the fuzzer the
+            // paths past the header checks.
+            if let Err(e) = rbfskel::mesh::read_bytes(&data, ext, &p) {
+                panic!("seed {} does not read: {e}", p.display());
+            }
+        }
+    }
+}
+
+#[test]
+fn reader_regressions_replay_without_panic() {
+    for ext in READERS {
+        for p in inputs("regressions", &format!("read_{ext}")) {
+            fuzz_checks::check_read(&bytes(&p), ext);
+        }
+    }
+}
+
+#[test]
+fn pipeline_corpus_and_regressions_replay_without_panic_or_nan() {
+    let seeds = inputs("corpus", "pipeline");
+    assert!(seeds.len() >= 3, "fuzz/corpus/pipeline has {} seeds", seeds.len());
+    for p in seeds.iter().chain(&inputs("regressions", "pipeline")) {
+        fuzz_checks::check_pipeline(&bytes(p));
+    }
+}
+
+#[test]
+fn pipeline_seeds_decode_to_meshes() {
+    // A seed that no longer decodes (after a change of the decoder) would
+    // silently stop exercising the pipeline.
+    for p in inputs("corpus", "pipeline") {
+        assert!(fuzz_checks::mesh_from_bytes(&bytes(&p)).is_some(), "{} decodes to no mesh", p.display());
+    }
+}
+
+#[test]
+fn regression_ply_coordinates_whose_areas_overflow_are_refused() {
+    // Binary PLY with doubles near 1e252: squared areas overflowed to NaN,
+    // which slipped past the zero-area test into the mesh.
+    let p = root().join("fuzz/regressions/read_ply/coordinates_1e252_overflow_area.ply");
+    let e = rbfskel::mesh::read(&p).expect_err("coordinates beyond 1e50 are refused");
+    let msg = e.to_string();
+    assert!(msg.contains("coordinate beyond") && msg.contains("vertex 2"), "{msg}");
+    // The limit is far beyond real models and applies to every format.
+    let off = format!("OFF\n3 1 0\n0 0 0\n1 0 0\n0 {:e} 0\n3 0 1 2\n", 2.0 * rbfskel::mesh::MAX_COORDINATE);
+    assert!(rbfskel::mesh::read_bytes(off.as_bytes(), "off", Path::new("big.off")).is_err());
+    let off = "OFF\n3 1 0\n0 0 0\n1e40 0 0\n0 1e40 0\n3 0 1 2\n";
+    assert!(rbfskel::mesh::read_bytes(off.as_bytes(), "off", Path::new("ok.off")).is_ok());
+}
+
+#[test]
+fn regression_ascents_leaving_the_bounding_box_count_as_escaped() {
+    // Two triangles of an open surface: the scalable field rose away from
+    // the sheet and one ascent "converged" 2.2 units outside a mesh 2 units
+    // across, becoming a skeleton node far from the shape.
+    let p = root().join("fuzz/regressions/pipeline/open_two_triangles_ascent_leaves_bbox");
+    let mesh = fuzz_checks::mesh_from_bytes(&bytes(&p)).expect("decodes");
+    let (lo, hi) = mesh.bounds();
+    let slack = 0.01 * (hi - lo).max_element();
+    for solver in [rbfskel::Solver::Pou, rbfskel::Solver::Dense] {
+        if let Ok(out) = support::run_solver(&mesh, solver) {
+            for n in &out.skeleton.nodes {
+                assert!(
+                    n.cmpge(lo - slack).all() && n.cmple(hi + slack).all(),
+                    "{solver:?}: node {n} outside {lo}..{hi}"
+                );
+            }
+        }
+    }
+}
