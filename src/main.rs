@@ -126,9 +126,13 @@ struct SkeletonArgs {
     /// Inward offset k of the normal constraints, cube units.
     #[arg(long, default_value_t = 0.01)]
     offset: f64,
-    /// Ascent step, cube units.
-    #[arg(long, default_value_t = 0.01)]
+    /// Ascent step, cube units; halved up to --refinements times when f stops
+    /// rising (the final resolution is step / 2^refinements).
+    #[arg(long, default_value_t = 0.02)]
     step: f64,
+    /// Step halvings after the first non-increasing step.
+    #[arg(long, default_value_t = 3)]
+    refinements: u32,
     /// Ascent iteration cap.
     #[arg(long, default_value_t = 2000)]
     max_steps: usize,
@@ -313,7 +317,7 @@ fn skeleton(a: &SkeletonArgs, quiet: bool) -> Result<(), Failure> {
         lambda_surf: a.lambda_surf,
         lambda_ex: a.lambda_ex,
         constraints: rbfskel::field::ConstraintParams { offset: a.offset, ..Default::default() },
-        shrink: ShrinkParams { step: a.step, max_steps: a.max_steps, ..Default::default() },
+        shrink: ShrinkParams { step: a.step, max_steps: a.max_steps, refinements: a.refinements, ..Default::default() },
         cluster_range: a.cluster_range,
         snake: SnakeParams { alpha: a.snake_alpha, beta: a.snake_beta, gamma: a.snake_gamma, ..Default::default() },
         max_memory_bytes: a.max_memory.unwrap_or_else(pipeline::default_max_memory_bytes),

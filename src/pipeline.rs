@@ -199,14 +199,19 @@ pub enum PipelineError {
 /// memory (`MemTotal` in `/proc/meminfo`), leaving room for the system and
 /// other programs; 8 GiB where that cannot be read.
 pub fn default_max_memory_bytes() -> u64 {
-    let total_kib = std::fs::read_to_string("/proc/meminfo").ok().and_then(|s| {
-        let line = s.lines().find(|l| l.starts_with("MemTotal:"))?;
-        line.split_whitespace().nth(1)?.parse::<u64>().ok()
-    });
-    match total_kib {
-        Some(k) if k > 0 => k.saturating_mul(1024) / 4 * 3,
-        _ => 8 << 30,
-    }
+    // Read once: `Params::default()` is called per run, and per input by the
+    // fuzzer.
+    static BYTES: std::sync::OnceLock<u64> = std::sync::OnceLock::new();
+    *BYTES.get_or_init(|| {
+        let total_kib = std::fs::read_to_string("/proc/meminfo").ok().and_then(|s| {
+            let line = s.lines().find(|l| l.starts_with("MemTotal:"))?;
+            line.split_whitespace().nth(1)?.parse::<u64>().ok()
+        });
+        match total_kib {
+            Some(k) if k > 0 => k.saturating_mul(1024) / 4 * 3,
+            _ => 8 << 30,
+        }
+    })
 }
 
 /// What every stage but the field fit holds per mesh vertex, bytes: the
@@ -262,8 +267,10 @@ pub fn default_rbf_radius(mean_edge_cube: f64) -> f64 {
 
 /// Cluster range from the spacing and the ascent step: converged points
 /// scatter by about a step and by the vertex spacing along the axis.
-pub fn default_cluster_range(mean_edge_cube: f64, step: f64) -> f64 {
-    (1.5 * mean_edge_cube).max(3.0 * step).min(0.1)
+pub fn default_cluster_range(mean_edge_cube: f64, shrink: &ShrinkParams) -> f64 {
+    // Converged points scatter by a few of the ascent's final (halved) steps.
+    let resolution = shrink.step / 2f64.powi(shrink.refinements as i32);
+    (1.5 * mean_edge_cube).max(12.0 * resolution).min(0.1)
 }
 
 /// A field fitted by [`fit_cube_field`].
@@ -402,6 +409,29 @@ pub fn fit_field(input: &TriMesh, params: &Params) -> Result<FittedField, Pipeli
     Ok(FittedField { field, cube, normalization: norm, rbf_radius, warnings })
 }
 
+/// The genus of each closed component, `None` for an open one (whose
+/// Euler characteristic does not give a genus).
+fn closed_genus_per_component(mesh: &TriMesh, comps: &Components) -> Vec<Option<usize>> {
+    let et = EdgeTopology::of(mesh);
+    let n = comps.count;
+    let (mut v, mut e, mut f) = (vec![0i64; n], vec![0i64; n], vec![0i64; n]);
+    let mut open = vec![false; n];
+    for &l in &comps.vertex_label {
+        if l != u32::MAX {
+            v[l as usize] += 1;
+        }
+    }
+    for (edge, &c) in et.edges.iter().zip(&et.face_count) {
+        let l = comps.vertex_label[edge[0] as usize] as usize;
+        e[l] += 1;
+        open[l] |= c != 2;
+    }
+    for &l in &comps.triangle_label {
+        f[l as usize] += 1;
+    }
+    (0..n).map(|c| (!open[c]).then(|| ((2 - (v[c] - e[c] + f[c])) / 2).max(0) as usize)).collect()
+}
+
 /// Runs the whole method on a mesh.
 pub fn run(input: &TriMesh, params: &Params, progress: &dyn Progress) -> Result<Output, PipelineError> {
     let t_all = Instant::now();
@@ -426,7 +456,7 @@ pub fn run(input: &TriMesh, params: &Params, progress: &dyn Progress) -> Result<
     let t = Instant::now();
     let h = cube.mean_edge_length();
     let rbf_radius = params.rbf_radius.unwrap_or_else(|| default_rbf_radius(h));
-    let cluster_range = params.cluster_range.unwrap_or_else(|| default_cluster_range(h, params.shrink.step));
+    let cluster_range = params.cluster_range.unwrap_or_else(|| default_cluster_range(h, &params.shrink));
     timings.rbf_radius = t.elapsed().as_secs_f64();
 
     let t = Instant::now();
@@ -470,13 +500,22 @@ pub fn run(input: &TriMesh, params: &Params, progress: &dyn Progress) -> Result<
         out
     };
     progress.finish();
-    // A solid's skeleton lies inside its bounding box; an ascent that ends
-    // outside it followed a spurious rise (an open or flat mesh has no
-    // interior to stop in), so it counts as escaped.
-    let (lo, hi) = cube.bounds();
+    // A solid's skeleton lies inside its bounding box, and each component is
+    // a solid of its own; an ascent that ends outside its component's box
+    // followed a spurious rise (an open or flat mesh, or a part below the
+    // field's resolution, has no interior to stop in), so it counts as
+    // escaped.
+    let mut boxes = vec![(DVec3::INFINITY, DVec3::NEG_INFINITY); comps.count];
+    for (p, &c) in cube.positions().iter().zip(&comps.vertex_label) {
+        if let Some(b) = boxes.get_mut(c as usize) {
+            *b = (b.0.min(*p), b.1.max(*p));
+        }
+    }
     let slack = DVec3::splat(params.shrink.step);
-    for (o, p) in shrunk.outcome.iter_mut().zip(&shrunk.positions) {
-        if *o == shrink::Outcome::Converged && !(p.cmpge(lo - slack).all() && p.cmple(hi + slack).all()) {
+    for ((o, p), &c) in shrunk.outcome.iter_mut().zip(&shrunk.positions).zip(&comps.vertex_label) {
+        let inside =
+            boxes.get(c as usize).is_some_and(|&(lo, hi)| p.cmpge(lo - slack).all() && p.cmple(hi + slack).all());
+        if *o == shrink::Outcome::Converged && !inside {
             *o = shrink::Outcome::Escaped;
         }
     }
@@ -499,6 +538,7 @@ pub fn run(input: &TriMesh, params: &Params, progress: &dyn Progress) -> Result<
     let t = Instant::now();
     progress.start("building the skeleton", 1);
     let keep: Vec<bool> = shrunk.outcome.iter().map(|o| *o == shrink::Outcome::Converged).collect();
+    let cube_dist = SurfaceDistance::new(&cube);
     let clusters = cluster::cluster(&shrunk.positions, &shrunk.values, &keep, &comps.vertex_label, cluster_range);
     let edges = EdgeTopology::of(&cube).edges;
     let raw = connect::cluster_graph(&edges, &clusters.of_point);
@@ -520,7 +560,6 @@ pub fn run(input: &TriMesh, params: &Params, progress: &dyn Progress) -> Result<
     let graph =
         connect::remove_exiting_links(clusters.centres.len(), &graph, &depth, 0.5 * params.constraints.inner_value);
     let graph = connect::remove_shortcuts(&clusters.centres, &graph);
-    let cube_dist = SurfaceDistance::new(&cube);
     let crad: Vec<f64> = clusters.centres.par_iter().map(|&c| cube_dist.distance(c)).collect();
     let mut cgroup = vec![0u32; clusters.centres.len()];
     for (v, c) in clusters.of_point.iter().enumerate() {
@@ -528,7 +567,9 @@ pub fn run(input: &TriMesh, params: &Params, progress: &dyn Progress) -> Result<
             cgroup[*c as usize] = comps.vertex_label[v];
         }
     }
-    let (pruned, target, prune_stats) = prune::prune(&clusters.centres, &crad, &cgroup, &graph, &params.prune);
+    let max_loops = closed_genus_per_component(&cube, &comps);
+    let (pruned, target, prune_stats) =
+        prune::prune(&clusters.centres, &crad, &cgroup, &max_loops, &graph, &params.prune);
     // Renumber the clusters that stand for themselves.
     let mut new_id = vec![u32::MAX; target.len()];
     let mut kept = Vec::new();

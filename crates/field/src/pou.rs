@@ -59,7 +59,7 @@ impl Default for PouParams {
             lambda_surf: 0.1,
             lambda_ex: 0.1,
             reach: 1.7,
-            spacing: 0.7,
+            spacing: 1.0,
             max_patch_vertices: 160,
             min_radius: 0.05,
             max_ball: 1.0,

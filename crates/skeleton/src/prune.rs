@@ -45,6 +45,8 @@ impl Default for PruneParams {
 pub struct PruneStats {
     /// Links removed to break short cycles.
     pub cycle_links: usize,
+    /// Links removed because the component had more loops than its genus.
+    pub genus_links: usize,
     /// Clusters merged away as spurs.
     pub spur_clusters: usize,
     /// Isolated clusters merged into their component's nearest cluster.
@@ -68,6 +70,7 @@ pub fn prune(
     centres: &[DVec3],
     radius: &[f64],
     group: &[u32],
+    max_loops: &[Option<usize>],
     g: &ClusterGraph,
     params: &PruneParams,
 ) -> (ClusterGraph, Vec<u32>, PruneStats) {
@@ -98,6 +101,40 @@ pub fn prune(
                 adj = adjacency(n, &g.links, &alive);
             }
         }
+    }
+
+    // Loops beyond the shape's genus: a closed surface of genus g bounds a
+    // solid whose curve skeleton has g independent loops, so any more are
+    // artefacts (ladders across a thick part, links between touching parts).
+    // The least plausible handle goes first: the link whose shortest cycle
+    // is shortest relative to the largest radius on it (ties: longer link,
+    // then lower index).
+    loop {
+        let adj_now = adjacency(n, &g.links, &alive);
+        let loops = loops_per_group(n, group, &g.links, &alive, max_loops.len());
+        let over: Vec<usize> = (0..max_loops.len()).filter(|&c| max_loops[c].is_some_and(|m| loops[c] > m)).collect();
+        if over.is_empty() {
+            break;
+        }
+        let mut best: Option<(f64, f64, usize)> = None;
+        for (k, l) in g.links.iter().enumerate() {
+            if !alive[k] || !over.contains(&(group[l[0] as usize] as usize)) {
+                continue;
+            }
+            let lk = len(l);
+            if let Some((p, r)) = shortest_other_path(centres, radius, &g.links, &adj_now, &alive, k, f64::INFINITY) {
+                let r = r.max(radius[l[0] as usize]).max(radius[l[1] as usize]).max(1e-12);
+                let score = (p + lk) / r;
+                let better =
+                    best.is_none_or(|(bs, bl, bk)| score < bs || (score == bs && (lk > bl || (lk == bl && k < bk))));
+                if better {
+                    best = Some((score, lk, k));
+                }
+            }
+        }
+        let Some((_, _, k)) = best else { break };
+        alive[k] = false;
+        stats.genus_links += 1;
     }
 
     // Spurs, in rounds until nothing changes: each round judges every leaf
@@ -193,6 +230,41 @@ pub fn prune(
     (out, target, stats)
 }
 
+/// Independent loops (E − V + C) of the alive graph in each group.
+fn loops_per_group(n: usize, group: &[u32], links: &[[u32; 2]], alive: &[bool], n_groups: usize) -> Vec<usize> {
+    let mut parent: Vec<u32> = (0..n as u32).collect();
+    fn find(p: &mut [u32], mut x: u32) -> u32 {
+        while p[x as usize] != x {
+            p[x as usize] = p[p[x as usize] as usize];
+            x = p[x as usize];
+        }
+        x
+    }
+    let mut e = vec![0i64; n_groups];
+    for (k, l) in links.iter().enumerate() {
+        if alive[k] {
+            e[group[l[0] as usize] as usize] += 1;
+            let (a, b) = (find(&mut parent, l[0]), find(&mut parent, l[1]));
+            if a != b {
+                parent[a.max(b) as usize] = a.min(b);
+            }
+        }
+    }
+    let mut v = vec![0i64; n_groups];
+    let mut c = vec![0i64; n_groups];
+    for (i, &gi) in group.iter().enumerate().take(n) {
+        let gi = gi as usize;
+        if gi >= n_groups {
+            continue;
+        }
+        v[gi] += 1;
+        if find(&mut parent, i as u32) == i as u32 {
+            c[gi] += 1;
+        }
+    }
+    (0..n_groups).map(|g| (e[g] - v[g] + c[g]).max(0) as usize).collect()
+}
+
 /// Length of the shortest path between the ends of link `skip` that does
 /// not use it, and the largest radius on that path; `None` beyond `limit`.
 fn shortest_other_path(
@@ -259,6 +331,39 @@ impl Ord for OrdF {
 mod tests {
     use super::*;
 
+    #[test]
+    fn loops_beyond_the_genus_are_cut_shortest_first() {
+        // Two rings sharing node 0: a big one (the real handle) and a small
+        // one that is still longer than the short-cycle rule catches.
+        let big = 40u32;
+        let mut c: Vec<DVec3> = (0..big)
+            .map(|i| {
+                let t = i as f64 / big as f64 * std::f64::consts::TAU;
+                DVec3::new(t.cos(), t.sin(), 0.0)
+            })
+            .collect();
+        let mut links: Vec<[u32; 2]> = (0..big).map(|i| [i.min((i + 1) % big), i.max((i + 1) % big)]).collect();
+        let small = 12u32;
+        for i in 1..small {
+            let t = i as f64 / small as f64 * std::f64::consts::TAU;
+            c.push(DVec3::new(1.0 + 0.3 - 0.3 * t.cos(), 0.0, 0.3 * t.sin()));
+        }
+        let ids: Vec<u32> = std::iter::once(0).chain(big..big + small - 1).chain(std::iter::once(0)).collect();
+        for w in ids.windows(2) {
+            links.push([w[0].min(w[1]), w[0].max(w[1])]);
+        }
+        let r = vec![0.05; c.len()];
+        let p = PruneParams { spur_factor: 0.0, ..Default::default() };
+        let (g, _, stats) = prune(&c, &r, &vec![0; c.len()], &[Some(1)], &graph(&links), &p);
+        assert_eq!(stats.genus_links, 1);
+        // The big ring survives whole.
+        for i in 0..big {
+            assert!(g.links.contains(&[i.min((i + 1) % big), i.max((i + 1) % big)]));
+        }
+        let (_, _, none) = prune(&c, &r, &vec![0; c.len()], &[None], &graph(&links), &p);
+        assert_eq!(none.genus_links, 0);
+    }
+
     fn graph(links: &[[u32; 2]]) -> ClusterGraph {
         ClusterGraph { links: links.to_vec(), support: vec![1; links.len()] }
     }
@@ -279,7 +384,7 @@ mod tests {
             links.push([k, k + 1]);
         }
         let r = vec![0.1; c.len()];
-        let (g, target, stats) = prune(&c, &r, &vec![0; c.len()], &graph(&links), &PruneParams::default());
+        let (g, target, stats) = prune(&c, &r, &vec![0; c.len()], &[None], &graph(&links), &PruneParams::default());
         assert_eq!(stats.spur_clusters, 1);
         assert_eq!(target[10], 5);
         assert!(g.links.contains(&[14, 15]));
@@ -303,8 +408,14 @@ mod tests {
         links.push([n, n + 1]);
         links.push([1, n + 1]);
         let r = vec![0.1; c.len()];
-        let (g, _, stats) =
-            prune(&c, &r, &vec![0; c.len()], &graph(&links), &PruneParams { spur_factor: 0.0, ..Default::default() });
+        let (g, _, stats) = prune(
+            &c,
+            &r,
+            &vec![0; c.len()],
+            &[None],
+            &graph(&links),
+            &PruneParams { spur_factor: 0.0, ..Default::default() },
+        );
         assert_eq!(stats.cycle_links, 1);
         // One loop left: E − V + C over the used nodes.
         assert_eq!(g.links.len(), links.len() - 1);

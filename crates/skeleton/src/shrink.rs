@@ -31,7 +31,7 @@ pub struct ShrinkParams {
 
 impl Default for ShrinkParams {
     fn default() -> Self {
-        Self { step: 0.01, max_steps: 2000, min_value: 1.0, refinements: 2 }
+        Self { step: 0.02, max_steps: 2000, min_value: 1.0, refinements: 3 }
     }
 }
 
