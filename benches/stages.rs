@@ -1,0 +1,54 @@
+//! Criterion benchmarks of the stages on a shipped shape: the dense and the
+//! partition-of-unity fits, field evaluation, and the whole pipeline. The
+//! scale benchmark over the subdivided armadillo is `cargo xtask bench`
+//! (it needs files too large to time in-process repeatedly).
+
+// criterion_group! generates an undocumented public function.
+#![allow(missing_docs)]
+use criterion::{criterion_group, criterion_main, Criterion};
+use glam::DVec3;
+use rbfskel::field::{ConstraintParams, Constraints, DenseField, DenseParams, Field, PouField, PouParams};
+use rbfskel::mesh::Normalization;
+use rbfskel::pipeline::{run, NoProgress, Params, Solver};
+use std::hint::black_box;
+use std::path::Path;
+
+fn quadruped() -> rbfskel::mesh::TriMesh {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("data/shapes/quadruped.off");
+    rbfskel::mesh::read(&path).expect("shipped shape").0
+}
+
+fn stages(c: &mut Criterion) {
+    let mesh = quadruped();
+    let norm = Normalization::of(&mesh);
+    let cube = mesh.map_positions(|p| norm.to_cube(p));
+    let normals = cube.vertex_normals();
+    let cons = Constraints::from_vertices(cube.positions(), &normals, &ConstraintParams::default());
+    let mut g = c.benchmark_group("quadruped-2500");
+    g.sample_size(10);
+    g.bench_function("dense fit (5000 constraints)", |b| {
+        b.iter(|| DenseField::fit(black_box(&cons), &DenseParams::default()).unwrap())
+    });
+    g.bench_function("pou fit", |b| {
+        b.iter(|| {
+            PouField::fit(black_box(cube.positions()), &normals, &ConstraintParams::default(), &PouParams::default())
+                .unwrap()
+        })
+    });
+    let pou = PouField::fit(cube.positions(), &normals, &ConstraintParams::default(), &PouParams::default()).unwrap();
+    let dense = DenseField::fit(&cons, &DenseParams::default()).unwrap();
+    let pts: Vec<DVec3> = cube.positions().iter().zip(&normals).map(|(p, n)| *p - 0.05 * *n).collect();
+    g.bench_function("pou value+gradient x2500", |b| {
+        b.iter(|| pts.iter().map(|&p| pou.value_gradient(p).0).sum::<f64>())
+    });
+    g.bench_function("dense value+gradient x2500", |b| {
+        b.iter(|| pts.iter().map(|&p| dense.value_gradient(p).0).sum::<f64>())
+    });
+    g.bench_function("pipeline pou", |b| {
+        b.iter(|| run(black_box(&mesh), &Params { solver: Solver::Pou, ..Default::default() }, &NoProgress).unwrap())
+    });
+    g.finish();
+}
+
+criterion_group!(benches, stages);
+criterion_main!(benches);
