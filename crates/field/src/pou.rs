@@ -264,11 +264,14 @@ impl PouField {
                 let radius = radius_of(r);
                 let inside: Vec<usize> =
                     vindex.within(c, radius).into_iter().map(|e| e.0).filter(|&i| normals[i] != DVec3::ZERO).collect();
-                let chosen = thin(points, &inside, radius, params.max_patch_vertices);
+                let (chosen, cell) = thin(points, &inside, radius, params.max_patch_vertices);
                 let pts: Vec<DVec3> = chosen.iter().map(|&i| points[i]).collect();
                 let ns: Vec<DVec3> = chosen.iter().map(|&i| normals[i]).collect();
                 let cons = Constraints::from_vertices(&pts, &ns, constraint_params);
-                let fit = DenseField::fit(&cons, &dense)?;
+                // The kernel must span the thinned sample, not the input's spacing:
+                // a narrow kernel over sparse samples makes a bumpy field.
+                let local = DenseParams { rbf_radius: dense.rbf_radius.max(1.5 * cell), ..dense };
+                let fit = DenseField::fit(&cons, &local)?;
                 Ok((Patch { centre: c, radius, fit }, cons.len()))
             })
             .collect();
@@ -306,9 +309,10 @@ impl PouField {
 /// At most `max` of the given vertices, spread evenly: one per cell of a
 /// grid whose cell shrinks until the count fits. Cells are visited in sorted
 /// key order and each keeps its lowest index, so the choice is deterministic.
-fn thin(points: &[DVec3], idx: &[usize], radius: f64, max: usize) -> Vec<usize> {
+/// Also returns the grid cell used (0 when nothing was thinned).
+fn thin(points: &[DVec3], idx: &[usize], radius: f64, max: usize) -> (Vec<usize>, f64) {
     if idx.len() <= max {
-        return idx.to_vec();
+        return (idx.to_vec(), 0.0);
     }
     let mut cell = radius / 8.0;
     loop {
@@ -331,7 +335,7 @@ fn thin(points: &[DVec3], idx: &[usize], radius: f64, max: usize) -> Vec<usize> 
         if best.len() <= max {
             let mut v: Vec<usize> = best.into_values().map(|b| b.1).collect();
             v.sort_unstable();
-            return v;
+            return (v, cell);
         }
         cell *= 1.25;
     }
