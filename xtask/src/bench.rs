@@ -69,9 +69,33 @@ pub fn run(args: &[String]) -> anyhow::Result<()> {
         "| vertices | solver | constraints | wall s | constraints s | fit s | shrink s | skeleton s | peak MiB | clusters | nodes | leaves/loops |\n|---|---|---|---|---|---|---|---|---|---|---|---|\n{}\n",
         rows.join("\n")
     );
+    // Resolution invariance: every skeleton against the coarsest one.
+    let diag = {
+        let (m, _) = rbfskel_mesh::read(&root.join("data/armadillo.off"))?;
+        m.diagonal()
+    };
+    let skel = |l: usize| rbfskel::skeleton::io::read(&dir.join(format!("armadillo-{l}.json")));
+    let base = skel(0)?;
+    let mut inv = String::from("\n| vertices vs 26k | Hausdorff / diagonal | leaves |\n|---|---|---|\n");
+    for level in 1..=levels {
+        let s = skel(level)?;
+        let h = hausdorff(&base.sample(0.002 * diag), &s.sample(0.002 * diag));
+        inv += &format!("| level {level} | {:.2}% | {} vs {} |\n", 100.0 * h / diag, s.stats().leaves, base.stats().leaves);
+    }
+    let table = table + &inv;
     println!("{table}");
     std::fs::write(dir.join("bench.md"), &table)?;
     Ok(())
+}
+
+/// Symmetric Hausdorff distance between two point sets, through kd-trees.
+pub fn hausdorff(a: &[glam::DVec3], b: &[glam::DVec3]) -> f64 {
+    use rbfskel_mesh::spatial::PointIndex;
+    let one_way = |from: &[glam::DVec3], to: &[glam::DVec3]| {
+        let ix = PointIndex::new(to);
+        from.iter().filter_map(|&p| ix.nearest(p)).map(|(_, d2)| d2.sqrt()).fold(0.0, f64::max)
+    };
+    one_way(a, b).max(one_way(b, a))
 }
 
 /// The release `rbfskel` binary beside this xtask binary, built if missing.

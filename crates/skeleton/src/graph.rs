@@ -37,7 +37,10 @@ pub struct GraphStats {
     pub loops: usize,
     /// Nodes of degree 1.
     pub leaves: usize,
-    /// Nodes of degree 3 or more.
+    /// Branching regions: nodes of degree 3 or more, where those joined by
+    /// a skeleton path shorter than their local radius count once (four legs
+    /// leaving a body axis a little apart are one junction, as in the truth).
+    /// Without radii every such node counts.
     pub junctions: usize,
 }
 
@@ -93,8 +96,51 @@ impl Skeleton {
             components,
             loops: (self.edges.len() + components).saturating_sub(self.nodes.len()),
             leaves: deg.iter().filter(|&&d| d == 1).count(),
-            junctions: deg.iter().filter(|&&d| d >= 3).count(),
+            junctions: self.junction_regions(&deg),
         }
+    }
+
+    fn junction_regions(&self, deg: &[u32]) -> usize {
+        let n = self.nodes.len();
+        if self.radius.len() != n {
+            return deg.iter().filter(|&&d| d >= 3).count();
+        }
+        let mut adj: Vec<Vec<u32>> = vec![Vec::new(); n];
+        for e in &self.edges {
+            adj[e[0] as usize].push(e[1]);
+            adj[e[1] as usize].push(e[0]);
+        }
+        // From each junction, walk the graph up to its radius; junctions met
+        // on the way join its region (union-find keeps it order-free).
+        let mut parent: Vec<usize> = (0..n).collect();
+        fn find(p: &mut [usize], mut x: usize) -> usize {
+            while p[x] != x {
+                p[x] = p[p[x]];
+                x = p[x];
+            }
+            x
+        }
+        for j in (0..n).filter(|&v| deg[v] >= 3) {
+            let limit = self.radius[j];
+            let mut dist = std::collections::HashMap::from([(j, 0.0f64)]);
+            let mut stack = vec![j];
+            while let Some(v) = stack.pop() {
+                let dv = dist[&v];
+                for &u in &adj[v] {
+                    let u = u as usize;
+                    let du = dv + self.nodes[v].distance(self.nodes[u]);
+                    if du <= limit && dist.get(&u).is_none_or(|&d| du < d) {
+                        dist.insert(u, du);
+                        stack.push(u);
+                        if deg[u] >= 3 {
+                            let (a, b) = (find(&mut parent, j), find(&mut parent, u));
+                            parent[a.max(b)] = a.min(b);
+                        }
+                    }
+                }
+            }
+        }
+        (0..n).filter(|&v| deg[v] >= 3 && find(&mut parent, v) == v).count()
     }
 
     /// Total edge length.
