@@ -481,7 +481,7 @@ pub fn run(input: &TriMesh, params: &Params, progress: &dyn Progress) -> Result<
         let (group, reps) = grid_groups(
             cube.positions(),
             |i| comps.vertex_label[i].wrapping_mul(8) | octant(normals[i]),
-            params.shrink.step.max(1.5 * params.pou_spacing),
+            params.shrink.step.max(2.5 * params.pou_spacing),
         );
         let starts: Vec<DVec3> = reps.iter().map(|&i| cube.positions()[i]).collect();
         let act: Vec<bool> = reps.iter().map(|&i| active[i]).collect();
