@@ -80,7 +80,12 @@ pub fn run(args: &[String]) -> anyhow::Result<()> {
     for level in 1..=levels {
         let s = skel(level)?;
         let h = hausdorff(&base.sample(0.002 * diag), &s.sample(0.002 * diag));
-        inv += &format!("| level {level} | {:.2}% | {} vs {} |\n", 100.0 * h / diag, s.stats().leaves, base.stats().leaves);
+        inv += &format!(
+            "| level {level} | {:.2}% | {} vs {} |\n",
+            100.0 * h / diag,
+            s.stats().leaves,
+            base.stats().leaves
+        );
     }
     let table = table + &inv;
     println!("{table}");
