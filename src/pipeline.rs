@@ -177,6 +177,9 @@ pub enum PipelineError {
         /// Stalled count.
         stalled: usize,
     },
+    /// No vertex has a normal, so there is nothing to fit the field to.
+    #[error("no vertex has a surface normal (the faces have no area or cancel against reversed copies of themselves); there is no surface to fit the field to")]
+    NoNormals,
     /// The estimated memory of the run exceeds [`Params::max_memory_bytes`].
     #[error("the {solver} solver needs {} for {count} {what}, more than --max-memory {}; {hint}", human_bytes(*needed), human_bytes(*limit))]
     MemoryLimit {
@@ -307,6 +310,10 @@ pub fn fit_cube_field(
     params: &Params,
     warnings: &mut Vec<String>,
 ) -> Result<CubeField, PipelineError> {
+    // Neither solver can fit nothing (the dense one would not even start).
+    if constraints.is_empty() {
+        return Err(PipelineError::NoNormals);
+    }
     let n_dense = constraints.len();
     let limit = params.max_memory_bytes;
     let dense_bytes = dense_memory_bytes(cube.n_vertices(), n_dense);

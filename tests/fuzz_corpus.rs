@@ -51,6 +51,22 @@ fn reader_seed_corpus_is_valid_and_replays_without_panic() {
 }
 
 #[test]
+fn read_bytes_agrees_with_read_on_every_seed() {
+    for ext in READERS {
+        for p in inputs("corpus", &format!("read_{ext}")) {
+            let from_file = rbfskel::mesh::read(&p).expect("seed reads");
+            let from_bytes = rbfskel::mesh::read_bytes(&bytes(&p), ext, &p).expect("seed reads");
+            assert_eq!(from_file, from_bytes, "{}", p.display());
+        }
+    }
+    // The extension may carry its dot and any case; none at all is an error.
+    let off = bytes(&root().join("fuzz/corpus/read_off/tetra.off"));
+    assert!(rbfskel::mesh::read_bytes(&off, ".OFF", Path::new("t")).is_ok());
+    let e = rbfskel::mesh::read_bytes(&off, "", Path::new("t")).expect_err("no extension");
+    assert!(e.to_string().starts_with("t: no file extension"), "{e}");
+}
+
+#[test]
 fn reader_regressions_replay_without_panic() {
     for ext in READERS {
         for p in inputs("regressions", &format!("read_{ext}")) {
@@ -110,5 +126,32 @@ fn regression_ascents_leaving_the_bounding_box_count_as_escaped() {
                 );
             }
         }
+    }
+}
+
+#[test]
+fn regression_ascii_ply_list_count_of_1e130_is_truncation_not_overflow() {
+    // An ASCII face list count of 3555…5 (131 digits) is integer-valued, so
+    // it passed the integrality check and overflowed the size check's
+    // multiplication: a panic under overflow checks (the fuzzer, `cargo
+    // test` without `--release`); release builds wrapped and still ended in
+    // an error, later.
+    let p = root().join("fuzz/regressions/read_ply/ascii_list_count_1e130_overflows_fits.ply");
+    let e = rbfskel::mesh::read(&p).expect_err("a list longer than the file is refused");
+    assert!(e.to_string().contains("truncated"), "{e}");
+}
+
+#[test]
+fn regression_mesh_without_normals_is_a_clear_error_not_a_dense_panic() {
+    // One triangle twice: consistent orientation makes it a triangle and its
+    // reverse, every vertex normal cancels, there are no constraints, and
+    // the dense fit panicked splitting an empty matrix into rows.
+    let p = root().join("fuzz/regressions/pipeline/face_and_its_reverse_no_normals_dense_panics");
+    let mesh = fuzz_checks::mesh_from_bytes(&bytes(&p)).expect("decodes");
+    assert_eq!(mesh.triangles().len(), 2);
+    assert_eq!(mesh.triangles()[0], mesh.triangles()[1]);
+    for solver in [rbfskel::Solver::Pou, rbfskel::Solver::Dense, rbfskel::Solver::Auto] {
+        let e = support::run_solver(&mesh, solver).expect_err("nothing to fit");
+        assert!(matches!(e, rbfskel::pipeline::PipelineError::NoNormals), "{solver:?}: {e}");
     }
 }

@@ -207,9 +207,10 @@ trait Values {
 
     /// Whether `n` groups of values of the given types could still be in
     /// the file. The last value of an ASCII file needs no separator, hence
-    /// the one byte of slack.
+    /// the one byte of slack. Saturating, because an ASCII list count is
+    /// any integer-valued number (`1e130` saturates `n` to `u128::MAX`).
     fn fits(&self, n: u128, types: &[Scalar]) -> bool {
-        n * self.min_len(types) <= self.remaining() as u128 + 1
+        n.saturating_mul(self.min_len(types)) <= self.remaining() as u128 + 1
     }
 }
 

@@ -1,0 +1,131 @@
+//! The command line's exit codes and error messages: 0 on success, 2 on bad
+//! input or usage, 1 on a runtime failure, each failure with a one-line
+//! message on stderr naming the file (or the flag) at fault.
+
+mod support;
+
+use std::path::Path;
+use std::process::{Command, Output};
+use support::{shape_path, TempDir};
+
+/// Runs the binary with `args`.
+fn rbfskel(args: &[&std::ffi::OsStr]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_rbfskel")).args(args).output().expect("the binary runs")
+}
+
+/// `rbfskel --quiet skeleton INPUT -o OUTPUT EXTRA...`.
+fn skeleton(input: &Path, output: &Path, extra: &[&str]) -> Output {
+    let mut args: Vec<&std::ffi::OsStr> = vec!["--quiet".as_ref(), "skeleton".as_ref(), input.as_os_str()];
+    args.extend(["-o".as_ref(), output.as_os_str()]);
+    args.extend(extra.iter().map(std::ffi::OsStr::new));
+    rbfskel(&args)
+}
+
+/// Asserts the exit code and a single stderr line containing every word.
+fn assert_fails(out: &Output, code: i32, words: &[&str]) -> String {
+    let err = String::from_utf8_lossy(&out.stderr).into_owned();
+    assert_eq!(out.status.code(), Some(code), "stderr: {err}");
+    assert_eq!(err.trim_end().lines().count(), 1, "expected one line on stderr, got: {err:?}");
+    for w in words {
+        assert!(err.contains(w), "{w:?} not in {err:?}");
+    }
+    err
+}
+
+#[test]
+fn cli_exit_code_0_on_success() {
+    let dir = TempDir::new("cli");
+    let out_path = dir.join("capsule.obj");
+    let out = skeleton(&shape_path("capsule"), &out_path, &["--solver", "pou"]);
+    assert_eq!(out.status.code(), Some(0), "stderr: {}", String::from_utf8_lossy(&out.stderr));
+    assert!(std::fs::metadata(&out_path).expect("output written").len() > 0);
+    assert_eq!(dir.files(), ["capsule.obj"], "nothing but the output is left behind");
+}
+
+#[test]
+fn cli_exit_code_2_on_missing_input() {
+    let dir = TempDir::new("cli");
+    let input = dir.join("no-such-mesh.off");
+    let out = skeleton(&input, &dir.join("s.obj"), &[]);
+    assert_fails(&out, 2, &["no-such-mesh.off", "not found"]);
+}
+
+#[test]
+fn cli_exit_code_2_on_empty_input() {
+    let dir = TempDir::new("cli");
+    let input = dir.join("empty.obj");
+    std::fs::write(&input, b"").expect("writes");
+    let out = skeleton(&input, &dir.join("s.obj"), &[]);
+    assert_fails(&out, 2, &["empty.obj", "empty"]);
+}
+
+#[test]
+fn cli_exit_code_2_on_malformed_input() {
+    let dir = TempDir::new("cli");
+    let input = dir.join("bad.off");
+    std::fs::write(&input, "OFF\n3 1 0\n0 0 0\n1 zero 0\n0 1 0\n3 0 1 2\n").expect("writes");
+    let out = skeleton(&input, &dir.join("s.obj"), &[]);
+    assert_fails(&out, 2, &["bad.off", "line 4"]);
+}
+
+#[test]
+fn cli_exit_code_2_on_unknown_input_extension() {
+    let dir = TempDir::new("cli");
+    let input = dir.join("mesh.xyz");
+    std::fs::write(&input, "1 2 3\n").expect("writes");
+    let out = skeleton(&input, &dir.join("s.obj"), &[]);
+    assert_fails(&out, 2, &["mesh.xyz", "extension"]);
+}
+
+#[test]
+fn cli_exit_code_2_on_bad_flag_value() {
+    let dir = TempDir::new("cli");
+    let out = skeleton(&shape_path("capsule"), &dir.join("s.obj"), &["--lambda-surf", "0"]);
+    assert_fails(&out, 2, &["--lambda-surf"]);
+    assert!(dir.files().is_empty());
+    // An unparsable size is refused by the argument parser, also with 2.
+    let out = skeleton(&shape_path("capsule"), &dir.join("s.obj"), &["--max-memory", "lots"]);
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("--max-memory"));
+}
+
+#[test]
+fn cli_exit_code_1_on_runtime_failure() {
+    let dir = TempDir::new("cli");
+    let out = skeleton(&shape_path("capsule"), &dir.join("s.json"), &["--solver", "dense", "--max-memory", "1MB"]);
+    let err = assert_fails(&out, 1, &["capsule.off", "dense", "--max-memory", "--solver pou"]);
+    assert!(err.contains("5000 constraints"), "{err}");
+}
+
+#[test]
+fn cli_max_memory_lets_auto_fall_back_to_the_scalable_solver() {
+    // 200 MiB of dense matrix do not fit in 64 MiB; `auto` takes pou.
+    let dir = TempDir::new("cli");
+    let out = skeleton(&shape_path("capsule"), &dir.join("s.json"), &["--max-memory", "64MiB"]);
+    assert_eq!(out.status.code(), Some(0), "stderr: {}", String::from_utf8_lossy(&out.stderr));
+    let v: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("s.json")).expect("written")).expect("json");
+    assert_eq!(v["meta"]["report"]["solver"], "pou");
+    assert_eq!(v["meta"]["params"]["max_memory_bytes"], 64 << 20);
+}
+
+#[test]
+fn cli_failed_run_leaves_no_output_and_no_temp_file() {
+    let dir = TempDir::new("cli");
+    // Stopped before fitting.
+    let out = skeleton(&shape_path("capsule"), &dir.join("s.json"), &["--solver", "dense", "--max-memory", "1MB"]);
+    assert_eq!(out.status.code(), Some(1));
+    assert!(dir.files().is_empty(), "left behind: {:?}", dir.files());
+    // Refused at writing: SWC cannot hold the torus's loop. A previous file
+    // of that name stays as it was.
+    let swc = dir.join("torus.swc");
+    std::fs::write(&swc, "old").expect("writes");
+    let out = skeleton(&shape_path("torus"), &swc, &["--solver", "pou"]);
+    assert_fails(&out, 1, &["torus.swc", "loop"]);
+    assert_eq!(dir.files(), ["torus.swc"], "no temporary file is left");
+    assert_eq!(std::fs::read_to_string(&swc).expect("reads"), "old");
+    // Writing into a directory that does not exist.
+    let out = skeleton(&shape_path("capsule"), &dir.join("missing/s.obj"), &["--solver", "pou"]);
+    assert_fails(&out, 1, &["missing/s.obj"]);
+    assert_eq!(dir.files(), ["torus.swc"]);
+}
