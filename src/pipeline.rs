@@ -83,7 +83,7 @@ impl Default for Params {
 }
 
 /// Wall time of each stage, seconds, as in the paper's Table 1.
-#[derive(Clone, Debug, Default, Serialize)]
+#[derive(Clone, Debug, Default, PartialEq, Serialize, serde::Deserialize)]
 pub struct Timings {
     /// Orientation, normals, normalisation and constraints.
     pub constraints: f64,

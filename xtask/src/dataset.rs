@@ -89,22 +89,8 @@ impl Record {
     }
 }
 
-/// Stage times of the pipeline (its `Timings`), seconds.
-#[derive(Clone, Debug, Default, Serialize, Deserialize, PartialEq)]
-pub struct StageTimes {
-    /// Orientation, normals, normalisation and constraints.
-    pub constraints: f64,
-    /// Deriving the RBF radius and cluster range.
-    pub rbf_radius: f64,
-    /// Fitting the field.
-    pub construction: f64,
-    /// Shrinking.
-    pub shrinking: f64,
-    /// Clustering, connecting and snakes.
-    pub skeleton_construction: f64,
-    /// The whole pipeline.
-    pub total: f64,
-}
+/// Stage times of the pipeline, seconds, as it reports them.
+pub use rbfskel::pipeline::Timings as StageTimes;
 
 /// The figures of one successful mesh. Non-finite values are stored as
 /// `None`: JSON has no NaN.

@@ -10,6 +10,7 @@ pub mod inside;
 mod io;
 pub mod spatial;
 mod topology;
+pub mod union_find;
 
 pub use io::{
     read, read_bytes, write_atomic, write_obj, write_off, write_ply, write_stl, MeshError, MeshErrorKind, Warning,

@@ -87,7 +87,11 @@ impl PointIndex {
 /// the `K` nearest vertices gives the exact answer there without a BVH.
 pub struct SurfaceDistance<'a> {
     mesh: &'a crate::TriMesh,
+    /// Only the vertices on some triangle: isolated ones lead to no surface,
+    /// and K of them around a point would leave it at infinite distance.
     vertices: PointIndex,
+    /// The mesh vertex of each indexed point.
+    vertex_of: Vec<u32>,
     vertex_tris: Vec<Vec<u32>>,
 }
 
@@ -102,14 +106,17 @@ impl<'a> SurfaceDistance<'a> {
                 vertex_tris[v as usize].push(t as u32);
             }
         }
-        Self { mesh, vertices: PointIndex::new(mesh.positions()), vertex_tris }
+        let vertex_of: Vec<u32> =
+            (0..mesh.n_vertices() as u32).filter(|&v| !vertex_tris[v as usize].is_empty()).collect();
+        let on_surface: Vec<DVec3> = vertex_of.iter().map(|&v| mesh.positions()[v as usize]).collect();
+        Self { mesh, vertices: PointIndex::new(&on_surface), vertex_of, vertex_tris }
     }
 
     /// Distance from `p` to the surface.
     pub fn distance(&self, p: DVec3) -> f64 {
         let mut best = f64::INFINITY;
-        for (v, _) in self.vertices.nearest_n(p, Self::K) {
-            for &t in &self.vertex_tris[v] {
+        for (k, _) in self.vertices.nearest_n(p, Self::K) {
+            for &t in &self.vertex_tris[self.vertex_of[k] as usize] {
                 let [a, b, c] = self.mesh.triangles()[t as usize].map(|i| self.mesh.positions()[i as usize]);
                 best = best.min(closest_point_on_triangle(p, a, b, c).distance_squared(p));
             }

@@ -1,5 +1,6 @@
 //! Edges, connected components, boundaries and genus.
 
+use crate::union_find::find;
 use crate::TriMesh;
 
 /// The unique undirected edges of a mesh and how many faces share each.
@@ -64,13 +65,6 @@ impl Components {
     pub fn of(mesh: &TriMesh) -> Self {
         let n = mesh.n_vertices();
         let mut parent: Vec<u32> = (0..n as u32).collect();
-        fn find(p: &mut [u32], mut x: u32) -> u32 {
-            while p[x as usize] != x {
-                p[x as usize] = p[p[x as usize] as usize];
-                x = p[x as usize];
-            }
-            x
-        }
         let mut used = vec![false; n];
         for t in mesh.triangles() {
             for &v in t {

@@ -6,6 +6,7 @@ use crate::Skeleton;
 use glam::DVec3;
 use rayon::prelude::*;
 use rbfskel_field::Field;
+use rbfskel_mesh::union_find::find;
 
 /// The cluster graph: links between clusters, each pair once, with the
 /// number of mesh edges that support it.
@@ -196,13 +197,6 @@ pub fn link_samples(centres: &[DVec3], g: &ClusterGraph, step: f64) -> (Vec<DVec
 pub fn remove_exiting_links(n_clusters: usize, g: &ClusterGraph, depth: &[f64], min_value: f64) -> ClusterGraph {
     let low = depth;
     let mut parent: Vec<u32> = (0..n_clusters as u32).collect();
-    fn find(p: &mut [u32], mut x: u32) -> u32 {
-        while p[x as usize] != x {
-            p[x as usize] = p[p[x as usize] as usize];
-            x = p[x as usize];
-        }
-        x
-    }
     let mut keep = vec![false; g.links.len()];
     for (k, l) in g.links.iter().enumerate() {
         if low[k] >= min_value {

@@ -1,6 +1,7 @@
 //! The skeleton as a graph: nodes in space, edges between them.
 
 use glam::DVec3;
+use rbfskel_mesh::union_find::find;
 
 /// A curve skeleton: a graph embedded in space.
 ///
@@ -59,13 +60,6 @@ impl Skeleton {
     pub fn component_labels(&self) -> (Vec<u32>, usize) {
         let n = self.nodes.len();
         let mut parent: Vec<u32> = (0..n as u32).collect();
-        fn find(p: &mut [u32], mut x: u32) -> u32 {
-            while p[x as usize] != x {
-                p[x as usize] = p[p[x as usize] as usize];
-                x = p[x as usize];
-            }
-            x
-        }
         for e in &self.edges {
             let (a, b) = (find(&mut parent, e[0]), find(&mut parent, e[1]));
             if a != b {

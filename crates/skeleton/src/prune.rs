@@ -20,6 +20,7 @@
 
 use crate::connect::ClusterGraph;
 use glam::DVec3;
+use rbfskel_mesh::union_find::find;
 use std::cmp::Reverse;
 use std::collections::BinaryHeap;
 
@@ -233,13 +234,6 @@ pub fn prune(
 /// Independent loops (E − V + C) of the alive graph in each group.
 fn loops_per_group(n: usize, group: &[u32], links: &[[u32; 2]], alive: &[bool], n_groups: usize) -> Vec<usize> {
     let mut parent: Vec<u32> = (0..n as u32).collect();
-    fn find(p: &mut [u32], mut x: u32) -> u32 {
-        while p[x as usize] != x {
-            p[x as usize] = p[p[x as usize] as usize];
-            x = p[x as usize];
-        }
-        x
-    }
     let mut e = vec![0i64; n_groups];
     for (k, l) in links.iter().enumerate() {
         if alive[k] {
