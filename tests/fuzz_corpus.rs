@@ -155,3 +155,22 @@ fn regression_mesh_without_normals_is_a_clear_error_not_a_dense_panic() {
         assert!(matches!(e, rbfskel::pipeline::PipelineError::NoNormals), "{solver:?}: {e}");
     }
 }
+
+#[test]
+fn regression_isolated_vertices_next_to_a_node_do_not_make_its_radius_infinite() {
+    // One triangle and eight copies of an isolated vertex: the surface
+    // distance looked only at the triangles of the 8 nearest vertices, all
+    // isolated, and gave the node an infinite radius.
+    let p = root().join("fuzz/regressions/pipeline/isolated_vertices_around_node_infinite_radius");
+    let mesh = fuzz_checks::mesh_from_bytes(&bytes(&p)).expect("decodes");
+    let dist = rbfskel::mesh::spatial::SurfaceDistance::new(&mesh);
+    let tri = mesh.triangles()[0].map(|i| mesh.positions()[i as usize]);
+    let centroid = (tri[0] + tri[1] + tri[2]) / 3.0;
+    for p in mesh.positions().iter().chain([&centroid]) {
+        assert!(dist.distance(*p).is_finite(), "distance from {p}");
+    }
+    assert!(dist.distance(centroid) < 1e-12);
+    if let Ok(out) = support::run_solver(&mesh, rbfskel::Solver::Pou) {
+        assert!(out.skeleton.radius.iter().all(|r| r.is_finite()), "{:?}", out.skeleton.radius);
+    }
+}
