@@ -18,6 +18,18 @@ pub struct ClusterGraph {
     pub support: Vec<u32>,
 }
 
+impl ClusterGraph {
+    /// The links whose `keep` flag is set, with their support.
+    pub fn retain(&self, keep: &[bool]) -> ClusterGraph {
+        let mut out = ClusterGraph::default();
+        for (k, _) in keep.iter().enumerate().filter(|(_, &kp)| kp) {
+            out.links.push(self.links[k]);
+            out.support.push(self.support[k]);
+        }
+        out
+    }
+}
+
 /// Links clusters through mesh edges; `cluster_of[v]` is vertex v's cluster.
 ///
 /// Thousands of mesh edges may join the same two clusters on a fine mesh;
@@ -89,14 +101,7 @@ pub fn remove_shortcuts(centres: &[DVec3], g: &ClusterGraph) -> ClusterGraph {
             true
         })
         .collect();
-    let mut out = ClusterGraph::default();
-    for (k, &kp) in keep.iter().enumerate() {
-        if kp {
-            out.links.push(g.links[k]);
-            out.support.push(g.support[k]);
-        }
-    }
-    out
+    g.retain(&keep)
 }
 
 /// Turns the cluster graph into a skeleton: cluster centres are nodes (the
@@ -217,12 +222,5 @@ pub fn remove_exiting_links(n_clusters: usize, g: &ClusterGraph, depth: &[f64], 
             keep[k] = true;
         }
     }
-    let mut out = ClusterGraph::default();
-    for (k, &kp) in keep.iter().enumerate() {
-        if kp {
-            out.links.push(g.links[k]);
-            out.support.push(g.support[k]);
-        }
-    }
-    out
+    g.retain(&keep)
 }

@@ -221,14 +221,7 @@ pub fn prune(
         }
         target[v] = t;
     }
-    let mut out = ClusterGraph::default();
-    for (k, l) in g.links.iter().enumerate() {
-        if alive[k] {
-            out.links.push(*l);
-            out.support.push(g.support[k]);
-        }
-    }
-    (out, target, stats)
+    (g.retain(&alive), target, stats)
 }
 
 /// Independent loops (E − V + C) of the alive graph in each group.
