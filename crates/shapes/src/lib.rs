@@ -31,6 +31,10 @@ use rbfskel_mesh::TriMesh;
 /// the dense RBF solver.
 pub const DEFAULT_VERTICES: usize = 2500;
 
+/// Above this many vertices [`Shape::mesh`] splits a quarter-size mesh
+/// instead of meshing directly.
+pub const SUBDIVIDE_ABOVE: usize = 50_000;
+
 /// Seed of the noisy shape returned by [`all`] and [`by_name`].
 pub const DEFAULT_NOISE_SEED: u64 = 1;
 
@@ -120,6 +124,17 @@ impl Shape {
     pub fn mesh_with_info(&self, target_vertices: usize) -> Meshed {
         assert!(!self.primitives.is_empty(), "shape {} has no primitives", self.name);
         let target = target_vertices.max(16);
+        // Edge collapse on a grid fine enough for hundreds of thousands of
+        // vertices takes minutes; above this size a quarter-size mesh is
+        // split 1 → 4 and its new vertices projected onto the exact surface,
+        // which keeps triangle shapes and costs seconds.
+        if target > SUBDIVIDE_ABOVE {
+            let coarse = self.clean().mesh_with_info(target / 4);
+            let mesh = self.split_and_project(&coarse.mesh);
+            let mut fine = Meshed { mesh, target_edge: 0.5 * coarse.target_edge, ..coarse };
+            fine.noise_amplitude = self.add_noise(&mut fine.mesh);
+            return fine;
+        }
         // An equilateral mesh has twice as many triangles as vertices, so
         // area ≈ V · (√3/2) · edge².
         let target_edge = (self.estimated_area() / (0.5 * 3f64.sqrt() * target as f64)).sqrt();
@@ -141,20 +156,60 @@ impl Shape {
         let mut r = remesh::Remesher::new(&field, pos, tris);
         r.decimate(target);
         r.improve(6);
-        let (mut pos, tris) = r.finish();
+        let (pos, tris) = r.finish();
         let tris: Vec<[u64; 3]> = tris.iter().map(|t| t.map(u64::from)).collect();
-        let (mut mesh, _) = TriMesh::new(pos.clone(), tris.clone()).expect("remeshing keeps triangles valid");
-        let mut noise_amplitude = 0.0;
-        if let Some(noise) = self.noise {
-            noise_amplitude = noise.amplitude * mesh.diagonal();
-            let normals = mesh.vertex_normals();
-            let mut state = noise.seed;
-            for (p, n) in pos.iter_mut().zip(&normals) {
-                *p += *n * noise_amplitude * (2.0 * rng::uniform(&mut state) - 1.0);
-            }
-            mesh = TriMesh::new(pos, tris).expect("noise keeps coordinates finite").0;
-        }
+        let (mut mesh, _) = TriMesh::new(pos, tris).expect("remeshing keeps triangles valid");
+        let noise_amplitude = self.add_noise(&mut mesh);
         Meshed { mesh, grid_spacing: h, target_edge, noise_amplitude }
+    }
+
+    /// This shape without its noise.
+    fn clean(&self) -> Shape {
+        Shape { noise: None, ..self.clone() }
+    }
+
+    /// Moves every vertex along its normal by this shape's noise, if any;
+    /// returns the largest displacement.
+    fn add_noise(&self, mesh: &mut TriMesh) -> f64 {
+        let Some(noise) = self.noise else { return 0.0 };
+        let amplitude = noise.amplitude * mesh.diagonal();
+        let normals = mesh.vertex_normals();
+        let mut state = noise.seed;
+        let mut pos = mesh.positions().to_vec();
+        for (p, n) in pos.iter_mut().zip(&normals) {
+            *p += *n * amplitude * (2.0 * rng::uniform(&mut state) - 1.0);
+        }
+        let tris = mesh.triangles().iter().map(|t| t.map(u64::from)).collect();
+        *mesh = TriMesh::new(pos, tris).expect("noise keeps coordinates finite").0;
+        amplitude
+    }
+
+    /// Splits every triangle into four at its edge midpoints and moves the
+    /// new vertices onto the zero set of the exact distance.
+    fn split_and_project(&self, mesh: &TriMesh) -> TriMesh {
+        let mut pos = mesh.positions().to_vec();
+        let mut midpoint = std::collections::HashMap::new();
+        let mut mid = |a: u32, b: u32, pos: &mut Vec<DVec3>| -> u64 {
+            *midpoint.entry((a.min(b), a.max(b))).or_insert_with(|| {
+                let mut p = 0.5 * (pos[a as usize] + pos[b as usize]);
+                // The distance is exact near the surface, so each step lands
+                // on it up to curvature; three are far below rounding here.
+                for _ in 0..3 {
+                    let (d, g) = self.sdf_grad(p);
+                    p -= d * g;
+                }
+                pos.push(p);
+                (pos.len() - 1) as u64
+            })
+        };
+        let mut tris = Vec::with_capacity(4 * mesh.triangles().len());
+        for t in mesh.triangles() {
+            let [a, b, c] = *t;
+            let (ab, bc, ca) = (mid(a, b, &mut pos), mid(b, c, &mut pos), mid(c, a, &mut pos));
+            let (a, b, c) = (u64::from(a), u64::from(b), u64::from(c));
+            tris.extend([[a, ab, ca], [ab, b, bc], [ca, bc, c], [ab, bc, ca]]);
+        }
+        TriMesh::new(pos, tris).expect("splitting keeps triangles valid").0
     }
 
     /// The known curve skeleton: the primitives' axes, split where one

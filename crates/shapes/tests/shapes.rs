@@ -277,3 +277,17 @@ fn names_are_unique_and_found() {
     assert_eq!(names.len(), all.len());
     assert!(shapes::by_name("nope").is_none());
 }
+
+#[test]
+fn large_targets_are_split_onto_the_surface() {
+    let s = shapes::torus();
+    let target = shapes::SUBDIVIDE_ABOVE + shapes::SUBDIVIDE_ABOVE / 5;
+    let m = s.mesh(target);
+    let topo = m.topology();
+    assert!(topo.closed);
+    assert_eq!((topo.components, topo.genus), (1, 1));
+    let n = m.n_vertices() as f64;
+    assert!((0.75 * target as f64..=1.25 * target as f64).contains(&n), "{n}");
+    let worst = m.positions().iter().map(|&p| s.sdf(p).abs()).fold(0.0, f64::max);
+    assert!(worst < 1e-9, "{worst}");
+}
