@@ -259,7 +259,8 @@ fn duplicate_faces_do_not_disturb_the_skeleton() {
 #[test]
 fn isolated_vertices_are_ignored() {
     // Inside the shape (where a patch of their own would bend the field)
-    // and far outside (which shrinks the shape in the cube).
+    // and outside (which shrank the shape in the cube when the
+    // normalisation used every vertex).
     let m = capsule();
     let (mut pos, tris) = parts(&m);
     let n = pos.len();
@@ -433,4 +434,55 @@ fn coordinates_around_1e6() {
 fn coordinates_around_1e_minus_6() {
     assert_moves_with("scaled by 1e-6", |p| p * 1e-6);
     assert_moves_with("scaled by 1e-6 and offset by 1e-5", |p| p * 1e-6 + DVec3::splat(1e-5));
+}
+
+#[test]
+fn a_far_isolated_vertex_does_not_change_the_skeleton() {
+    // The normalisation used every vertex, so a stray one a million units
+    // away shrank the capsule to a point in cube units. Now the surface's
+    // cube coordinates are bit for bit those of the capsule alone, so its
+    // skeleton can be compared directly despite its sensitivity to
+    // rounding (see the module comment).
+    let m = capsule();
+    let want = pou(&m).skeleton;
+    let (mut pos, tris) = parts(&m);
+    pos.push(DVec3::new(1e6, -4e5, 2e5));
+    let stray = mesh(pos, tris);
+    let got = sane_pou("far isolated vertex", &stray);
+    assert_eq!(got.correspondence.last(), Some(&None), "the stray vertex maps to no node");
+    let d = m.diagonal();
+    let h = skeleton_distance(&got, &want, 0.005 * d);
+    assert!(h <= 1e-9 * d, "far isolated vertex: moved by {:.2e} of the diagonal", h / d);
+    assert_eq!(topo(&got), topo(&want));
+}
+
+#[test]
+fn coordinates_around_1e100_and_1e_minus_100() {
+    // Cross products of edges (areas, normals) and the fourth powers in the
+    // closest-point search overflowed or underflowed here: radii came out
+    // infinite at 1e100.
+    assert_moves_with("scaled by 1e100", |p| p * 1e100);
+    assert_moves_with("scaled by 1e100 and offset by 3e100", |p| p * 1e100 + DVec3::new(3e100, 0.0, -1e100));
+    assert_moves_with("scaled by 1e-100", |p| p * 1e-100);
+    // Built directly, an exactly flat face is still recognised and dropped;
+    // at 1e160 its cross product was inf − inf = NaN, which is not zero, so
+    // it was kept.
+    let (mut pos, mut tris) = parts(&shape("bent_tube").map_positions(|p| p * 1e160));
+    let n = pos.len() as u32;
+    pos.extend([DVec3::ZERO, DVec3::splat(1e160), DVec3::splat(2e160)]);
+    tris.push([n, n + 1, n + 2]);
+    let (m, dropped) = TriMesh::new(pos, tris.iter().map(|t| t.map(u64::from)).collect()).expect("valid");
+    assert_eq!((dropped, m.triangles().len()), (1, tris.len() - 1));
+}
+
+#[test]
+fn a_file_at_1e100_gives_an_error_naming_it() {
+    // The readers refuse coordinates beyond MAX_COORDINATE (stages in input
+    // units square distances), with the file and the vertex in the message.
+    let m = capsule().map_positions(|p| p * 1e100);
+    let dir = TempDir::new("hostile");
+    let path = dir.join("huge.off");
+    std::fs::write(&path, rbfskel_shapes::off_string(&m)).expect("writes");
+    let msg = rbfskel::mesh::read(&path).expect_err("refused").to_string();
+    assert!(msg.contains("huge.off") && msg.contains("coordinate beyond") && !msg.contains('\n'), "{msg}");
 }

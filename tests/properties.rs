@@ -2,13 +2,15 @@
 //! uniform scalings, does not depend on how vertices and faces are numbered,
 //! and survives every output format.
 //!
-//! The method works on a grid in normalised cube coordinates and stops each
-//! ascent at the first step that does not climb, so a transformed mesh,
-//! whose cube coordinates differ by rounding, gives a slightly different
-//! skeleton; the comparison is therefore as point sets, within 3% of the
-//! bounding-box diagonal. The shapes are ones whose skeleton is stable at
-//! that level (see [`MOTION_SHAPE`]). Few cases each and a fixed seed keep
-//! the suite fast and reproducible.
+//! The normalisation into the cube follows the shape (principal axes, box in
+//! that frame), so a moved mesh has the same cube coordinates and the same
+//! derived parameters up to rounding. The method still amplifies rounding:
+//! it stops each ascent at the first step that does not climb, so even a
+//! translation alone, which changes cube coordinates only in the last bits,
+//! moves the skeleton by up to 0.8% of the bounding-box diagonal on
+//! `genus2` and 2.1% on `bent_tube` (30 random translations). Skeletons are
+//! therefore compared as point sets, within a tolerance set by that floor.
+//! Few cases each and a fixed seed keep the suite fast and reproducible.
 
 mod support;
 
@@ -21,38 +23,46 @@ use std::collections::HashMap;
 use std::sync::OnceLock;
 use support::*;
 
-/// Tolerance of every skeleton comparison, as a fraction of the mesh's
-/// bounding-box diagonal.
-const TOLERANCE: f64 = 0.03;
-
-/// The shape of the motion test: two loops and no free ends. Over 20 random
-/// rotations its skeleton moved by at most 2.1% of the diagonal (torus:
-/// 2.3%). Shapes with free ends do not stay within 3% under rotations: the
-/// normalisation scales the longest side of the axis-aligned bounding box to
-/// 2, so the derived RBF radius in cube units changes with the orientation
-/// (0.117–0.157 for `bent_tube`) and with it how far a branch reaches into
-/// its end cap; `bent_tube`'s tips moved by up to 3.5%, `capsule`'s by 3–5%
-/// even under a scaling by 1 + 1e-7 (its ascents stop anywhere on a flat
-/// ridge).
-const MOTION_SHAPE: &str = "genus2";
+/// The shapes of the motion test and how far, as a fraction of the
+/// bounding-box diagonal, each skeleton may move.
+///
+/// `genus2` (two loops, no free ends): at most 1.1% over 30 random motions
+/// and 0.9% over this test's cases, so 1.5%; with the axis-aligned box the
+/// normalisation used before, it moved by up to 3.0% and the bound was 3%.
+/// `bent_tube` (free ends, which move first): at most 2.1%, the same as
+/// under translations alone, so 3%; before, its derived RBF radius changed
+/// with the orientation (0.117–0.157 cube units) and its tips moved by up
+/// to 3.5%, so it could not be tested at all. `capsule` is left out: its
+/// ascents stop anywhere on a flat ridge, 3–9% apart under rounding-level
+/// changes.
+const MOTION_SHAPES: [(&str, f64); 2] = [("genus2", 0.015), ("bent_tube", 0.03)];
 
 /// The shape of the permutation test: branches with free ends, which are
 /// what moves first when anything changes (0.3–0.5% of the diagonal).
 const PERMUTATION_SHAPE: &str = "bent_tube";
 
+/// Tolerance of the permutation test, as a fraction of the diagonal.
+const PERMUTATION_TOLERANCE: f64 = 0.03;
+
 fn config() -> Config {
     Config { cases: 8, failure_persistence: None, rng_seed: RngSeed::Fixed(0x5eed), ..Config::default() }
 }
 
-/// A shape and its skeleton, computed once per test binary.
-fn baseline(name: &'static str) -> &'static (rbfskel::mesh::TriMesh, Skeleton) {
-    static MOTION: OnceLock<(rbfskel::mesh::TriMesh, Skeleton)> = OnceLock::new();
-    static PERM: OnceLock<(rbfskel::mesh::TriMesh, Skeleton)> = OnceLock::new();
-    let cell = if name == MOTION_SHAPE { &MOTION } else { &PERM };
+/// A shape, its skeleton and the RBF radius derived for it (cube units),
+/// computed once per test binary.
+fn baseline(name: &'static str) -> &'static (rbfskel::mesh::TriMesh, Skeleton, f64) {
+    type Cell = OnceLock<(rbfskel::mesh::TriMesh, Skeleton, f64)>;
+    static GENUS2: Cell = OnceLock::new();
+    static BENT_TUBE: Cell = OnceLock::new();
+    let cell = match name {
+        "genus2" => &GENUS2,
+        "bent_tube" => &BENT_TUBE,
+        _ => panic!("no baseline cell for {name}"),
+    };
     cell.get_or_init(|| {
         let m = shape(name);
-        let s = pou(&m).skeleton;
-        (m, s)
+        let out = pou(&m);
+        (m, out.skeleton, out.report.rbf_radius)
     })
 }
 
@@ -72,30 +82,39 @@ proptest! {
         t in prop::array::uniform3(-1000.0f64..1000.0),
         log_scale in -2.0f64..2.0,
     ) {
-        let (m, base) = baseline(MOTION_SHAPE);
         let (q, t, s) = (rotation(u), DVec3::from_array(t), 10f64.powf(log_scale));
         let f = |p: DVec3| q * p * s + t;
-        let out = pou(&moved(m, f));
-        assert_sane("moved shape", &moved(m, f), &out.skeleton);
-        let want = moved_skeleton(base, f);
-        let d = m.diagonal() * s;
-        let h = skeleton_distance(&out.skeleton, &want, 0.005 * d);
-        prop_assert!(h <= TOLERANCE * d, "Hausdorff {:.4} of the diagonal (rotation {q}, scale {s}, t {t})", h / d);
+        for (name, tolerance) in MOTION_SHAPES {
+            let (m, base, rbf_radius) = baseline(name);
+            let out = pou(&moved(m, f));
+            assert_sane(name, &moved(m, f), &out.skeleton);
+            // The cube-unit parameters are the shape's, not the pose's.
+            let r = out.report.rbf_radius;
+            prop_assert!((r / rbf_radius - 1.0).abs() < 1e-9, "{name}: RBF radius {r} vs {rbf_radius} unmoved");
+            let want = moved_skeleton(base, f);
+            let d = m.diagonal() * s;
+            let h = skeleton_distance(&out.skeleton, &want, 0.005 * d);
+            prop_assert!(
+                h <= tolerance * d,
+                "{name}: Hausdorff {:.4} of the diagonal (rotation {q}, scale {s}, t {t})",
+                h / d
+            );
+        }
         // Loop counts are not compared: a half-turn about an axis in the xy
-        // plane, scaled by 10^-0.90376 and moved by (0, 531.4, 312.6), gives
+        // plane, scaled by 10^-0.90376 and moved by (0, 531.4, 312.6), gave
         // `genus2` a third, tiny loop that the unmoved shape does not have
         // (rounding-level changes decide whether a short cycle survives).
     }
 
     #[test]
     fn vertex_and_face_order_permutations_do_not_change_the_skeleton(seed in any::<u64>()) {
-        let (m, base) = baseline(PERMUTATION_SHAPE);
+        let (m, base, _) = baseline(PERMUTATION_SHAPE);
         let p = permuted(m, seed);
         let out = pou(&p);
         assert_sane("permuted shape", &p, &out.skeleton);
         let d = m.diagonal();
         let h = skeleton_distance(&out.skeleton, base, 0.005 * d);
-        prop_assert!(h <= TOLERANCE * d, "Hausdorff {:.4} of the diagonal (seed {seed})", h / d);
+        prop_assert!(h <= PERMUTATION_TOLERANCE * d, "Hausdorff {:.4} of the diagonal (seed {seed})", h / d);
         let (got, want) = (out.skeleton.stats(), base.stats());
         prop_assert_eq!((got.components, got.loops), (want.components, want.loops));
     }
@@ -117,7 +136,7 @@ proptest! {
 #[test]
 fn pipeline_skeleton_round_trips_through_every_format() {
     // A tree, so that SWC can hold it too.
-    let (_, s) = baseline(PERMUTATION_SHAPE);
+    let (_, s, _) = baseline(PERMUTATION_SHAPE);
     let dir = TempDir::new("props");
     for format in Format::ALL {
         let path = dir.join(&format!("s.{}", format.extension()));
@@ -132,16 +151,20 @@ fn pipeline_skeleton_round_trips_through_every_format() {
 fn assert_round_trip(format: Format, s: &Skeleton, back: &Skeleton) {
     match format {
         Format::Json => {
-            // serde_json parses floats to within an ulp unless its
-            // `float_roundtrip` feature is on (it is not in this workspace),
-            // so coordinates and radii may differ in the last bit.
-            let close = |a: f64, b: f64| (a - b).abs() <= 4.0 * f64::EPSILON * a.abs().max(b.abs());
-            assert_eq!(back.nodes.len(), s.nodes.len(), "json node count");
-            for (a, b) in back.nodes.iter().zip(&s.nodes) {
-                assert!((0..3).all(|k| close(a[k], b[k])), "json node {a} vs {b}");
+            // Bit for bit: the writer prints the shortest decimal that
+            // reads back to the same double, and serde_json's
+            // `float_roundtrip` feature (on in the workspace) parses it
+            // correctly rounded; without it the last bit may differ.
+            assert_eq!((back.nodes.len(), back.radius.len()), (s.nodes.len(), s.radius.len()), "json counts");
+            for (i, (a, b)) in back.nodes.iter().zip(&s.nodes).enumerate() {
+                assert!(
+                    a.to_array().map(f64::to_bits) == b.to_array().map(f64::to_bits),
+                    "json node {i}: {a:?} vs {b:?}"
+                );
             }
-            assert_eq!(back.radius.len(), s.radius.len(), "json radius count");
-            assert!(back.radius.iter().zip(&s.radius).all(|(a, b)| close(*a, *b)), "json radius");
+            for (i, (a, b)) in back.radius.iter().zip(&s.radius).enumerate() {
+                assert!(a.to_bits() == b.to_bits(), "json radius {i}: {a:?} vs {b:?}");
+            }
             assert_eq!(
                 (&back.edges, &back.is_maximum, &back.correspondence),
                 (&s.edges, &s.is_maximum, &s.correspondence),

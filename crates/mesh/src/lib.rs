@@ -8,6 +8,7 @@
 
 pub mod inside;
 mod io;
+mod normalization;
 pub mod spatial;
 mod topology;
 pub mod union_find;
@@ -16,9 +17,41 @@ pub use io::{
     read, read_bytes, write_atomic, write_obj, write_off, write_ply, write_stl, MeshError, MeshErrorKind, Warning,
     MAX_COORDINATE,
 };
+pub use normalization::Normalization;
 pub use topology::{Components, EdgeTopology, TopologyReport};
 
 use glam::DVec3;
+
+/// Whether a triangle has non-zero area, in exact arithmetic only (tiny but
+/// real triangles of a finely tessellated scan must survive).
+///
+/// The edges are scaled by a power of two (exact) to near unit size first:
+/// an unscaled cross product overflows to inf or NaN from coordinates of
+/// about 1e154 (its squared length from 1e77) and underflows to zero below
+/// 1e-154, which would keep degenerate triangles or drop real ones.
+fn has_area([a, b, c]: [DVec3; 3]) -> bool {
+    let (mut u, mut v) = (b - a, c - a);
+    if !(u.is_finite() && v.is_finite()) {
+        // Finite coordinates beyond ±f64::MAX / 2 can differ by more than
+        // f64::MAX; halving first is exact at that magnitude.
+        (u, v) = (0.5 * b - 0.5 * a, 0.5 * c - 0.5 * a);
+    }
+    let m = u.abs().max(v.abs()).max_element();
+    if m == 0.0 {
+        return false;
+    }
+    let k = unit_scale(m);
+    (u * k).cross(v * k) != DVec3::ZERO
+}
+
+/// A power of two `k` with `m · k` near 1, for rescaling geometry of any
+/// magnitude exactly. Clamped to 2^±1000, a normal number, so that `k` and
+/// `1 / k` are exact; that still brings subnormal and near-overflow values
+/// into a safe range.
+pub(crate) fn unit_scale(m: f64) -> f64 {
+    let e = -m.log2().floor();
+    2f64.powi(if e.is_nan() { 0.0 } else { e.clamp(-1000.0, 1000.0) } as i32)
+}
 
 /// A validated triangle mesh in f64.
 ///
@@ -85,10 +118,7 @@ impl TriMesh {
             if t[0] == t[1] || t[1] == t[2] || t[0] == t[2] {
                 continue;
             }
-            let [a, b, c] = t.map(|i| positions[i as usize]);
-            // Zero area in exact arithmetic only: tiny but real triangles of a
-            // finely tessellated scan must survive.
-            if (b - a).cross(c - a).length_squared() == 0.0 {
+            if !has_area(t.map(|i| positions[i as usize])) {
                 continue;
             }
             kept.push(t);
@@ -145,16 +175,22 @@ impl TriMesh {
     /// Signed volume enclosed by the given triangles (positive when the
     /// normals point outward on a closed surface).
     pub fn signed_volume_of(&self, tris: impl Iterator<Item = usize>) -> f64 {
-        // Relative to the centroid of the bounding box, to keep the sum
-        // well-conditioned for meshes far from the origin.
+        // Relative to the centre of the bounding box, to keep the sum
+        // well-conditioned for meshes far from the origin, and scaled by a
+        // power of two to unit size: the terms are cubes of coordinates and
+        // would overflow (inf, then NaN sums, which never test negative)
+        // from about 1e100. The result may still overflow, but keeps its
+        // sign, which is what orientation needs.
         let (lo, hi) = self.bounds();
-        let o = 0.5 * (lo + hi);
-        tris.map(|i| {
-            let [a, b, c] = self.triangles[i].map(|v| self.positions[v as usize] - o);
-            a.dot(b.cross(c))
-        })
-        .sum::<f64>()
-            / 6.0
+        let o = 0.5 * lo + 0.5 * hi;
+        let k = unit_scale((0.5 * hi - 0.5 * lo).max_element());
+        let v = tris
+            .map(|i| {
+                let [a, b, c] = self.triangles[i].map(|v| (self.positions[v as usize] - o) * k);
+                a.dot(b.cross(c))
+            })
+            .sum::<f64>();
+        v / 6.0 / k / k / k
     }
 
     /// Area-weighted vertex normals (unit length; zero for an isolated vertex).
@@ -192,34 +228,5 @@ impl TriMesh {
             s += (b - a).length() + (c - b).length() + (a - c).length();
         }
         s / (3 * self.triangles.len()) as f64
-    }
-}
-
-/// The similarity that maps a mesh into the paper's 2×2×2 cube: centred on
-/// the bounding-box centre, the longest side scaled to 2.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Normalization {
-    /// Centre of the input's bounding box.
-    pub center: DVec3,
-    /// Input units per cube unit.
-    pub scale: f64,
-}
-
-impl Normalization {
-    /// The normalisation of this mesh's bounding box.
-    pub fn of(mesh: &TriMesh) -> Self {
-        let (lo, hi) = mesh.bounds();
-        let ext = (hi - lo).max_element();
-        // A mesh with all vertices equal has no non-degenerate triangle, so
-        // ext > 0 for a valid TriMesh.
-        Self { center: 0.5 * (lo + hi), scale: 0.5 * ext }
-    }
-    /// Input coordinates → cube coordinates.
-    pub fn to_cube(&self, p: DVec3) -> DVec3 {
-        (p - self.center) / self.scale
-    }
-    /// Cube coordinates → input coordinates.
-    pub fn from_cube(&self, p: DVec3) -> DVec3 {
-        p * self.scale + self.center
     }
 }

@@ -118,16 +118,48 @@ impl<'a> SurfaceDistance<'a> {
         for (k, _) in self.vertices.nearest_n(p, Self::K) {
             for &t in &self.vertex_tris[self.vertex_of[k] as usize] {
                 let [a, b, c] = self.mesh.triangles()[t as usize].map(|i| self.mesh.positions()[i as usize]);
-                best = best.min(closest_point_on_triangle(p, a, b, c).distance_squared(p));
+                best = best.min(distance(closest_point_on_triangle(p, a, b, c), p));
             }
         }
-        best.sqrt()
+        best
     }
+}
+
+/// Squared lengths outside this range may have overflowed or underflowed.
+const SAFE_SQUARE: std::ops::Range<f64> = 1e-280..1e280;
+
+/// `|a − b|`, also where its square would overflow (coordinates beyond
+/// about 1e154) or underflow (below about 1e-154).
+fn distance(a: DVec3, b: DVec3) -> f64 {
+    let d2 = a.distance_squared(b);
+    if d2 == 0.0 || SAFE_SQUARE.contains(&d2) {
+        return d2.sqrt();
+    }
+    let v = a - b;
+    let m = v.abs().max_element();
+    if m == 0.0 || !m.is_finite() {
+        return m;
+    }
+    m * (v / m).length()
 }
 
 /// The closest point to `p` on triangle `abc` (Ericson, Real-Time Collision
 /// Detection, §5.1.5): region tests on barycentric coordinates.
+///
+/// The region tests multiply four coordinate differences, which overflows
+/// from edges of about 1e77 (and underflows below 1e-77), so larger or
+/// smaller triangles are solved with `a` at the origin and the edges
+/// scaled near unit length by a power of two, which is exact.
 pub fn closest_point_on_triangle(p: DVec3, a: DVec3, b: DVec3, c: DVec3) -> DVec3 {
+    let m = (b - a).abs().max((c - a).abs()).max_element();
+    if (1e-60..1e60).contains(&m) {
+        return closest_point_unscaled(p, a, b, c);
+    }
+    let k = crate::unit_scale(m);
+    a + closest_point_unscaled((p - a) * k, DVec3::ZERO, (b - a) * k, (c - a) * k) / k
+}
+
+fn closest_point_unscaled(p: DVec3, a: DVec3, b: DVec3, c: DVec3) -> DVec3 {
     let (ab, ac, ap) = (b - a, c - a, p - a);
     let (d1, d2) = (ab.dot(ap), ac.dot(ap));
     if d1 <= 0.0 && d2 <= 0.0 {

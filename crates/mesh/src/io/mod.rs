@@ -120,10 +120,13 @@ pub enum MeshErrorKind {
     },
 }
 
-/// Largest coordinate magnitude accepted. A squared triangle area is a
-/// fourth power of coordinate differences and overflows `f64` from about
-/// 1e77, after which the zero-area test and every normal see NaN; 1e50 keeps
-/// a wide margin and is far beyond any real model's units.
+/// Largest coordinate magnitude accepted from a file. [`TriMesh::new`] and
+/// the cube normalisation work at any magnitude, but stages that stay in
+/// input units do not: areas and normals (squared cross products) overflow
+/// `f64` from about 1e77 and nearest-vertex searches (squared distances)
+/// from about 1e154. 1e50 keeps a wide margin, is far beyond any real
+/// model's units, and gives a clear error naming the file rather than a
+/// silently wrong answer.
 pub const MAX_COORDINATE: f64 = 1e50;
 
 fn describe_io(e: &io::Error) -> String {
