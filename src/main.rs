@@ -39,7 +39,8 @@ enum Command {
     ///
     /// The value in viridis (grey where undefined), the mesh outline black,
     /// the surface f = 0 dashed white. Coordinates are the cube's (the mesh
-    /// centred and scaled so its longest side runs from -1 to 1).
+    /// turned into its principal axes, x the longest, centred and scaled so
+    /// its longest side runs from -1 to 1).
     Slice(SliceArgs),
 }
 
@@ -163,6 +164,9 @@ struct SkeletonArgs {
     /// Smallest constraint spacing of the scalable field, cube units.
     #[arg(long, default_value_t = 0.012)]
     pou_spacing: f64,
+    /// Support of the Wendland kernel of `--solver csrbf`, cube units.
+    #[arg(long, default_value_t = rbfskel::field::CsrbfParams::default().support)]
+    csrbf_support: f64,
 }
 
 #[derive(Args)]
@@ -295,7 +299,12 @@ fn skeleton(a: &SkeletonArgs, quiet: bool) -> Result<(), Failure> {
             )));
         }
     }
-    for (name, v) in [("--offset", a.offset), ("--step", a.step), ("--pou-spacing", a.pou_spacing)] {
+    for (name, v) in [
+        ("--offset", a.offset),
+        ("--step", a.step),
+        ("--pou-spacing", a.pou_spacing),
+        ("--csrbf-support", a.csrbf_support),
+    ] {
         if !(v > 0.0 && v.is_finite()) {
             return Err(bad(format!("{name} must be a positive number, got {v}")));
         }
@@ -322,6 +331,7 @@ fn skeleton(a: &SkeletonArgs, quiet: bool) -> Result<(), Failure> {
         snake: SnakeParams { alpha: a.snake_alpha, beta: a.snake_beta, gamma: a.snake_gamma, ..Default::default() },
         max_memory_bytes: a.max_memory.unwrap_or_else(pipeline::default_max_memory_bytes),
         pou_spacing: a.pou_spacing,
+        csrbf: rbfskel::field::CsrbfParams { support: a.csrbf_support, ..Default::default() },
         prune: rbfskel::skeleton::prune::PruneParams {
             enabled: !a.no_prune,
             spur_factor: a.spur_factor,
@@ -459,9 +469,16 @@ fn slice(a: &SliceArgs, quiet: bool) -> Result<(), Failure> {
     let mesh = read_mesh(&a.mesh)?;
     // Checked before the fit, which can take seconds: a plane beside the
     // mesh shows nothing.
+    // The cube is turned into the mesh's principal axes, so the input's
+    // box corners say nothing about it; isolated vertices are no part of
+    // the surface that is sliced.
     let norm = rbfskel::mesh::Normalization::of(&mesh);
-    let (lo, hi) = mesh.bounds();
-    let (lo, hi) = (axis.of(norm.to_cube(lo)), axis.of(norm.to_cube(hi)));
+    let (lo, hi) = mesh
+        .triangles()
+        .iter()
+        .flatten()
+        .map(|&v| axis.of(norm.to_cube(mesh.positions()[v as usize])))
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), x| (lo.min(x), hi.max(x)));
     if a.at < lo || a.at > hi {
         return Err(Failure::BadInput(anyhow::anyhow!(
             "--at {} misses the mesh: in cube units its {} runs from {lo:.3} to {hi:.3}",

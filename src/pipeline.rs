@@ -4,7 +4,10 @@
 
 use glam::DVec3;
 use rayon::prelude::*;
-use rbfskel_field::{ConstraintParams, Constraints, DenseField, DenseParams, Field, FieldError, PouField, PouParams};
+use rbfskel_field::{
+    ConstraintParams, Constraints, CsrbfField, CsrbfInfo, CsrbfParams, DenseField, DenseParams, Field, FieldError,
+    PouField, PouParams,
+};
 use rbfskel_mesh::spatial::{grid_groups, SurfaceDistance};
 use rbfskel_mesh::{Components, EdgeTopology, Normalization, TriMesh};
 use rbfskel_skeleton::prune::{PruneParams, PruneStats};
@@ -25,6 +28,10 @@ pub enum Solver {
     /// Partition of unity of small dense fits on medial patches: O(n).
     #[value(alias = "sparse")]
     Pou,
+    /// One global compactly supported (Wendland) system with calibrated
+    /// depth constraints, solved by preconditioned conjugate gradients: the
+    /// measured alternative to `pou`, never picked by `auto`.
+    Csrbf,
 }
 
 /// Above this many constraints `auto` leaves the dense solver: its O(n³)
@@ -62,6 +69,9 @@ pub struct Params {
     /// are thinned to it, so the field, and the skeleton, do not change with
     /// the scan's resolution.
     pub pou_spacing: f64,
+    /// The compactly supported field's parameters (`--solver csrbf`); its
+    /// λ and memory limit are taken from the fields above.
+    pub csrbf: CsrbfParams,
 }
 
 impl Default for Params {
@@ -78,6 +88,7 @@ impl Default for Params {
             prune: PruneParams::default(),
             max_memory_bytes: default_max_memory_bytes(),
             pou_spacing: 0.012,
+            csrbf: CsrbfParams::default(),
         }
     }
 }
@@ -120,6 +131,15 @@ pub struct Report {
     pub scale: f64,
     /// Largest |f − h| at the constraints.
     pub max_constraint_residual: f64,
+    /// Iterations of the iterative solver; `None` for the direct solvers
+    /// (dense, and pou's small dense fits).
+    pub solver_iterations: Option<usize>,
+    /// Final relative residual ‖b − Ax‖/‖b‖ of the iterative solver; `None`
+    /// for the direct solvers.
+    pub solver_residual: Option<f64>,
+    /// The compactly supported fit's statistics (support, nonzeros per row,
+    /// depth constraints); `None` for the other solvers.
+    pub csrbf: Option<CsrbfInfo>,
     /// Ascent outcomes.
     pub shrink: ShrinkStats,
     /// Clusters (local maxima).
@@ -183,7 +203,7 @@ pub enum PipelineError {
     /// The estimated memory of the run exceeds [`Params::max_memory_bytes`].
     #[error("the {solver} solver needs {} for {count} {what}, more than --max-memory {}; {hint}", human_bytes(*needed), human_bytes(*limit))]
     MemoryLimit {
-        /// `"dense"` or `"pou"`.
+        /// `"dense"`, `"pou"` or `"csrbf"`.
         solver: &'static str,
         /// Estimated bytes.
         needed: u64,
@@ -280,7 +300,7 @@ pub fn default_cluster_range(mean_edge_cube: f64, shrink: &ShrinkParams) -> f64 
 pub struct CubeField {
     /// The field, in cube coordinates.
     pub field: Box<dyn Field>,
-    /// `"dense"` or `"pou"`.
+    /// `"dense"`, `"pou"` or `"csrbf"`.
     pub solver: &'static str,
     /// Constraints the field was fitted to.
     pub n_constraints: usize,
@@ -289,6 +309,13 @@ pub struct CubeField {
     pub max_residual: f64,
     /// Whether the dense solver was used (the shrinking stage differs).
     pub dense: bool,
+    /// Iterations of the iterative solver; `None` for direct solvers.
+    pub solver_iterations: Option<usize>,
+    /// Final relative residual of the iterative solver; `None` for direct
+    /// solvers.
+    pub solver_residual: Option<f64>,
+    /// The compactly supported fit's statistics, for `csrbf`.
+    pub csrbf: Option<CsrbfInfo>,
 }
 
 /// Normal octant: the scalable field and the shrinking keep vertices of
@@ -317,71 +344,120 @@ pub fn fit_cube_field(
     let n_dense = constraints.len();
     let limit = params.max_memory_bytes;
     let dense_bytes = dense_memory_bytes(cube.n_vertices(), n_dense);
-    let use_dense = match params.solver {
-        Solver::Dense => true,
-        Solver::Pou => false,
-        Solver::Auto => n_dense <= DENSE_AUTO_MAX_CONSTRAINTS && dense_bytes <= limit,
+    let solver = match params.solver {
+        Solver::Auto if n_dense <= DENSE_AUTO_MAX_CONSTRAINTS && dense_bytes <= limit => Solver::Dense,
+        Solver::Auto => Solver::Pou,
+        s => s,
     };
-    let (needed, count, what, hint) = if use_dense {
-        (dense_bytes, n_dense, "constraints", "use --solver pou")
-    } else {
-        let n = cube.n_vertices();
-        (pou_memory_bytes(n, rayon::current_num_threads()), n, "vertices", "raise --max-memory or decimate the mesh")
+    let n = cube.n_vertices();
+    let (needed, count, what, hint, name) = match solver {
+        Solver::Dense => (dense_bytes, n_dense, "constraints", "use --solver pou", "dense"),
+        // The csrbf matrix's own size is checked by the fit, against what
+        // this leaves of the limit.
+        Solver::Csrbf => (per_vertex_bytes(n), n, "vertices", "raise --max-memory or decimate the mesh", "csrbf"),
+        _ => (
+            pou_memory_bytes(n, rayon::current_num_threads()),
+            n,
+            "vertices",
+            "raise --max-memory or decimate the mesh",
+            "pou",
+        ),
     };
     if needed > limit {
-        let solver = if use_dense { "dense" } else { "pou" };
-        return Err(PipelineError::MemoryLimit { solver, needed, limit, count, what, hint });
+        return Err(PipelineError::MemoryLimit { solver: name, needed, limit, count, what, hint });
     }
-    let (field, solver, n_constraints, max_residual): (Box<dyn Field>, &'static str, usize, f64) = if use_dense {
-        let dense = DenseField::fit(
-            constraints,
-            &DenseParams {
-                rbf_radius,
-                lambda_surf: params.lambda_surf,
-                lambda_ex: params.lambda_ex,
-                max_matrix_bytes: params.max_memory_bytes,
-            },
-        )?;
-        let r = dense.max_residual;
-        (Box::new(dense), "dense", n_dense, r)
-    } else {
-        // Thin the constraints to a fixed spacing: one vertex per cell and
-        // normal octant (so the two sides of a thin sheet stay apart), with
-        // the cell's mean normal.
-        let spacing = h.max(params.pou_spacing);
-        // Vertices on no triangle have no normal and say nothing about the
-        // surface: a class of their own, left out below, so that they
-        // neither stand in for a cell nor get a patch of their own.
-        let class = |i: usize| if normals[i] == DVec3::ZERO { 8 } else { octant(normals[i]) };
-        let (group, reps) = grid_groups(cube.positions(), class, spacing);
-        let mut nsum = vec![DVec3::ZERO; reps.len()];
-        for (i, &g) in group.iter().enumerate() {
-            nsum[g as usize] += normals[i];
-        }
-        let (pts, ns): (Vec<DVec3>, Vec<DVec3>) = reps
-            .iter()
-            .zip(&nsum)
-            .filter(|(_, n)| **n != DVec3::ZERO)
-            .map(|(&i, n)| (cube.positions()[i], n.normalize_or_zero()))
-            .unzip();
-        let pou = PouField::fit(
-            &pts,
-            &ns,
-            &params.constraints,
-            &PouParams {
-                rbf_radius,
-                lambda_surf: params.lambda_surf,
-                lambda_ex: params.lambda_ex,
-                ..Default::default()
-            },
-        )?;
-        if pou.info.uncovered_vertices > 0 {
-            warnings.push(format!("{} vertices are outside every field patch", pou.info.uncovered_vertices));
-        }
-        let n = (pou.info.mean_patch_constraints * pou.info.n_patches as f64) as usize;
-        (Box::new(pou), "pou", n, f64::NAN)
+    // The direct solvers have no iterations or solver residual to report.
+    let direct = |field: Box<dyn Field>, n_constraints: usize, max_residual: f64| CubeField {
+        field,
+        solver: name,
+        n_constraints,
+        max_residual,
+        dense: solver == Solver::Dense,
+        solver_iterations: None,
+        solver_residual: None,
+        csrbf: None,
     };
-    Ok(CubeField { field, solver, n_constraints, max_residual, dense: use_dense })
+    Ok(match solver {
+        Solver::Dense => {
+            let dense = DenseField::fit(
+                constraints,
+                &DenseParams {
+                    rbf_radius,
+                    lambda_surf: params.lambda_surf,
+                    lambda_ex: params.lambda_ex,
+                    max_matrix_bytes: params.max_memory_bytes,
+                },
+            )?;
+            let r = dense.max_residual;
+            direct(Box::new(dense), n_dense, r)
+        }
+        Solver::Csrbf => {
+            let (pts, ns) = thinned_samples(cube, normals, h.max(params.pou_spacing));
+            let csrbf = CsrbfField::fit(
+                &pts,
+                &ns,
+                &params.constraints,
+                &CsrbfParams {
+                    lambda_surf: params.lambda_surf,
+                    lambda_ex: params.lambda_ex,
+                    max_matrix_bytes: limit - needed,
+                    ..params.csrbf
+                },
+            )?;
+            let info = csrbf.info;
+            CubeField {
+                field: Box::new(csrbf),
+                solver: name,
+                n_constraints: info.n_constraints,
+                max_residual: info.max_residual,
+                dense: false,
+                solver_iterations: Some(info.iterations),
+                solver_residual: Some(info.rel_residual),
+                csrbf: Some(info),
+            }
+        }
+        _ => {
+            let (pts, ns) = thinned_samples(cube, normals, h.max(params.pou_spacing));
+            let pou = PouField::fit(
+                &pts,
+                &ns,
+                &params.constraints,
+                &PouParams {
+                    rbf_radius,
+                    lambda_surf: params.lambda_surf,
+                    lambda_ex: params.lambda_ex,
+                    ..Default::default()
+                },
+            )?;
+            if pou.info.uncovered_vertices > 0 {
+                warnings.push(format!("{} vertices are outside every field patch", pou.info.uncovered_vertices));
+            }
+            let n = (pou.info.mean_patch_constraints * pou.info.n_patches as f64) as usize;
+            direct(Box::new(pou), n, f64::NAN)
+        }
+    })
+}
+
+/// The scalable fields' sample of the surface: the constraints thinned to a
+/// fixed spacing, so the field, and the skeleton, do not change with the
+/// scan's resolution. One vertex per cell and normal octant (so the two
+/// sides of a thin sheet stay apart), with the cell's mean normal. Shared by
+/// `pou` and `csrbf`, so the two are compared on the same sample.
+fn thinned_samples(cube: &TriMesh, normals: &[DVec3], spacing: f64) -> (Vec<DVec3>, Vec<DVec3>) {
+    // Vertices on no triangle have no normal and say nothing about the
+    // surface: a class of their own, left out below, so that they neither
+    // stand in for a cell nor get a patch of their own.
+    let class = |i: usize| if normals[i] == DVec3::ZERO { 8 } else { octant(normals[i]) };
+    let (group, reps) = grid_groups(cube.positions(), class, spacing);
+    let mut nsum = vec![DVec3::ZERO; reps.len()];
+    for (i, &g) in group.iter().enumerate() {
+        nsum[g as usize] += normals[i];
+    }
+    reps.iter()
+        .zip(&nsum)
+        .filter(|(_, n)| **n != DVec3::ZERO)
+        .map(|(&i, n)| (cube.positions()[i], n.normalize_or_zero()))
+        .unzip()
 }
 
 /// The field [`run`] would fit to `input`, with what it was fitted to.
@@ -469,8 +545,11 @@ pub fn run(input: &TriMesh, params: &Params, progress: &dyn Progress) -> Result<
     let t = Instant::now();
     progress.start("fitting the field", 1);
     let fitted = fit_cube_field(&cube, &normals, &constraints, h, rbf_radius, params, &mut warnings)?;
-    let (field, solver, n_constraints, residual, use_dense) =
-        (fitted.field, fitted.solver, fitted.n_constraints, fitted.max_residual, fitted.dense);
+    let (solver, n_constraints, residual, use_dense) =
+        (fitted.solver, fitted.n_constraints, fitted.max_residual, fitted.dense);
+    let (solver_iterations, solver_residual, csrbf_info) =
+        (fitted.solver_iterations, fitted.solver_residual, fitted.csrbf);
+    let field = fitted.field;
     let field: &dyn Field = field.as_ref();
     progress.finish();
     timings.construction = t.elapsed().as_secs_f64();
@@ -619,6 +698,9 @@ pub fn run(input: &TriMesh, params: &Params, progress: &dyn Progress) -> Result<
         cluster_range,
         scale: norm.scale,
         max_constraint_residual: residual,
+        solver_iterations,
+        solver_residual,
+        csrbf: csrbf_info,
         shrink: stats,
         n_clusters: clusters.centres.len(),
         n_links_raw: raw.links.len(),

@@ -1,8 +1,10 @@
 //! `cargo xtask bench`: the scale benchmark of issue 3. The armadillo in
 //! `data/` Loop-subdivided 0–3 times (26k, 104k, 416k, 1.66M vertices), each
 //! run end to end by the release binary in its own process (read, fit,
-//! shrink, cluster, snakes, write), with the wall time, the per-stage times
-//! and the peak memory the binary reports.
+//! shrink, cluster, snakes, write), with the wall time, the per-stage times,
+//! the peak memory the binary reports, and for the iterative solver
+//! (`--solver csrbf`, support `--csrbf-support S`) its iterations, final
+//! relative residual and nonzeros per row.
 
 use anyhow::Context;
 use std::path::{Path, PathBuf};
@@ -20,6 +22,12 @@ pub fn run(args: &[String]) -> anyhow::Result<()> {
     let solver = match args.iter().position(|a| a == "--solver") {
         Some(i) => args.get(i + 1).context("--solver needs a value")?.clone(),
         None => "auto".into(),
+    };
+    // Passed through to the binary: the support of `--solver csrbf`.
+    let support = args.iter().position(|a| a == "--csrbf-support").map(|i| args.get(i + 1).cloned());
+    let support = match support {
+        Some(s) => vec!["--csrbf-support".to_string(), s.context("--csrbf-support needs a number")?],
+        None => Vec::new(),
     };
     let dir = root.join("target/bench");
     std::fs::create_dir_all(&dir)?;
@@ -39,6 +47,7 @@ pub fn run(args: &[String]) -> anyhow::Result<()> {
         let status = Command::new(&bin)
             .args(["skeleton", input.to_str().context("utf-8 path")?, "-o", output.to_str().context("utf-8 path")?])
             .args(["--quiet", "--solver", &solver])
+            .args(&support)
             .status()?;
         let wall = t.elapsed().as_secs_f64();
         anyhow::ensure!(status.success(), "rbfskel failed on {}", input.display());
@@ -47,11 +56,19 @@ pub fn run(args: &[String]) -> anyhow::Result<()> {
         let r = &meta["report"];
         let t = &r["timings"];
         let f = |v: &serde_json::Value| v.as_f64().unwrap_or(f64::NAN);
+        // Iterative solvers only; "–" for the direct ones.
+        let or_dash = |v: &serde_json::Value, s: String| if v.is_null() { "–".to_string() } else { s };
+        let iters = or_dash(&r["solver_iterations"], r["solver_iterations"].to_string());
+        let resid = or_dash(&r["solver_residual"], format!("{:.1e}", f(&r["solver_residual"])));
+        let nnz = or_dash(&r["csrbf"], format!("{:.0}", f(&r["csrbf"]["nnz_per_row"])));
         rows.push(format!(
-            "| {} | {} | {} | {:.2} | {:.2} | {:.2} | {:.2} | {:.2} | {:.0} | {} | {} | {}/{} |",
+            "| {} | {} | {} | {} | {} | {} | {:.2} | {:.2} | {:.2} | {:.2} | {:.2} | {:.0} | {} | {} | {}/{} |",
             r["n_vertices"],
             r["solver"].as_str().unwrap_or("?"),
             r["n_constraints"],
+            iters,
+            resid,
+            nnz,
             wall,
             f(&t["constraints"]),
             f(&t["construction"]),
@@ -66,7 +83,7 @@ pub fn run(args: &[String]) -> anyhow::Result<()> {
         eprintln!("{}", rows.last().expect("pushed"));
     }
     let table = format!(
-        "| vertices | solver | constraints | wall s | constraints s | fit s | shrink s | skeleton s | peak MiB | clusters | nodes | leaves/loops |\n|---|---|---|---|---|---|---|---|---|---|---|---|\n{}\n",
+        "| vertices | solver | constraints | solver iters | solver residual | nnz/row | wall s | constraints s | fit s | shrink s | skeleton s | peak MiB | clusters | nodes | leaves/loops |\n|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n{}\n",
         rows.join("\n")
     );
     // Resolution invariance: every skeleton against the coarsest one.

@@ -184,11 +184,14 @@ struct Options {
     timeout: Option<Duration>,
 }
 
-fn parse_solver(s: &str) -> Option<Solver> {
+/// The CLI's solver names (and `sparse`, pou's alias); shared with
+/// `quality`.
+pub(crate) fn parse_solver(s: &str) -> Option<Solver> {
     match s {
         "auto" => Some(Solver::Auto),
         "dense" => Some(Solver::Dense),
         "pou" | "sparse" => Some(Solver::Pou),
+        "csrbf" => Some(Solver::Csrbf),
         _ => None,
     }
 }
@@ -198,6 +201,7 @@ fn solver_name(s: Solver) -> &'static str {
         Solver::Auto => "auto",
         Solver::Dense => "dense",
         Solver::Pou => "pou",
+        Solver::Csrbf => "csrbf",
     }
 }
 
@@ -243,8 +247,8 @@ fn parse(args: &[String]) -> Options {
             }
             "--solver" => {
                 let v = value();
-                o.solver =
-                    parse_solver(&v).unwrap_or_else(|| usage_error(&format!("--solver {v}: auto, dense or pou")));
+                o.solver = parse_solver(&v)
+                    .unwrap_or_else(|| usage_error(&format!("--solver {v}: auto, dense, pou or csrbf")));
             }
             "--size" => {
                 let v = value();

@@ -5,12 +5,14 @@
 //! test are interchangeable.
 
 pub mod constraints;
+pub mod csrbf;
 pub mod dense;
 pub mod kernel;
 mod linalg;
 pub mod pou;
 
 pub use constraints::{ConstraintParams, Constraints};
+pub use csrbf::{CsrbfField, CsrbfInfo, CsrbfParams};
 pub use dense::{DenseField, DenseParams};
 pub use pou::{PouField, PouInfo, PouParams};
 
@@ -58,8 +60,9 @@ pub enum FieldError {
         /// Index of the failing pivot.
         pivot: usize,
     },
-    /// An iterative solver stopped before reaching its tolerance.
-    #[error("the iterative solver did not converge: relative residual {rel_residual:.2e} after {iterations} iterations (tolerance {tolerance:.1e})")]
+    /// The conjugate-gradient solve of the compactly supported system
+    /// ([`csrbf`]) hit its iteration cap before reaching its tolerance.
+    #[error("the compactly supported RBF system did not converge: relative residual {rel_residual:.2e} after {iterations} iterations (tolerance {tolerance:.1e}); use --solver pou, the default scalable field, or a larger --lambda-surf/--lambda-ex")]
     NoConvergence {
         /// Residual norm over right-hand-side norm when it stopped.
         rel_residual: f64,
@@ -67,5 +70,20 @@ pub enum FieldError {
         iterations: usize,
         /// The target.
         tolerance: f64,
+    },
+    /// The sparse matrix of the compactly supported fit would not fit in
+    /// memory: the support is too wide for the mesh.
+    #[error("the compactly supported RBF system ({n_constraints} constraints, about {nnz_per_row:.0} nonzeros a row at support {support}) needs {needed_gib:.1} GiB, more than the {limit_gib:.1} GiB allowed; use a smaller --csrbf-support or --solver pou")]
+    SparseTooLarge {
+        /// Number of constraints.
+        n_constraints: usize,
+        /// Estimated mean nonzeros per row.
+        nnz_per_row: f64,
+        /// Kernel support, cube units.
+        support: f64,
+        /// Memory the matrix would need.
+        needed_gib: f64,
+        /// Memory allowed.
+        limit_gib: f64,
     },
 }
