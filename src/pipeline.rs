@@ -291,6 +291,21 @@ pub struct CubeField {
     pub dense: bool,
 }
 
+/// Each vertex's share of its triangles' area vectors (a third of each),
+/// unnormalised.
+fn area_vectors(mesh: &TriMesh) -> Vec<DVec3> {
+    let pos = mesh.positions();
+    let mut out = vec![DVec3::ZERO; pos.len()];
+    for t in mesh.triangles() {
+        let [a, b, c] = t.map(|v| pos[v as usize]);
+        let n = (b - a).cross(c - a) / 6.0;
+        for &v in t {
+            out[v as usize] += n;
+        }
+    }
+    out
+}
+
 /// Normal octant: the scalable field and the shrinking keep vertices of
 /// different octants apart, so the two sides of a thin sheet do not merge.
 fn octant(n: DVec3) -> u32 {
@@ -345,24 +360,56 @@ pub fn fit_cube_field(
         let r = dense.max_residual;
         (Box::new(dense), "dense", n_dense, r)
     } else {
-        // Thin the constraints to a fixed spacing: one vertex per cell and
-        // normal octant (so the two sides of a thin sheet stay apart), with
-        // the cell's mean normal.
+        // Thin the constraints to a fixed spacing: one stand-in per cell and
+        // side of the surface (so the two sides of a thin sheet stay apart).
         let spacing = h.max(params.pou_spacing);
         // Vertices on no triangle have no normal and say nothing about the
         // surface: a class of their own, left out below, so that they
         // neither stand in for a cell nor get a patch of their own.
-        let class = |i: usize| if normals[i] == DVec3::ZERO { 8 } else { octant(normals[i]) };
-        let (group, reps) = grid_groups(cube.positions(), class, spacing);
-        let mut nsum = vec![DVec3::ZERO; reps.len()];
-        for (i, &g) in group.iter().enumerate() {
-            nsum[g as usize] += normals[i];
+        //
+        // The two sides are told apart within each cell, by the sign of each
+        // vertex's area vector against the cell's summed area vector, not by
+        // the octant of its unit normal: on a noisy scan the unit normals of
+        // one cell point into several octants, which would split the cell
+        // into several stand-ins with contradictory normals a few
+        // thousandths apart and turn the field inside into a patchwork.
+        let area_vectors = area_vectors(cube);
+        let (cell_of, n_cells) = grid_groups(cube.positions(), |i| u32::from(normals[i] == DVec3::ZERO), spacing);
+        let mut cell_sum = vec![DVec3::ZERO; n_cells.len()];
+        for (i, &c) in cell_of.iter().enumerate() {
+            cell_sum[c as usize] += area_vectors[i];
         }
-        let (pts, ns): (Vec<DVec3>, Vec<DVec3>) = reps
+        let class = |i: usize| {
+            if normals[i] == DVec3::ZERO {
+                2
+            } else {
+                u32::from(area_vectors[i].dot(cell_sum[cell_of[i] as usize]) < 0.0)
+            }
+        };
+        let (group, reps) = grid_groups(cube.positions(), class, spacing);
+        // Each cell stands in with its members' mean position, not one of
+        // them: on a scan whose vertices jitter by more than k, a single
+        // vertex and its offset at k put bumps, and false maxima, into the
+        // field just under the surface; the mean of the cell's vertices
+        // averages the jitter out, and on a clean mesh it lies within
+        // cell²/(8·radius) of the surface, far below k.
+        //
+        // The cell's normal is the sum of its vertices' area vectors, not of
+        // their unit normals: the area vectors of a patch of surface sum to
+        // a vector fixed by the patch's boundary, so the jitter of a noisy
+        // scan, which tilts every unit normal, cancels out of the sum.
+        let mut nsum = vec![DVec3::ZERO; reps.len()];
+        let mut psum = vec![(DVec3::ZERO, 0u32); reps.len()];
+        for (i, &g) in group.iter().enumerate() {
+            nsum[g as usize] += area_vectors[i];
+            psum[g as usize].0 += cube.positions()[i];
+            psum[g as usize].1 += 1;
+        }
+        let (pts, ns): (Vec<DVec3>, Vec<DVec3>) = psum
             .iter()
             .zip(&nsum)
             .filter(|(_, n)| **n != DVec3::ZERO)
-            .map(|(&i, n)| (cube.positions()[i], n.normalize_or_zero()))
+            .map(|(&(p, c), n)| (p / f64::from(c), n.normalize_or_zero()))
             .unzip();
         let pou = PouField::fit(
             &pts,

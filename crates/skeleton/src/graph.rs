@@ -38,10 +38,12 @@ pub struct GraphStats {
     pub loops: usize,
     /// Nodes of degree 1.
     pub leaves: usize,
-    /// Branching regions: nodes of degree 3 or more, where those joined by
-    /// a skeleton path shorter than their local radius count once (four legs
-    /// leaving a body axis a little apart are one junction, as in the truth).
-    /// Without radii every such node counts.
+    /// Branching regions: nodes of degree 3 or more, where two joined by a
+    /// skeleton path no longer than the sum of their local radii (their
+    /// inscribed balls overlap along the skeleton) count once: four legs
+    /// leaving a body axis a little apart, or two legs fused just below the
+    /// body and forking there, are one junction, as in the truth. Without
+    /// radii every such node counts.
     pub junctions: usize,
 }
 
@@ -104,8 +106,10 @@ impl Skeleton {
             adj[e[0] as usize].push(e[1]);
             adj[e[1] as usize].push(e[0]);
         }
-        // From each junction, walk the graph up to its radius; junctions met
-        // on the way join its region (union-find keeps it order-free).
+        // From each junction, walk the graph up to twice its radius;
+        // junctions met within the two radii join its region. The larger
+        // ball's walk always reaches the smaller, so the test is symmetric,
+        // and union-find keeps it order-free.
         let mut parent: Vec<usize> = (0..n).collect();
         fn find(p: &mut [usize], mut x: usize) -> usize {
             while p[x] != x {
@@ -115,7 +119,7 @@ impl Skeleton {
             x
         }
         for j in (0..n).filter(|&v| deg[v] >= 3) {
-            let limit = self.radius[j];
+            let limit = 2.0 * self.radius[j];
             let mut dist = std::collections::HashMap::from([(j, 0.0f64)]);
             let mut stack = vec![j];
             while let Some(v) = stack.pop() {
@@ -126,7 +130,7 @@ impl Skeleton {
                     if du <= limit && dist.get(&u).is_none_or(|&d| du < d) {
                         dist.insert(u, du);
                         stack.push(u);
-                        if deg[u] >= 3 {
+                        if deg[u] >= 3 && du <= self.radius[j] + self.radius[u] {
                             let (a, b) = (find(&mut parent, j), find(&mut parent, u));
                             parent[a.max(b)] = a.min(b);
                         }
@@ -154,5 +158,42 @@ impl Skeleton {
             }
         }
         out
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A body axis along x with radius `rb`, and a fork of radius `rf` at
+    /// depth `depth` below x = 0.5 with two legs and a stem up to the axis.
+    fn body_with_fork(rb: f64, rf: f64, depth: f64) -> Skeleton {
+        let mut nodes: Vec<DVec3> = (0..=10).map(|i| DVec3::new(0.1 * i as f64, 0.0, 0.0)).collect();
+        let mut radius = vec![rb; nodes.len()];
+        let mut edges: Vec<[u32; 2]> = (0..10).map(|i| [i, i + 1]).collect();
+        let fork = nodes.len() as u32;
+        nodes.push(DVec3::new(0.5, -depth, 0.0));
+        radius.push(rf);
+        edges.push([5, fork]);
+        for z in [-0.3, 0.3] {
+            let leg = nodes.len() as u32;
+            nodes.push(DVec3::new(0.5, -depth - 0.5, z));
+            radius.push(rf);
+            edges.push([fork, leg]);
+        }
+        Skeleton { nodes, edges, radius, ..Default::default() }
+    }
+
+    #[test]
+    fn a_fork_within_the_body_ball_is_one_junction() {
+        // Legs fused just below the body fork 0.24 under the axis: the
+        // body's ball (0.2) and the fork's (0.08) overlap.
+        assert_eq!(body_with_fork(0.2, 0.08, 0.24).stats().junctions, 1);
+    }
+
+    #[test]
+    fn a_fork_far_below_the_body_is_its_own_junction() {
+        let s = body_with_fork(0.2, 0.08, 0.5).stats();
+        assert_eq!((s.junctions, s.leaves, s.loops), (2, 4, 0));
     }
 }

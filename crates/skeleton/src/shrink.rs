@@ -27,11 +27,18 @@ pub struct ShrinkParams {
     /// the point within h/2ᵐ of the ridge across it without the long drift
     /// along the ridge that a full ascent produces.
     pub refinements: u32,
+    /// Cosine of the largest turn of the ascent direction away from the
+    /// direction travelled so far. A point climbing from the surface heads across the
+    /// shape; when it reaches the ridge the gradient turns along the ridge,
+    /// and following it there only drifts the point toward the ridge's
+    /// highest spot, where points of a whole body clump and the branches
+    /// attached along it lose their place. −1 never stops on a turn.
+    pub max_turn_cos: f64,
 }
 
 impl Default for ShrinkParams {
     fn default() -> Self {
-        Self { step: 0.02, max_steps: 2000, min_value: 1.0, refinements: 3 }
+        Self { step: 0.02, max_steps: 2000, min_value: 1.0, refinements: 3, max_turn_cos: 0.5 }
     }
 }
 
@@ -107,6 +114,17 @@ pub fn ascend(field: &dyn Field, start: DVec3, params: &ShrinkParams) -> (DVec3,
             // Exactly on a critical point (or a broken field): nowhere to go.
             let o = if x == start { Outcome::Skipped } else { judge(fx) };
             return (x, fx, o);
+        }
+        // The turn is measured against the way travelled so far, not the
+        // first gradient: on a noisy scan the gradient at the surface points
+        // wherever the local bump does, while the path as a whole heads
+        // into the shape. Judged only after two full steps, when the path
+        // has a direction.
+        let travelled = x - start;
+        if travelled.length_squared() > 4.0 * params.step * params.step
+            && g.dot(travelled) < params.max_turn_cos * gl * travelled.length()
+        {
+            return (x, fx, judge(fx));
         }
         let y = x + g * (h / gl);
         let (fy, gy) = field.value_gradient(y);
