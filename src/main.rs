@@ -137,6 +137,11 @@ struct SkeletonArgs {
     /// Ascent iteration cap.
     #[arg(long, default_value_t = 2000)]
     max_steps: usize,
+    /// An ascent stops when its direction turns more than this many degrees
+    /// from the way it came (it has reached the ridge and would only drift
+    /// along it); 180 never stops on a turn.
+    #[arg(long, default_value_t = 60.0)]
+    max_turn: f64,
     /// Cluster range, cube units; default from the mesh spacing.
     #[arg(long)]
     cluster_range: Option<f64>,
@@ -299,6 +304,9 @@ fn skeleton(a: &SkeletonArgs, quiet: bool) -> Result<(), Failure> {
             )));
         }
     }
+    if !(0.0..=180.0).contains(&a.max_turn) {
+        return Err(bad(format!("--max-turn must be an angle from 0 to 180 degrees, got {}", a.max_turn)));
+    }
     for (name, v) in [
         ("--offset", a.offset),
         ("--step", a.step),
@@ -326,7 +334,13 @@ fn skeleton(a: &SkeletonArgs, quiet: bool) -> Result<(), Failure> {
         lambda_surf: a.lambda_surf,
         lambda_ex: a.lambda_ex,
         constraints: rbfskel::field::ConstraintParams { offset: a.offset, ..Default::default() },
-        shrink: ShrinkParams { step: a.step, max_steps: a.max_steps, refinements: a.refinements, ..Default::default() },
+        shrink: ShrinkParams {
+            step: a.step,
+            max_steps: a.max_steps,
+            refinements: a.refinements,
+            max_turn_cos: a.max_turn.to_radians().cos(),
+            ..Default::default()
+        },
         cluster_range: a.cluster_range,
         snake: SnakeParams { alpha: a.snake_alpha, beta: a.snake_beta, gamma: a.snake_gamma, ..Default::default() },
         max_memory_bytes: a.max_memory.unwrap_or_else(pipeline::default_max_memory_bytes),
