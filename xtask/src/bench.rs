@@ -12,7 +12,10 @@ use std::process::Command;
 use std::time::Instant;
 
 /// Runs the benchmark and prints a Markdown table (also written to
-/// `target/bench/bench.md`).
+/// `target/bench/bench.md`), then, unless `--no-shapes`, the shipped shapes'
+/// figures against their truth with the dense reference and with the
+/// scalable field, one table each (what `cargo xtask quality --solver S
+/// --vertices 2500 --shapes-only` prints).
 pub fn run(args: &[String]) -> anyhow::Result<()> {
     let root = crate::workspace_root();
     let levels: usize = match args.iter().position(|a| a == "--levels") {
@@ -107,6 +110,14 @@ pub fn run(args: &[String]) -> anyhow::Result<()> {
     let table = table + &inv;
     println!("{table}");
     std::fs::write(dir.join("bench.md"), &table)?;
+    if !args.iter().any(|a| a == "--no-shapes") {
+        for solver in ["dense", "pou"] {
+            println!("\nShapes at 2,500 vertices, --solver {solver}:\n");
+            let a: Vec<String> =
+                ["--vertices", "2500", "--solver", solver, "--shapes-only"].iter().map(|s| s.to_string()).collect();
+            crate::quality::run(&a)?;
+        }
+    }
     Ok(())
 }
 

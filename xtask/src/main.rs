@@ -24,7 +24,7 @@ commands:
   compare   compare two dataset runs: cargo xtask compare OUT_A OUT_B
   bench     the scale benchmark: the armadillo Loop-subdivided to 1.66M
             vertices, end to end [--levels 3] [--solver auto]
-            [--csrbf-support S]
+            [--csrbf-support S] [--no-shapes]; then the shapes, dense and pou
   quality   issue 6's figures: every test shape against its truth, the
             real meshes' topology, the armadillo at 26k..1.66M vertices:
             [--vertices 2500,40000,400000] [--solver auto|dense|pou|csrbf]
