@@ -333,12 +333,6 @@ fn area_vectors(mesh: &TriMesh) -> Vec<DVec3> {
     out
 }
 
-/// Normal octant: the scalable field and the shrinking keep vertices of
-/// different octants apart, so the two sides of a thin sheet do not merge.
-fn octant(n: DVec3) -> u32 {
-    (n.x > 0.0) as u32 | ((n.y > 0.0) as u32) << 1 | ((n.z > 0.0) as u32) << 2
-}
-
 /// The field stage of [`run`]: fits the solver `params.solver` picks to the
 /// cube mesh `cube` (its vertex `normals`, the `constraints` made from them,
 /// its mean edge length `h`), pushing what the user should know onto
@@ -453,6 +447,39 @@ pub fn fit_cube_field(
     })
 }
 
+/// Normal octant: the shrinking keeps vertices of different octants apart,
+/// so the two sides of a thin sheet do not share an ascent.
+fn octant(n: DVec3) -> u32 {
+    (n.x > 0.0) as u32 | ((n.y > 0.0) as u32) << 1 | ((n.z > 0.0) as u32) << 2
+}
+
+/// Which side of the surface each vertex is on within its grid cell (cell
+/// size `cell`): 0 or 1, and 2 for a vertex on no triangle.
+///
+/// The two sides are told apart by the sign of each vertex's area vector
+/// against the cell's summed area vector, not by the octant of its unit
+/// normal: on a noisy scan the unit normals of one cell point into several
+/// octants, which would split the cell into groups with contradictory
+/// normals a few thousandths apart (a patchwork field, ascents that part
+/// where they should agree), while the two sides of a thin sheet, whose
+/// normals are opposite, still part.
+fn surface_sides(cube: &TriMesh, normals: &[DVec3], area_vectors: &[DVec3], cell: f64) -> Vec<u32> {
+    let (cell_of, cells) = grid_groups(cube.positions(), |i| u32::from(normals[i] == DVec3::ZERO), cell);
+    let mut cell_sum = vec![DVec3::ZERO; cells.len()];
+    for (i, &c) in cell_of.iter().enumerate() {
+        cell_sum[c as usize] += area_vectors[i];
+    }
+    (0..normals.len())
+        .map(|i| {
+            if normals[i] == DVec3::ZERO {
+                2
+            } else {
+                u32::from(area_vectors[i].dot(cell_sum[cell_of[i] as usize]) < 0.0)
+            }
+        })
+        .collect()
+}
+
 /// The surface sample the scalable fields are fitted to: the vertices
 /// thinned to a fixed spacing, so the field, and the skeleton, do not change
 /// with the scan's resolution. One stand-in per cell and side of the surface
@@ -462,26 +489,9 @@ fn thinned_samples(cube: &TriMesh, normals: &[DVec3], spacing: f64) -> (Vec<DVec
     // Vertices on no triangle have no normal and say nothing about the
     // surface: a class of their own, left out below, so that they neither
     // stand in for a cell nor get a patch of their own.
-    //
-    // The two sides are told apart within each cell, by the sign of each
-    // vertex's area vector against the cell's summed area vector, not by the
-    // octant of its unit normal: on a noisy scan the unit normals of one cell
-    // point into several octants, which would split the cell into several
-    // stand-ins with contradictory normals a few thousandths apart and turn
-    // the field inside into a patchwork.
     let area_vectors = area_vectors(cube);
-    let (cell_of, cells) = grid_groups(cube.positions(), |i| u32::from(normals[i] == DVec3::ZERO), spacing);
-    let mut cell_sum = vec![DVec3::ZERO; cells.len()];
-    for (i, &c) in cell_of.iter().enumerate() {
-        cell_sum[c as usize] += area_vectors[i];
-    }
-    let class = |i: usize| {
-        if normals[i] == DVec3::ZERO {
-            2
-        } else {
-            u32::from(area_vectors[i].dot(cell_sum[cell_of[i] as usize]) < 0.0)
-        }
-    };
+    let side = surface_sides(cube, normals, &area_vectors, spacing);
+    let class = |i: usize| side[i];
     let (group, reps) = grid_groups(cube.positions(), class, spacing);
     // Each cell stands in with its members' mean position, not one of them:
     // on a scan whose vertices jitter by more than k, a single vertex and its
@@ -723,6 +733,13 @@ pub fn run(input: &TriMesh, params: &Params, progress: &dyn Progress) -> Result<
             })
             .collect(),
         support: pruned.support.clone(),
+    };
+    // Limbs join the body where their axis, continued, meets it (see
+    // straighten_attachments); the direction is taken over a few clusters.
+    let links = if params.prune.enabled {
+        connect::straighten_attachments(&kept, &links, 3.0 * cluster_range, 0.1)
+    } else {
+        links
     };
     let snake_params = SnakeParams { spacing: cluster_range, ..params.snake };
     let mut skel = connect::build_skeleton(field, &kept, &links, &snake_params);

@@ -273,7 +273,10 @@ pub fn octopus() -> Shape {
 
 /// A four-legged animal facing +x with y up: body (−0.5,0,0)–(0.5,0,0)
 /// radius 0.2; legs of radius 0.07 from the body axis at x = ±0.4 to feet at
-/// (±0.4, −0.7, ±0.18); neck (0.5,0,0)–(0.75,0.35,0) radius 0.09; head
+/// (±0.4, −0.7, ±0.3), splayed so that the two legs of a pair part
+/// (y ≈ −0.16) before they leave the body (y = −0.2): legs still fused below
+/// the body would fork there, and the true curve skeleton of the solid would
+/// not be the primitives' axes that the truth is made of; neck (0.5,0,0)–(0.75,0.35,0) radius 0.09; head
 /// (0.75,0.35,0)–(0.95,0.35,0) radius 0.12; tail (−0.5,0,0)–(−0.95,0.15,0)
 /// radius 0.04.
 ///
@@ -285,7 +288,7 @@ pub fn octopus() -> Shape {
 pub fn quadruped() -> Shape {
     let mut primitives = vec![Primitive::capsule(v(-0.5, 0.0, 0.0), v(0.5, 0.0, 0.0), 0.2)];
     for x in [0.4, -0.4] {
-        for z in [0.18, -0.18] {
+        for z in [0.3, -0.3] {
             primitives.push(Primitive::capsule(v(x, 0.0, 0.0), v(x, -0.7, z), 0.07));
         }
     }

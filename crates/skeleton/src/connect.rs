@@ -163,6 +163,43 @@ mod tests {
         assert_eq!(remove_shortcuts(&centres, &g).links, links);
     }
 
+    /// A body chain along x, a leg coming up at x = 0.4 whose top is linked
+    /// diagonally to the body's node at x = 0.6.
+    fn body_and_diagonal_leg() -> (Vec<DVec3>, ClusterGraph) {
+        let mut centres: Vec<DVec3> = (0..=8).map(|i| DVec3::new(0.1 * i as f64, 0.0, 0.0)).collect();
+        let mut links: Vec<[u32; 2]> = (0..8).map(|i| [i, i + 1]).collect();
+        let leg0 = centres.len() as u32;
+        for k in 0..5 {
+            centres.push(DVec3::new(0.4, -0.6 + 0.1 * k as f64, 0.0));
+        }
+        for k in 0..4 {
+            links.push([leg0 + k, leg0 + k + 1]);
+        }
+        links.push([6, leg0 + 4]);
+        links.sort_unstable();
+        (centres, ClusterGraph { support: vec![1; links.len()], links })
+    }
+
+    #[test]
+    fn a_leg_joining_the_body_diagonally_is_moved_in_line() {
+        let (centres, g) = body_and_diagonal_leg();
+        let top = centres.len() as u32 - 1;
+        let s = straighten_attachments(&centres, &g, 0.25, 0.1);
+        assert_eq!(s.links.len(), g.links.len());
+        assert!(s.links.contains(&[4, top]), "{:?}", s.links);
+        assert!(!s.links.contains(&[6, top]));
+    }
+
+    #[test]
+    fn a_leg_joining_in_line_stays() {
+        let (centres, mut g) = body_and_diagonal_leg();
+        let top = centres.len() as u32 - 1;
+        let k = g.links.iter().position(|&l| l == [6, top]).unwrap();
+        g.links[k] = [4, top];
+        g.links.sort_unstable();
+        assert_eq!(straighten_attachments(&centres, &g, 0.25, 0.1).links, g.links);
+    }
+
     #[test]
     fn many_mesh_edges_between_two_clusters_make_one_link() {
         let edges: Vec<[u32; 2]> = (0..100).map(|i| [2 * i, 2 * i + 1]).collect();
@@ -223,4 +260,75 @@ pub fn remove_exiting_links(n_clusters: usize, g: &ClusterGraph, depth: &[f64], 
         }
     }
     g.retain(&keep)
+}
+
+/// Moves the attachment of a branch to where the branch, continued
+/// straight, meets the rest of the skeleton.
+///
+/// A limb joins a thicker part at the cluster its rim vertices happened to
+/// climb to, and inside a thick body those climbs curve toward the body's
+/// highest part: a leg then joins the body's end diagonally instead of the
+/// body's axis above it. For each link from the last cluster `t` of a
+/// branch to a junction `j`, the branch's direction `d` is taken over its
+/// last `reach` of length; the clusters within two links of `j` on its other
+/// branches are candidates, and the link moves to the one most in line with
+/// `d` (no farther than 1.5 × |j − t|) when that is more in line than `j` by
+/// a clear margin (cosine `min_gain`). Links are judged in order on the
+/// graph as it stands, so the result is deterministic; the number of links
+/// and the connectivity do not change (a candidate is reached from `j`
+/// without the moved link), so neither do components or loops.
+pub fn straighten_attachments(centres: &[DVec3], g: &ClusterGraph, reach: f64, min_gain: f64) -> ClusterGraph {
+    let n = centres.len();
+    let mut links = g.links.clone();
+    let adjacency = |links: &[[u32; 2]]| {
+        let mut adj: Vec<Vec<(u32, usize)>> = vec![Vec::new(); n];
+        for (k, l) in links.iter().enumerate() {
+            adj[l[0] as usize].push((l[1], k));
+            adj[l[1] as usize].push((l[0], k));
+        }
+        adj
+    };
+    for k in 0..links.len() {
+        for (t, j) in [(links[k][0], links[k][1]), (links[k][1], links[k][0])] {
+            let adj = adjacency(&links);
+            if adj[j as usize].len() < 3 || adj[t as usize].len() != 2 {
+                continue;
+            }
+            // Walk back along t's branch for its direction.
+            let (mut prev, mut cur) = (t, adj[t as usize].iter().find(|&&(_, kk)| kk != k).expect("degree 2").0);
+            let mut walked = centres[t as usize].distance(centres[cur as usize]);
+            while walked < reach && adj[cur as usize].len() == 2 {
+                let next = adj[cur as usize].iter().find(|&&(v, _)| v != prev).expect("degree 2").0;
+                walked += centres[cur as usize].distance(centres[next as usize]);
+                (prev, cur) = (cur, next);
+            }
+            let (pt, pj) = (centres[t as usize], centres[j as usize]);
+            let d = (pt - centres[cur as usize]).normalize_or_zero();
+            let along = |c: DVec3| (c - pt).normalize_or_zero().dot(d);
+            let limit = 1.5 * pt.distance(pj);
+            let mut best = (along(pj) + min_gain, j);
+            for &(a, ka) in &adj[j as usize] {
+                if ka == k {
+                    continue;
+                }
+                let second = adj[a as usize].iter().map(|&(b, _)| b).filter(|&b| b != j && b != t);
+                for c in std::iter::once(a).chain(second) {
+                    let pc = centres[c as usize];
+                    let s = along(pc);
+                    if pc.distance(pt) <= limit && s > best.0 {
+                        best = (s, c);
+                    }
+                }
+            }
+            if best.1 != j {
+                let c = best.1;
+                links[k] = [t.min(c), t.max(c)];
+                break;
+            }
+        }
+    }
+    let mut out: Vec<([u32; 2], u32)> = links.into_iter().zip(g.support.iter().copied()).collect();
+    out.sort_unstable();
+    out.dedup_by(|a, b| a.0 == b.0);
+    ClusterGraph { links: out.iter().map(|x| x.0).collect(), support: out.iter().map(|x| x.1).collect() }
 }
