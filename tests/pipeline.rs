@@ -7,7 +7,8 @@ use common::*;
 use glam::DVec3;
 use rbfskel::pipeline::Solver;
 
-const SHAPES: [&str; 7] = ["capsule", "bent_tube", "torus", "octopus", "quadruped", "noisy_quadruped", "genus2"];
+const SHAPES: [&str; 8] =
+    ["capsule", "bent_tube", "torus", "octopus", "quadruped", "noisy_quadruped", "hand", "genus2"];
 
 #[test]
 fn scalable_field_meets_the_bars_on_every_shape() {

@@ -145,20 +145,31 @@ impl Shape {
         let mut h = (0.5 * target_edge).min(r_min / 3.0);
         let (lo, hi) = self.bounds();
         let f = |p: DVec3| self.sdf(p);
-        let (pos, tris) = loop {
-            let (pos, tris) = tetra::extract(&f, lo, hi, h);
-            if pos.len() >= target + target / 2 || h < 1e-3 * target_edge {
-                break (pos, tris);
+        let genus = self.truth().loops as i64;
+        let mut mesh = loop {
+            let (pos, tris) = loop {
+                let (pos, tris) = tetra::extract(&f, lo, hi, h);
+                if pos.len() >= target + target / 2 || h < 1e-3 * target_edge {
+                    break (pos, tris);
+                }
+                h *= 0.7;
+            };
+            let field = |p: DVec3| self.sdf_grad(p);
+            let mut r = remesh::Remesher::new(&field, pos, tris);
+            r.decimate(target);
+            r.improve(6);
+            let (pos, tris) = r.finish();
+            let tris: Vec<[u64; 3]> = tris.iter().map(|t| t.map(u64::from)).collect();
+            let (mesh, _) = TriMesh::new(pos, tris).expect("remeshing keeps triangles valid");
+            // Parts that diverge from one point (fingers) leave a gap
+            // narrower than the grid near where they part, which the grid
+            // can bridge into a handle: such a mesh is not of the solid's
+            // topology, so mesh again on a finer grid.
+            if mesh.topology().genus == genus || h < 1e-3 * target_edge {
+                break mesh;
             }
             h *= 0.7;
         };
-        let field = |p: DVec3| self.sdf_grad(p);
-        let mut r = remesh::Remesher::new(&field, pos, tris);
-        r.decimate(target);
-        r.improve(6);
-        let (pos, tris) = r.finish();
-        let tris: Vec<[u64; 3]> = tris.iter().map(|t| t.map(u64::from)).collect();
-        let (mut mesh, _) = TriMesh::new(pos, tris).expect("remeshing keeps triangles valid");
         let noise_amplitude = self.add_noise(&mut mesh);
         Meshed { mesh, grid_spacing: h, target_edge, noise_amplitude }
     }
@@ -276,9 +287,9 @@ pub fn octopus() -> Shape {
 /// (±0.4, −0.7, ±0.3), splayed so that the two legs of a pair part
 /// (y ≈ −0.16) before they leave the body (y = −0.2): legs still fused below
 /// the body would fork there, and the true curve skeleton of the solid would
-/// not be the primitives' axes that the truth is made of; neck (0.5,0,0)–(0.75,0.35,0) radius 0.09; head
-/// (0.75,0.35,0)–(0.95,0.35,0) radius 0.12; tail (−0.5,0,0)–(−0.95,0.15,0)
-/// radius 0.04.
+/// not be the primitives' axes that the truth is made of; neck
+/// (0.5,0,0)–(0.75,0.35,0) radius 0.09; head (0.75,0.35,0)–(0.95,0.35,0)
+/// radius 0.12; tail (−0.5,0,0)–(−0.95,0.15,0) radius 0.04.
 ///
 /// Skeleton: 2 junctions of degree 4 at (±0.4, 0, 0), where a pair of legs
 /// leaves the body axis; 6 leaves (4 feet, the tail tip, the head tip at
@@ -326,7 +337,32 @@ pub fn genus2() -> Shape {
 /// Every shape, in a fixed order (the noisy one with
 /// [`DEFAULT_NOISE_SEED`]).
 pub fn all() -> Vec<Shape> {
-    vec![capsule(), bent_tube(), torus(), octopus(), quadruped(), noisy_quadruped(DEFAULT_NOISE_SEED), genus2()]
+    vec![capsule(), bent_tube(), torus(), octopus(), quadruped(), noisy_quadruped(DEFAULT_NOISE_SEED), hand(), genus2()]
+}
+
+/// An open hand in the xy plane, fingers up: a forearm stub
+/// (0,−0.9,0)–(0,−0.55,0) of radius 0.15; a palm (0,−0.55,0)–(0,0.1,0) of
+/// radius 0.2; four fingers of radius 0.05 from (0,0.1,0) to tips at
+/// (±0.25, 0.8, 0) and (±0.68, 0.6, 0), spread so that neighbours part
+/// before they leave the palm; a thumb of radius 0.06 from (0,−0.42,0) to
+/// (−0.62,−0.1,0), far enough below the fingers that the two branching
+/// regions stay apart.
+///
+/// Skeleton: a junction of degree 5 at (0,0.1,0) (palm and four fingers)
+/// and one of degree 3 at (0,−0.42,0) (the thumb); the wrist (0,−0.55,0) is
+/// a degree-2 joint; 6 leaves (four fingertips, the thumb tip, the forearm's
+/// end at (0,−0.9,0)).
+pub fn hand() -> Shape {
+    let top = v(0.0, 0.1, 0.0);
+    let mut primitives = vec![
+        Primitive::capsule(v(0.0, -0.9, 0.0), v(0.0, -0.55, 0.0), 0.15),
+        Primitive::capsule(v(0.0, -0.55, 0.0), top, 0.2),
+    ];
+    for tip in [v(-0.68, 0.6, 0.0), v(-0.25, 0.8, 0.0), v(0.25, 0.8, 0.0), v(0.68, 0.6, 0.0)] {
+        primitives.push(Primitive::capsule(top, tip, 0.05));
+    }
+    primitives.push(Primitive::capsule(v(0.0, -0.42, 0.0), v(-0.62, -0.1, 0.0), 0.06));
+    Shape { name: "hand", primitives, noise: None }
 }
 
 /// The shape called `name` (as in [`Shape::name`]), if any.

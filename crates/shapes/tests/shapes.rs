@@ -20,13 +20,14 @@ fn meshed() -> &'static [(Shape, Meshed)] {
 
 /// (name, components, loops, leaves, junctions) as documented on each
 /// constructor.
-const EXPECTED: [(&str, usize, usize, usize, usize); 7] = [
+const EXPECTED: [(&str, usize, usize, usize, usize); 8] = [
     ("capsule", 1, 0, 2, 0),
     ("bent_tube", 1, 0, 2, 0),
     ("torus", 1, 1, 0, 0),
     ("octopus", 1, 0, 8, 1),
     ("quadruped", 1, 0, 6, 2),
     ("noisy_quadruped", 1, 0, 6, 2),
+    ("hand", 1, 0, 6, 2),
     ("genus2", 1, 2, 0, 2),
 ];
 
