@@ -280,24 +280,21 @@ pub fn remove_exiting_links(n_clusters: usize, g: &ClusterGraph, depth: &[f64], 
 pub fn straighten_attachments(centres: &[DVec3], g: &ClusterGraph, reach: f64, min_gain: f64) -> ClusterGraph {
     let n = centres.len();
     let mut links = g.links.clone();
-    let adjacency = |links: &[[u32; 2]]| {
-        let mut adj: Vec<Vec<(u32, usize)>> = vec![Vec::new(); n];
-        for (k, l) in links.iter().enumerate() {
-            adj[l[0] as usize].push((l[1], k));
-            adj[l[1] as usize].push((l[0], k));
-        }
-        adj
-    };
+    // Kept up to date as links move, so the pass is linear in the links.
+    let mut adj: Vec<Vec<(u32, usize)>> = vec![Vec::new(); n];
+    for (k, l) in links.iter().enumerate() {
+        adj[l[0] as usize].push((l[1], k));
+        adj[l[1] as usize].push((l[0], k));
+    }
     for k in 0..links.len() {
         for (t, j) in [(links[k][0], links[k][1]), (links[k][1], links[k][0])] {
-            let adj = adjacency(&links);
             if adj[j as usize].len() < 3 || adj[t as usize].len() != 2 {
                 continue;
             }
             // Walk back along t's branch for its direction.
             let (mut prev, mut cur) = (t, adj[t as usize].iter().find(|&&(_, kk)| kk != k).expect("degree 2").0);
             let mut walked = centres[t as usize].distance(centres[cur as usize]);
-            while walked < reach && adj[cur as usize].len() == 2 {
+            while walked < reach && adj[cur as usize].len() == 2 && cur != t {
                 let next = adj[cur as usize].iter().find(|&&(v, _)| v != prev).expect("degree 2").0;
                 walked += centres[cur as usize].distance(centres[next as usize]);
                 (prev, cur) = (cur, next);
@@ -323,6 +320,11 @@ pub fn straighten_attachments(centres: &[DVec3], g: &ClusterGraph, reach: f64, m
             if best.1 != j {
                 let c = best.1;
                 links[k] = [t.min(c), t.max(c)];
+                adj[j as usize].retain(|&(_, kk)| kk != k);
+                adj[c as usize].push((t, k));
+                for e in adj[t as usize].iter_mut().filter(|e| e.1 == k) {
+                    e.0 = c;
+                }
                 break;
             }
         }
