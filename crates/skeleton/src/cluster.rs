@@ -120,7 +120,7 @@ mod tests {
         let pts: Vec<DVec3> = (0..100).map(|i| DVec3::new(i as f64 * 0.01, 0.0, 0.0)).collect();
         let vals = vec![1.0; 100];
         let group: Vec<u32> = (0..100).map(|i| (i % 2) as u32).collect();
-        let c = cluster(&pts, &vals, &vec![true; 100], &group, 0.05);
+        let c = cluster(&pts, &vals, &[true; 100], &group, 0.05);
         for (i, k) in c.of_point.iter().enumerate() {
             let k = k.unwrap() as usize;
             for (j, kj) in c.of_point.iter().enumerate() {

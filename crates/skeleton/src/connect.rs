@@ -128,88 +128,6 @@ pub fn build_skeleton(field: &dyn Field, centres: &[DVec3], g: &ClusterGraph, pa
     sk
 }
 
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn a_strip_of_triangles_becomes_a_path() {
-        // Clusters along a line with links to the next and the one after.
-        let centres: Vec<DVec3> = (0..10).map(|i| DVec3::new(i as f64, 0.01 * (i % 2) as f64, 0.0)).collect();
-        let mut links = Vec::new();
-        for i in 0..10u32 {
-            if i + 1 < 10 {
-                links.push([i, i + 1]);
-            }
-            if i + 2 < 10 {
-                links.push([i, i + 2]);
-            }
-        }
-        let g = ClusterGraph { support: vec![1; links.len()], links };
-        let p = remove_shortcuts(&centres, &g);
-        assert_eq!(p.links, (0..9u32).map(|i| [i, i + 1]).collect::<Vec<_>>());
-    }
-
-    #[test]
-    fn a_long_loop_is_kept() {
-        let n = 24;
-        let centres: Vec<DVec3> = (0..n)
-            .map(|i| DVec3::new((i as f64 / n as f64 * 6.283).cos(), (i as f64 / n as f64 * 6.283).sin(), 0.0))
-            .collect();
-        let mut links: Vec<[u32; 2]> =
-            (0..n as u32).map(|i| [i.min((i + 1) % n as u32), i.max((i + 1) % n as u32)]).collect();
-        links.sort_unstable();
-        let g = ClusterGraph { support: vec![1; links.len()], links: links.clone() };
-        assert_eq!(remove_shortcuts(&centres, &g).links, links);
-    }
-
-    /// A body chain along x, a leg coming up at x = 0.4 whose top is linked
-    /// diagonally to the body's node at x = 0.6.
-    fn body_and_diagonal_leg() -> (Vec<DVec3>, ClusterGraph) {
-        let mut centres: Vec<DVec3> = (0..=8).map(|i| DVec3::new(0.1 * i as f64, 0.0, 0.0)).collect();
-        let mut links: Vec<[u32; 2]> = (0..8).map(|i| [i, i + 1]).collect();
-        let leg0 = centres.len() as u32;
-        for k in 0..5 {
-            centres.push(DVec3::new(0.4, -0.6 + 0.1 * k as f64, 0.0));
-        }
-        for k in 0..4 {
-            links.push([leg0 + k, leg0 + k + 1]);
-        }
-        links.push([6, leg0 + 4]);
-        links.sort_unstable();
-        (centres, ClusterGraph { support: vec![1; links.len()], links })
-    }
-
-    #[test]
-    fn a_leg_joining_the_body_diagonally_is_moved_in_line() {
-        let (centres, g) = body_and_diagonal_leg();
-        let top = centres.len() as u32 - 1;
-        let s = straighten_attachments(&centres, &g, 0.25, 0.1);
-        assert_eq!(s.links.len(), g.links.len());
-        assert!(s.links.contains(&[4, top]), "{:?}", s.links);
-        assert!(!s.links.contains(&[6, top]));
-    }
-
-    #[test]
-    fn a_leg_joining_in_line_stays() {
-        let (centres, mut g) = body_and_diagonal_leg();
-        let top = centres.len() as u32 - 1;
-        let k = g.links.iter().position(|&l| l == [6, top]).unwrap();
-        g.links[k] = [4, top];
-        g.links.sort_unstable();
-        assert_eq!(straighten_attachments(&centres, &g, 0.25, 0.1).links, g.links);
-    }
-
-    #[test]
-    fn many_mesh_edges_between_two_clusters_make_one_link() {
-        let edges: Vec<[u32; 2]> = (0..100).map(|i| [2 * i, 2 * i + 1]).collect();
-        let of: Vec<Option<u32>> = (0..200).map(|v| Some((v % 2) as u32)).collect();
-        let g = cluster_graph(&edges, &of);
-        assert_eq!(g.links, vec![[0, 1]]);
-        assert_eq!(g.support, vec![100]);
-    }
-}
-
 /// Points every `step` along each link (ends excluded), and the range of
 /// each link's points in the returned list: what [`remove_exiting_links`]
 /// needs tested.
@@ -286,6 +204,8 @@ pub fn straighten_attachments(centres: &[DVec3], g: &ClusterGraph, reach: f64, m
         adj[l[0] as usize].push((l[1], k));
         adj[l[1] as usize].push((l[0], k));
     }
+    // By index: the loop rewrites links[k] while adj borrows nothing of it.
+    #[allow(clippy::needless_range_loop)]
     for k in 0..links.len() {
         for (t, j) in [(links[k][0], links[k][1]), (links[k][1], links[k][0])] {
             if adj[j as usize].len() < 3 || adj[t as usize].len() != 2 {
@@ -333,4 +253,92 @@ pub fn straighten_attachments(centres: &[DVec3], g: &ClusterGraph, reach: f64, m
     out.sort_unstable();
     out.dedup_by(|a, b| a.0 == b.0);
     ClusterGraph { links: out.iter().map(|x| x.0).collect(), support: out.iter().map(|x| x.1).collect() }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_strip_of_triangles_becomes_a_path() {
+        // Clusters along a line with links to the next and the one after.
+        let centres: Vec<DVec3> = (0..10).map(|i| DVec3::new(i as f64, 0.01 * (i % 2) as f64, 0.0)).collect();
+        let mut links = Vec::new();
+        for i in 0..10u32 {
+            if i + 1 < 10 {
+                links.push([i, i + 1]);
+            }
+            if i + 2 < 10 {
+                links.push([i, i + 2]);
+            }
+        }
+        let g = ClusterGraph { support: vec![1; links.len()], links };
+        let p = remove_shortcuts(&centres, &g);
+        assert_eq!(p.links, (0..9u32).map(|i| [i, i + 1]).collect::<Vec<_>>());
+    }
+
+    #[test]
+    fn a_long_loop_is_kept() {
+        let n = 24;
+        let centres: Vec<DVec3> = (0..n)
+            .map(|i| {
+                DVec3::new(
+                    (i as f64 / n as f64 * std::f64::consts::TAU).cos(),
+                    (i as f64 / n as f64 * std::f64::consts::TAU).sin(),
+                    0.0,
+                )
+            })
+            .collect();
+        let mut links: Vec<[u32; 2]> =
+            (0..n as u32).map(|i| [i.min((i + 1) % n as u32), i.max((i + 1) % n as u32)]).collect();
+        links.sort_unstable();
+        let g = ClusterGraph { support: vec![1; links.len()], links: links.clone() };
+        assert_eq!(remove_shortcuts(&centres, &g).links, links);
+    }
+
+    /// A body chain along x, a leg coming up at x = 0.4 whose top is linked
+    /// diagonally to the body's node at x = 0.6.
+    fn body_and_diagonal_leg() -> (Vec<DVec3>, ClusterGraph) {
+        let mut centres: Vec<DVec3> = (0..=8).map(|i| DVec3::new(0.1 * i as f64, 0.0, 0.0)).collect();
+        let mut links: Vec<[u32; 2]> = (0..8).map(|i| [i, i + 1]).collect();
+        let leg0 = centres.len() as u32;
+        for k in 0..5 {
+            centres.push(DVec3::new(0.4, -0.6 + 0.1 * k as f64, 0.0));
+        }
+        for k in 0..4 {
+            links.push([leg0 + k, leg0 + k + 1]);
+        }
+        links.push([6, leg0 + 4]);
+        links.sort_unstable();
+        (centres, ClusterGraph { support: vec![1; links.len()], links })
+    }
+
+    #[test]
+    fn a_leg_joining_the_body_diagonally_is_moved_in_line() {
+        let (centres, g) = body_and_diagonal_leg();
+        let top = centres.len() as u32 - 1;
+        let s = straighten_attachments(&centres, &g, 0.25, 0.1);
+        assert_eq!(s.links.len(), g.links.len());
+        assert!(s.links.contains(&[4, top]), "{:?}", s.links);
+        assert!(!s.links.contains(&[6, top]));
+    }
+
+    #[test]
+    fn a_leg_joining_in_line_stays() {
+        let (centres, mut g) = body_and_diagonal_leg();
+        let top = centres.len() as u32 - 1;
+        let k = g.links.iter().position(|&l| l == [6, top]).unwrap();
+        g.links[k] = [4, top];
+        g.links.sort_unstable();
+        assert_eq!(straighten_attachments(&centres, &g, 0.25, 0.1).links, g.links);
+    }
+
+    #[test]
+    fn many_mesh_edges_between_two_clusters_make_one_link() {
+        let edges: Vec<[u32; 2]> = (0..100).map(|i| [2 * i, 2 * i + 1]).collect();
+        let of: Vec<Option<u32>> = (0..200).map(|v| Some((v % 2) as u32)).collect();
+        let g = cluster_graph(&edges, &of);
+        assert_eq!(g.links, vec![[0, 1]]);
+        assert_eq!(g.support, vec![100]);
+    }
 }
