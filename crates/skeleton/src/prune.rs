@@ -8,8 +8,12 @@
 //!   largest radius on it) cannot go around a hole of the shape: a loop of a
 //!   handle has to encircle a tube at least as thick as the local radius. Such
 //!   cycles appear where the vertices of a thick part shrink to two parallel
-//!   rows of clusters. The longest edge of each is removed, longest first,
-//!   which keeps the graph connected.
+//!   rows of clusters, or where a part's medial structure is a sheet (a
+//!   torso). Links are judged shallowest first: the one whose shallower end
+//!   is nearest the surface (ties: the longer), so the path through the
+//!   deepest part of the cycle survives (a geometric choice, where longest
+//!   first depended on how the clusters happened to fall). Removing a link
+//!   of a cycle keeps the graph connected.
 //! * **Spurs.** A leaf branch (from a leaf to the first junction) shorter
 //!   than `spur_factor · r_j`, r_j the junction's radius, ends inside the
 //!   junction's own inscribed ball scaled by the factor: it is a bump on the
@@ -84,10 +88,16 @@ pub fn prune(
     let len = |l: &[u32; 2]| centres[l[0] as usize].distance(centres[l[1] as usize]);
     let mut alive = vec![true; g.links.len()];
 
-    // Short cycles: longest link first (ties by index), a bounded Dijkstra
-    // for the shortest other path between its ends.
+    // Short cycles: shallowest link first (then longest, then by index), a
+    // bounded Dijkstra for the shortest other path between its ends.
     let mut by_len: Vec<usize> = (0..g.links.len()).collect();
-    by_len.sort_by(|&a, &b| len(&g.links[b]).total_cmp(&len(&g.links[a])).then(a.cmp(&b)));
+    let depth = |l: &[u32; 2]| radius[l[0] as usize].min(radius[l[1] as usize]);
+    by_len.sort_by(|&a, &b| {
+        depth(&g.links[a])
+            .total_cmp(&depth(&g.links[b]))
+            .then(len(&g.links[b]).total_cmp(&len(&g.links[a])))
+            .then(a.cmp(&b))
+    });
     let mut adj = adjacency(n, &g.links, &alive);
     for &k in &by_len {
         let [a, b] = g.links[k];
