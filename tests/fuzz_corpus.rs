@@ -94,6 +94,22 @@ fn pipeline_seeds_decode_to_meshes() {
 }
 
 #[test]
+fn regression_ply_sliver_with_subnormal_area_is_dropped() {
+    // Binary PLY whose face [2, 6, 3] is a sliver along x with y and z
+    // below 1e-300: its cross product at unit size is ~1e-309, non-zero,
+    // so it was kept, yet its unit normal does not exist in f64 (the
+    // squared length underflows). Found by CI's 60-second fuzzing.
+    let p = root().join("fuzz/regressions/read_ply/sliver_with_subnormal_area.ply");
+    let (mesh, _) = rbfskel::mesh::read(&p).expect("the other faces make a mesh");
+    for t in mesh.triangles() {
+        let [a, b, c] = t.map(|i| mesh.positions()[i as usize]);
+        assert!(rbfskel::mesh::triangle_has_area([a, b, c]), "{t:?}");
+        let k = 1.0 / (b - a).abs().max((c - a).abs()).max_element();
+        assert!(((b - a) * k).cross((c - a) * k).try_normalize().is_some(), "no unit normal for {t:?}");
+    }
+}
+
+#[test]
 fn regression_ply_coordinates_whose_areas_overflow_are_refused() {
     // Binary PLY with doubles near 1e252: squared areas overflowed to NaN,
     // which slipped past the zero-area test into the mesh.

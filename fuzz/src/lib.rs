@@ -43,8 +43,10 @@ pub fn check_mesh(mesh: &TriMesh) {
     for t in mesh.triangles() {
         assert!(t.iter().all(|&i| (i as usize) < p.len()), "index out of range in {t:?}");
         assert!(t[0] != t[1] && t[1] != t[2] && t[0] != t[2], "repeated vertex in {t:?}");
+        // Judged at unit size, as TriMesh promises: an unscaled cross
+        // product underflows for tiny but real triangles.
         let [a, b, c] = t.map(|i| p[i as usize]);
-        assert!((b - a).cross(c - a).length_squared() > 0.0, "zero-area triangle {t:?}");
+        assert!(rbfskel::mesh::triangle_has_area([a, b, c]), "zero-area triangle {t:?}");
     }
 }
 

@@ -22,14 +22,18 @@ pub use topology::{Components, EdgeTopology, TopologyReport};
 
 use glam::DVec3;
 
-/// Whether a triangle has non-zero area, in exact arithmetic only (tiny but
-/// real triangles of a finely tessellated scan must survive).
+/// Whether a triangle has non-zero area for its size: [`TriMesh`] keeps
+/// exactly the triangles for which this holds.
 ///
 /// The edges are scaled by a power of two (exact) to near unit size first:
 /// an unscaled cross product overflows to inf or NaN from coordinates of
 /// about 1e154 (its squared length from 1e77) and underflows to zero below
-/// 1e-154, which would keep degenerate triangles or drop real ones.
-fn has_area([a, b, c]: [DVec3; 3]) -> bool {
+/// 1e-154, which would keep degenerate triangles or drop the tiny but real
+/// triangles of a finely tessellated scan. At unit size, the squared length
+/// of the cross product is zero only for a sliver whose area is below about
+/// 1e-154 of its edges' square: degenerate for every later computation
+/// (its unit normal does not exist in f64), so it goes too.
+pub fn triangle_has_area([a, b, c]: [DVec3; 3]) -> bool {
     let (mut u, mut v) = (b - a, c - a);
     if !(u.is_finite() && v.is_finite()) {
         // Finite coordinates beyond ±f64::MAX / 2 can differ by more than
@@ -41,7 +45,7 @@ fn has_area([a, b, c]: [DVec3; 3]) -> bool {
         return false;
     }
     let k = unit_scale(m);
-    (u * k).cross(v * k) != DVec3::ZERO
+    (u * k).cross(v * k).length_squared() > 0.0
 }
 
 /// A power of two `k` with `m · k` near 1, for rescaling geometry of any
@@ -118,7 +122,7 @@ impl TriMesh {
             if t[0] == t[1] || t[1] == t[2] || t[0] == t[2] {
                 continue;
             }
-            if !has_area(t.map(|i| positions[i as usize])) {
+            if !triangle_has_area(t.map(|i| positions[i as usize])) {
                 continue;
             }
             kept.push(t);
