@@ -190,3 +190,18 @@ fn regression_isolated_vertices_next_to_a_node_do_not_make_its_radius_infinite()
         assert!(out.skeleton.radius.iter().all(|r| r.is_finite()), "{:?}", out.skeleton.radius);
     }
 }
+
+#[test]
+fn regression_a_straightened_attachment_never_becomes_a_loop_or_a_duplicate() {
+    // An 8-vertex soup whose cluster graph, while attachments were being
+    // straightened, briefly held a duplicate link; the junction's
+    // neighbours then included the branch's own end, and the link moved
+    // onto itself: an edge [5, 5] in the skeleton. Found by CI's fuzzing.
+    let p = root().join("fuzz/regressions/pipeline/straightened_link_onto_itself");
+    let mesh = fuzz_checks::mesh_from_bytes(&bytes(&p)).expect("decodes");
+    let out = support::run_solver(&mesh, rbfskel::Solver::Pou).expect("skeletonizes");
+    let s = &out.skeleton;
+    assert!(s.edges.iter().all(|e| e[0] < e[1]), "{:?}", s.edges);
+    assert!(s.edges.windows(2).all(|w| w[0] < w[1]), "duplicate edges");
+    fuzz_checks::check_skeleton(&mesh, s);
+}

@@ -230,6 +230,11 @@ pub fn straighten_attachments(centres: &[DVec3], g: &ClusterGraph, reach: f64, m
                 }
                 let second = adj[a as usize].iter().map(|&(b, _)| b).filter(|&b| b != j && b != t);
                 for c in std::iter::once(a).chain(second) {
+                    // Never onto t itself or a cluster t already links to: the
+                    // moved link would be a loop or a duplicate.
+                    if c == t || adj[t as usize].iter().any(|&(v, _)| v == c) {
+                        continue;
+                    }
                     let pc = centres[c as usize];
                     let s = along(pc);
                     if pc.distance(pt) <= limit && s > best.0 {
@@ -251,7 +256,6 @@ pub fn straighten_attachments(centres: &[DVec3], g: &ClusterGraph, reach: f64, m
     }
     let mut out: Vec<([u32; 2], u32)> = links.into_iter().zip(g.support.iter().copied()).collect();
     out.sort_unstable();
-    out.dedup_by(|a, b| a.0 == b.0);
     ClusterGraph { links: out.iter().map(|x| x.0).collect(), support: out.iter().map(|x| x.1).collect() }
 }
 
