@@ -205,3 +205,16 @@ fn regression_a_straightened_attachment_never_becomes_a_loop_or_a_duplicate() {
     assert!(s.edges.windows(2).all(|w| w[0] < w[1]), "duplicate edges");
     fuzz_checks::check_skeleton(&mesh, s);
 }
+
+#[test]
+fn regression_snakes_stay_near_their_link_on_a_thin_open_sheet() {
+    // A 12-vertex open sheet, 0.22 thick and 1.7 wide: the dense field rises
+    // outside it, and a snake between two clusters climbed 2.6 away, beyond
+    // a diagonal from the mesh's box. Found by CI's fuzzing (seed 1).
+    let p = root().join("fuzz/regressions/pipeline/thin_open_sheet_snake_climbs_outside");
+    let mesh = fuzz_checks::mesh_from_bytes(&bytes(&p)).expect("decodes");
+    fuzz_checks::check_pipeline(&bytes(&p));
+    if let Ok(out) = support::run_solver(&mesh, rbfskel::Solver::Dense) {
+        fuzz_checks::check_skeleton(&mesh, &out.skeleton);
+    }
+}

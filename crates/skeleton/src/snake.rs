@@ -130,8 +130,24 @@ pub fn run(field: &dyn Field, a: DVec3, b: DVec3, params: &SnakeParams) -> Vec<D
         }
         let mut moved = false;
         while step > 1e-4 * rest {
-            let trial: Vec<(f64, f64)> =
-                uv.iter().zip(&dir).map(|(p, d)| (p.0 + step * d.0 / gmax, p.1 + step * d.1 / gmax)).collect();
+            // Projected onto offsets of at most half the link's length: a
+            // point farther from its link than that no longer follows the
+            // ridge between the two clusters, it is climbing a field that
+            // rises outside a thin or open shape.
+            let max_offset = 0.5 * len;
+            let trial: Vec<(f64, f64)> = uv
+                .iter()
+                .zip(&dir)
+                .map(|(p, d)| {
+                    let (u, v) = (p.0 + step * d.0 / gmax, p.1 + step * d.1 / gmax);
+                    let r = u.hypot(v);
+                    if r > max_offset {
+                        (u * max_offset / r, v * max_offset / r)
+                    } else {
+                        (u, v)
+                    }
+                })
+                .collect();
             let (et, pt, ft) = energy(&trial);
             if et < e {
                 uv = trial;
