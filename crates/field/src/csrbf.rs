@@ -491,12 +491,7 @@ mod tests {
         for q in [DVec3::new(0.1, -0.2, 0.3), DVec3::new(0.45, 0.1, -0.2), DVec3::new(0.0, 0.0, 0.58)] {
             let (v, g) = f.value_gradient(q);
             assert!((v - f.value(q)).abs() < 1e-12 * (1.0 + v.abs()));
-            let e = 1e-6;
-            let fd = DVec3::new(
-                f.value(q + DVec3::X * e) - f.value(q - DVec3::X * e),
-                f.value(q + DVec3::Y * e) - f.value(q - DVec3::Y * e),
-                f.value(q + DVec3::Z * e) - f.value(q - DVec3::Z * e),
-            ) / (2.0 * e);
+            let fd = crate::central_difference_gradient(&f, q);
             assert!((g - fd).length() < 1e-5 * (1.0 + g.length()), "{g} vs {fd}");
         }
     }

@@ -222,12 +222,7 @@ mod tests {
         let f = DenseField::fit(&c, &DenseParams::default()).unwrap();
         for p in [DVec3::new(0.1, -0.2, 0.3), DVec3::new(0.5, 0.1, -0.4), DVec3::ZERO] {
             let (_, g) = f.value_gradient(p);
-            let e = 1e-6;
-            let fd = DVec3::new(
-                f.value(p + DVec3::X * e) - f.value(p - DVec3::X * e),
-                f.value(p + DVec3::Y * e) - f.value(p - DVec3::Y * e),
-                f.value(p + DVec3::Z * e) - f.value(p - DVec3::Z * e),
-            ) / (2.0 * e);
+            let fd = crate::central_difference_gradient(&f, p);
             assert!((g - fd).length() < 1e-5 * (1.0 + g.length()), "{g} vs {fd}");
         }
     }

@@ -87,3 +87,15 @@ pub enum FieldError {
         limit_gib: f64,
     },
 }
+
+/// The gradient of `f` at `p` by central differences (step 1e-6): what the
+/// fields' tests compare their analytic gradients with.
+#[cfg(test)]
+pub(crate) fn central_difference_gradient(f: &dyn Field, p: DVec3) -> DVec3 {
+    let e = 1e-6;
+    DVec3::new(
+        f.value(p + DVec3::X * e) - f.value(p - DVec3::X * e),
+        f.value(p + DVec3::Y * e) - f.value(p - DVec3::Y * e),
+        f.value(p + DVec3::Z * e) - f.value(p - DVec3::Z * e),
+    ) / (2.0 * e)
+}

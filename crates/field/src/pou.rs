@@ -445,12 +445,7 @@ mod tests {
         let f = PouField::fit(&p, &n, &Default::default(), &Default::default()).unwrap();
         for q in [DVec3::new(0.1, 0.05, -0.02), DVec3::new(-0.5, 0.1, 0.1)] {
             let (_, g) = f.value_gradient(q);
-            let e = 1e-6;
-            let fd = DVec3::new(
-                f.value(q + DVec3::X * e) - f.value(q - DVec3::X * e),
-                f.value(q + DVec3::Y * e) - f.value(q - DVec3::Y * e),
-                f.value(q + DVec3::Z * e) - f.value(q - DVec3::Z * e),
-            ) / (2.0 * e);
+            let fd = crate::central_difference_gradient(&f, q);
             assert!((g - fd).length() < 1e-4 * (1.0 + g.length()), "{g} vs {fd}");
         }
     }
