@@ -115,7 +115,7 @@ struct SkeletonArgs {
     #[arg(long, value_enum, default_value_t = Solver::Auto)]
     solver: Solver,
     /// RBF radius c in cube units (the mesh scaled into 2×2×2); default:
-    /// three mean edge lengths, clamped to 0.05–0.2.
+    /// three mean edge lengths, clamped to 0.1–0.2.
     #[arg(long)]
     rbf_radius: Option<f64>,
     /// λ on the diagonal for surface constraints (must be > 0).

@@ -282,10 +282,18 @@ pub fn human_bytes(b: u64) -> String {
 }
 
 /// RBF radius from the spacing: a few edge lengths, so the kernel spans
-/// several constraints, clamped to the 0.05–0.2 range in which the paper's
-/// method keeps its maxima on the axis (FIELD-NOTES).
+/// several constraints, clamped to 0.1–0.2, inside the 0.05–0.2 range in
+/// which the paper's method keeps its maxima on the axis (FIELD-NOTES).
+///
+/// The floor is 0.1, not 0.05: below about 30k vertices 3 edges are more
+/// than 0.1 anyway, and above it a kernel that kept narrowing with the
+/// spacing made the field depend on the resolution. A narrow kernel also
+/// passes scan noise through to the interior: on the noisy quadruped at 40k
+/// vertices c = 0.05 left the legs' axis 0.084 r off on average, c = 0.1
+/// 0.061 r (`cargo xtask quality`), while the clean shapes stayed within
+/// their bars.
 pub fn default_rbf_radius(mean_edge_cube: f64) -> f64 {
-    (3.0 * mean_edge_cube).clamp(0.05, 0.2)
+    (3.0 * mean_edge_cube).clamp(0.1, 0.2)
 }
 
 /// Cluster range from the spacing and the ascent step: converged points
@@ -573,6 +581,51 @@ fn closed_genus_per_component(mesh: &TriMesh, comps: &Components) -> Vec<Option<
     (0..n).map(|c| (!open[c]).then(|| ((2 - (v[c] - e[c] + f[c])) / 2).max(0) as usize)).collect()
 }
 
+/// Moved attachments are drawn straight (see `build_skeleton`); on a closed
+/// mesh one whose segment would leave the solid (a limb entering a curved
+/// body) goes back to the link it replaced. Returns the links and which are
+/// straight.
+fn keep_straight_links_inside(
+    cube: &TriMesh,
+    closed: bool,
+    centres: &[DVec3],
+    g: connect::ClusterGraph,
+    was: Vec<Option<[u32; 2]>>,
+    step: f64,
+) -> (connect::ClusterGraph, Vec<bool>) {
+    let moved: Vec<usize> = (0..g.links.len()).filter(|&k| was[k].is_some()).collect();
+    let mut exits = vec![false; g.links.len()];
+    if closed && !moved.is_empty() {
+        let sub = connect::ClusterGraph {
+            links: moved.iter().map(|&k| g.links[k]).collect(),
+            support: moved.iter().map(|&k| g.support[k]).collect(),
+        };
+        let (pts, ranges) = connect::link_samples(centres, &sub, step);
+        let inside = rbfskel_mesh::inside::inside_flags(cube, &pts);
+        for (&k, r) in moved.iter().zip(ranges) {
+            exits[k] = !inside[r].iter().all(|&b| b);
+        }
+    }
+    let present: std::collections::HashSet<[u32; 2]> = g.links.iter().copied().collect();
+    let mut out: Vec<([u32; 2], u32, bool)> = g
+        .links
+        .iter()
+        .zip(&g.support)
+        .zip(&was)
+        .enumerate()
+        .map(|(k, ((&l, &s), w))| match w {
+            Some(orig) if exits[k] && !present.contains(orig) => (*orig, s, false),
+            Some(_) => (l, s, true),
+            None => (l, s, false),
+        })
+        .collect();
+    out.sort_unstable();
+    (
+        connect::ClusterGraph { links: out.iter().map(|x| x.0).collect(), support: out.iter().map(|x| x.1).collect() },
+        out.iter().map(|x| x.2).collect(),
+    )
+}
+
 /// Runs the whole method on a mesh.
 pub fn run(input: &TriMesh, params: &Params, progress: &dyn Progress) -> Result<Output, PipelineError> {
     let t_all = Instant::now();
@@ -735,14 +788,36 @@ pub fn run(input: &TriMesh, params: &Params, progress: &dyn Progress) -> Result<
         support: pruned.support.clone(),
     };
     // Limbs join the body where their axis, continued, meets it (see
-    // straighten_attachments); the direction is taken over a few clusters.
-    let links = if params.prune.enabled {
-        connect::straighten_attachments(&kept, &links, 3.0 * cluster_range, 0.1)
+    // straighten_attachments).
+    let (links, straight) = if params.prune.enabled {
+        let radius: Vec<f64> = kept.par_iter().map(|&c| cube_dist.distance(c)).collect();
+        let (moved_links, was) = connect::straighten_attachments(&kept, &radius, &links, 3.0 * cluster_range, 0.05);
+        keep_straight_links_inside(&cube, closed, &kept, moved_links, was, params.shrink.step)
     } else {
-        links
+        let n = links.links.len();
+        (links, vec![false; n])
+    };
+    // Leaves go on to where their limb's axis ends (see extend_leaves). Only
+    // on a closed mesh, where the tip ahead stops the walk: through the
+    // opening of an open one nothing would, and a leaf whose new place
+    // turns out outside (never seen: a safeguard) stays where it was.
+    let kept = if params.prune.enabled && closed {
+        let ext =
+            connect::extend_leaves(&kept, &links, 3.0 * cluster_range, 0.25 * cluster_range, &|p| cube_dist.closest(p));
+        let moved: Vec<usize> = (0..kept.len()).filter(|&i| ext[i] != kept[i]).collect();
+        let inside = rbfskel_mesh::inside::inside_flags(&cube, &moved.iter().map(|&i| ext[i]).collect::<Vec<_>>());
+        let mut out = kept;
+        for (&i, ok) in moved.iter().zip(inside) {
+            if ok {
+                out[i] = ext[i];
+            }
+        }
+        out
+    } else {
+        kept
     };
     let snake_params = SnakeParams { spacing: cluster_range, ..params.snake };
-    let mut skel = connect::build_skeleton(field, &kept, &links, &snake_params);
+    let mut skel = connect::build_skeleton(field, &kept, &links, &straight, &snake_params);
     for p in &mut skel.nodes {
         *p = norm.from_cube(*p);
     }

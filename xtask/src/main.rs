@@ -25,8 +25,9 @@ commands:
   bench     the scale benchmark: the armadillo Loop-subdivided to 1.66M
             vertices, end to end [--levels 3] [--solver auto]
             [--csrbf-support S] [--no-shapes]; then the shapes, dense and pou
-  quality   issue 6's figures: every test shape against its truth, the
-            real meshes' topology, the armadillo at 26k..1.66M vertices:
+  quality   issue 6's figures, one table with a verdict per row: every
+            test shape against its truth, the real meshes' topology, the
+            armadillo at 26k..1.66M vertices against the 26k skeleton:
             [--vertices 2500,40000,400000] [--solver auto|dense|pou|csrbf]
             [--csrbf-support S] [--no-depth] [--levels N] [--shapes-only]
   subdivide Loop-subdivide a mesh: cargo xtask subdivide IN OUT [--levels N]";

@@ -1,9 +1,10 @@
-//! `cargo xtask quality`: the figures of issue 6 with default parameters.
-//! Every test shape at several resolutions measured against its truth
-//! (shapes are generated in memory, so resolutions other than the shipped
-//! 2,500 vertices need no files); the armadillo in `data/` Loop-subdivided
-//! up to 1.66M vertices, its skeletons compared with each other; and the
-//! closed meshes in `data/`, their skeletons' topology against the mesh's.
+//! `cargo xtask quality`: the figures of issue 6 with default parameters,
+//! as one table with a verdict per row. Every test shape at several
+//! resolutions measured against its truth (shapes are generated in memory,
+//! so resolutions other than the shipped 2,500 vertices need no files);
+//! the closed meshes in `data/`, their skeletons' topology against the
+//! mesh's; and the armadillo Loop-subdivided up to 1.66M vertices, its
+//! skeletons compared with the 26k one.
 
 use anyhow::Context;
 use rbfskel::eval::{evaluate, EvalParams, Truth};
@@ -11,11 +12,11 @@ use rbfskel::field::CsrbfParams;
 use rbfskel::pipeline::{run as skeletonize, NoProgress, Params, Solver};
 use std::time::Instant;
 
-/// Prints the quality tables. Options: `--vertices 2500,40000,400000`
+/// Prints the quality table. Options: `--vertices 2500,40000,400000`
 /// (the default), `--solver auto|dense|pou|csrbf`, for csrbf
 /// `--csrbf-support S` and `--no-depth` (the paper's constraints alone, to
 /// show the shell trap), `--levels N` (armadillo subdivision levels,
-/// default 3; 0 skips it), `--shapes-only`.
+/// default 3; 0 keeps the 26k mesh only), `--shapes-only`.
 pub fn run(args: &[String]) -> anyhow::Result<()> {
     let opt = |name: &str| args.iter().position(|a| a == name).and_then(|i| args.get(i + 1)).cloned();
     let sizes: Vec<usize> = opt("--vertices")
@@ -35,11 +36,15 @@ pub fn run(args: &[String]) -> anyhow::Result<()> {
     if iter_cols {
         println!("csrbf: support {}, depth constraints {}", csrbf.support, if csrbf.depth { "on" } else { "off" });
     }
-    println!("| shape | vertices | solver | mean d/r | max d/r | coverage | comps | loops | leaves | junctions | inside | deviation | clusters | time s |{}", if iter_cols { " CG iters | CG residual | nnz/row |" } else { "" });
     println!(
-        "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|{}",
+        "| mesh | vertices | solver | mean d/r | max d/r | coverage | inside | comps | loops | leaves | junctions | Hausdorff to 26k | deviation | clusters | time s | bars |{}",
+        if iter_cols { " CG iters | CG residual | nnz/row |" } else { "" }
+    );
+    println!(
+        "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|{}",
         if iter_cols { "---|---|---|" } else { "" }
     );
+    let mut failed = 0usize;
     for shape in rbfskel_shapes::all() {
         let st = shape.truth();
         let truth = Truth::from_json(&st.to_json()).map_err(|e| anyhow::anyhow!("{}: {}", shape.name, e.0))?;
@@ -51,115 +56,153 @@ pub fn run(args: &[String]) -> anyhow::Result<()> {
             let rep = evaluate(&mesh, &out.skeleton, EvalParams::default(), Some(&truth));
             let tr = rep.truth.as_ref().context("truth report")?;
             let s = tr.skeleton_stats;
-            let mark = |ok: bool| if ok { "" } else { " ✗" };
+            let inside = rep.inside.as_ref().map_or(0.0, |i| i.fraction);
+            // Issue 6, item 1 (item 4 for the noisy shape).
+            let mut bars = Vec::new();
+            let mut bar = |ok: bool, name: &'static str| {
+                if !ok {
+                    bars.push(name);
+                }
+            };
+            bar(tr.mean_dist_r <= 0.08, "mean");
+            bar(tr.max_dist_r <= 0.5, "max");
+            bar(tr.coverage >= 0.99, "coverage");
+            bar(inside >= 1.0, "inside");
+            bar(tr.components_match == Some(true), "comps");
+            bar(tr.loops_match == Some(true), "loops");
+            bar(tr.truth_leaves == Some(s.leaves), "leaves");
+            bar(tr.truth_junctions == Some(s.junctions), "junctions");
+            failed += !bars.is_empty() as usize;
             let extra = match &out.report.csrbf {
                 Some(c) if iter_cols => format!(" {} | {:.1e} | {:.0} |", c.iterations, c.rel_residual, c.nnz_per_row),
                 _ => String::new(),
             };
+            let of = |v: usize, t: Option<usize>| format!("{v}/{}", t.map_or("?".into(), |t| t.to_string()));
             println!(
-                "| {} | {} | {} | {:.3} | {:.3} | {:.1}% | {}{} | {}{} | {}/{} | {}/{} | {:.1}% | {:.3} | {} | {:.2} |{}",
+                "| {} | {} | {} | {:.3} | {:.3} | {:.1}% | {:.1}% | {} | {} | {} | {} | – | {:.3} | {} | {:.2} | {} |{}",
                 shape.name,
                 mesh.n_vertices(),
                 out.report.solver,
                 tr.mean_dist_r,
                 tr.max_dist_r,
                 100.0 * tr.coverage,
-                s.components,
-                mark(tr.components_match == Some(true)),
-                s.loops,
-                mark(tr.loops_match == Some(true)),
-                s.leaves,
-                tr.truth_leaves.map_or("?".into(), |v| v.to_string()),
-                s.junctions,
-                tr.truth_junctions.map_or("?".into(), |v| v.to_string()),
-                100.0 * rep.inside.as_ref().map_or(0.0, |i| i.fraction),
+                100.0 * inside,
+                of(s.components, tr.truth_components),
+                of(s.loops, tr.truth_loops),
+                of(s.leaves, tr.truth_leaves),
+                of(s.junctions, tr.truth_junctions),
                 rep.appendix_b.as_ref().map_or(f64::NAN, |a| a.deviation),
                 out.report.n_clusters,
                 secs,
+                verdict(&bars),
                 extra,
             );
         }
     }
     if args.iter().any(|a| a == "--shapes-only") {
+        summary(failed);
         return Ok(());
     }
     let levels: usize = opt("--levels").map_or(Ok(3), |s| s.parse().context("--levels takes a number"))?;
     let root = crate::workspace_root();
-    real_meshes(&root, solver)?;
-    if levels > 0 {
-        armadillo_invariance(&root, solver, levels)?;
-    }
+    failed += real_meshes(&root, solver, levels)?;
+    summary(failed);
     Ok(())
 }
 
-/// Topology of the closed meshes shipped in `data/` (item 3 of issue 6).
-fn real_meshes(root: &std::path::Path, solver: Solver) -> anyhow::Result<()> {
+/// "✓", or the bars a row misses.
+fn verdict(missed: &[&str]) -> String {
+    if missed.is_empty() {
+        "✓".into()
+    } else {
+        format!("✗ {}", missed.join(", "))
+    }
+}
+
+fn summary(failed: usize) {
     println!();
-    println!("| mesh | vertices | solver | comps (mesh) | loops (genus) | leaves | junctions | inside | deviation | time s |");
-    println!("|---|---|---|---|---|---|---|---|---|---|");
-    for name in ["armadillo.off", "elephant.off"] {
-        let path = root.join("data").join(name);
-        let (mesh, _) = rbfskel_mesh::read(&path)?;
+    if failed == 0 {
+        println!("every row meets its bars");
+    } else {
+        println!("{failed} row(s) miss a bar");
+    }
+}
+
+/// Rows for the closed meshes shipped in `data/` (item 3 of issue 6): the
+/// elephant, then the armadillo Loop-subdivided `levels` times, every
+/// level's skeleton against the 26k one (item 2: symmetric Hausdorff
+/// distance over the bounding-box diagonal, and leaf counts within ±2 of
+/// each other). Returns the number of rows that miss a bar.
+fn real_meshes(root: &std::path::Path, solver: Solver, levels: usize) -> anyhow::Result<usize> {
+    let mut failed = 0;
+    let mut base: Option<Vec<glam::DVec3>> = None;
+    let mut leaves = Vec::new();
+    let mut armadillo = None;
+    for name in std::iter::once("elephant.off").chain(std::iter::repeat_n("armadillo.off", levels + 1)) {
+        let mesh = if name == "armadillo.off" {
+            let m = match armadillo.take() {
+                None => rbfskel_mesh::read(&root.join("data").join(name))?.0,
+                Some(m) => crate::subdivide::loop_once(&m),
+            };
+            armadillo = Some(m.clone());
+            m
+        } else {
+            rbfskel_mesh::read(&root.join("data").join(name))?.0
+        };
+        let diag = mesh.diagonal();
         let t = Instant::now();
         let out = skeletonize(&mesh, &Params { solver, ..Default::default() }, &NoProgress)?;
         let secs = t.elapsed().as_secs_f64();
         let rep = evaluate(&mesh, &out.skeleton, EvalParams::default(), None);
         let topo = &rep.topology;
         let s = topo.skeleton;
-        let mark = |ok: bool| if ok { "" } else { " ✗" };
+        let inside = rep.inside.as_ref().map_or(0.0, |i| i.fraction);
+        let mut bars = Vec::new();
+        if !topo.components_match {
+            bars.push("comps");
+        }
+        if !topo.loops_match {
+            bars.push("loops");
+        }
+        if inside < 1.0 {
+            bars.push("inside");
+        }
+        let mut hausdorff = "–".to_string();
+        if name == "armadillo.off" {
+            let pts = out.skeleton.sample(0.002 * diag);
+            if let Some(b) = &base {
+                let h = crate::bench::hausdorff(b, &pts) / diag;
+                hausdorff = format!("{:.2}%", 100.0 * h);
+                if h > 0.02 {
+                    bars.push("Hausdorff");
+                }
+            }
+            base.get_or_insert(pts);
+            leaves.push(s.leaves);
+            let (lo, hi) = (leaves.iter().min().copied().unwrap_or(0), leaves.iter().max().copied().unwrap_or(0));
+            if hi - lo > 2 {
+                bars.push("leaves ±2");
+            }
+        }
+        failed += !bars.is_empty() as usize;
         println!(
-            "| {} | {} | {} | {} ({}){} | {} ({}){} | {} | {} | {:.1}% | {:.3} | {:.2} |",
+            "| {} | {} | {} | – | – | – | {:.1}% | {} ({}) | {} (genus {}) | {} | {} | {} | {:.3} | {} | {:.2} | {} |",
             name,
             mesh.n_vertices(),
             out.report.solver,
+            100.0 * inside,
             s.components,
             topo.mesh_components,
-            mark(topo.components_match),
             s.loops,
             topo.mesh_genus,
-            mark(topo.loops_match),
             s.leaves,
             s.junctions,
-            100.0 * rep.inside.as_ref().map_or(0.0, |i| i.fraction),
+            hausdorff,
             rep.appendix_b.as_ref().map_or(f64::NAN, |a| a.deviation),
+            out.report.n_clusters,
             secs,
+            verdict(&bars),
         );
     }
-    Ok(())
-}
-
-/// The armadillo Loop-subdivided `levels` times, every skeleton against the
-/// coarsest (item 2 of issue 6): symmetric Hausdorff distance over the
-/// bounding-box diagonal, and leaf counts.
-fn armadillo_invariance(root: &std::path::Path, solver: Solver, levels: usize) -> anyhow::Result<()> {
-    let (mut mesh, _) = rbfskel_mesh::read(&root.join("data/armadillo.off"))?;
-    let diag = mesh.diagonal();
-    println!();
-    println!("| armadillo | solver | leaves | junctions | loops | length / diagonal | Hausdorff to 26k / diagonal | time s |");
-    println!("|---|---|---|---|---|---|---|---|");
-    let mut base: Option<Vec<glam::DVec3>> = None;
-    for level in 0..=levels {
-        if level > 0 {
-            mesh = crate::subdivide::loop_once(&mesh);
-        }
-        let t = Instant::now();
-        let out = skeletonize(&mesh, &Params { solver, ..Default::default() }, &NoProgress)?;
-        let secs = t.elapsed().as_secs_f64();
-        let s = out.skeleton.stats();
-        let pts = out.skeleton.sample(0.002 * diag);
-        let h = base.as_ref().map_or(0.0, |b| crate::bench::hausdorff(b, &pts));
-        println!(
-            "| {} | {} | {} | {} | {} | {:.3} | {:.2}% | {:.2} |",
-            mesh.n_vertices(),
-            out.report.solver,
-            s.leaves,
-            s.junctions,
-            s.loops,
-            out.skeleton.length() / diag,
-            100.0 * h / diag,
-            secs
-        );
-        base.get_or_insert(pts);
-    }
-    Ok(())
+    Ok(failed)
 }

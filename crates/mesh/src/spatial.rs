@@ -114,11 +114,21 @@ impl<'a> SurfaceDistance<'a> {
 
     /// Distance from `p` to the surface.
     pub fn distance(&self, p: DVec3) -> f64 {
-        let mut best = f64::INFINITY;
+        self.closest(p).map_or(f64::INFINITY, |(_, d)| d)
+    }
+
+    /// The surface point closest to `p` and its distance; `None` for a mesh
+    /// without triangles.
+    pub fn closest(&self, p: DVec3) -> Option<(DVec3, f64)> {
+        let mut best: Option<(DVec3, f64)> = None;
         for (k, _) in self.vertices.nearest_n(p, Self::K) {
             for &t in &self.vertex_tris[self.vertex_of[k] as usize] {
                 let [a, b, c] = self.mesh.triangles()[t as usize].map(|i| self.mesh.positions()[i as usize]);
-                best = best.min(distance(closest_point_on_triangle(p, a, b, c), p));
+                let q = closest_point_on_triangle(p, a, b, c);
+                let d = distance(q, p);
+                if !d.is_nan() && best.is_none_or(|(_, bd)| d < bd) {
+                    best = Some((q, d));
+                }
             }
         }
         best

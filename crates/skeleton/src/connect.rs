@@ -108,9 +108,33 @@ pub fn remove_shortcuts(centres: &[DVec3], g: &ClusterGraph) -> ClusterGraph {
 /// local maxima), each link becomes a snake whose interior points are
 /// further nodes. Snakes run in parallel; their results are placed in link
 /// order, so node numbering is deterministic.
-pub fn build_skeleton(field: &dyn Field, centres: &[DVec3], g: &ClusterGraph, params: &SnakeParams) -> Skeleton {
-    let snakes: Vec<Vec<DVec3>> =
-        g.links.par_iter().map(|&[a, b]| snake::run(field, centres[a as usize], centres[b as usize], params)).collect();
+///
+/// Links with `straight[k]` are drawn as straight lines instead (points
+/// every `params.spacing`): a moved attachment (see
+/// [`straighten_attachments`]) is the limb's axis continued into the body,
+/// and a snake would bend it back onto the ridge the climbs followed.
+pub fn build_skeleton(
+    field: &dyn Field,
+    centres: &[DVec3],
+    g: &ClusterGraph,
+    straight: &[bool],
+    params: &SnakeParams,
+) -> Skeleton {
+    let snakes: Vec<Vec<DVec3>> = g
+        .links
+        .par_iter()
+        .enumerate()
+        .map(|(k, &[a, b])| {
+            let (pa, pb) = (centres[a as usize], centres[b as usize]);
+            if straight.get(k).copied().unwrap_or(false) {
+                let n = (pa.distance(pb) / params.spacing).ceil();
+                let n = if n.is_finite() { (n as usize).clamp(1, 10_000) } else { 1 };
+                (1..n).map(|i| pa.lerp(pb, i as f64 / n as f64)).collect()
+            } else {
+                snake::run(field, pa, pb, params)
+            }
+        })
+        .collect();
     let mut sk = Skeleton { nodes: centres.to_vec(), is_maximum: vec![true; centres.len()], ..Default::default() };
     for (&[a, b], pts) in g.links.iter().zip(&snakes) {
         let mut prev = a;
@@ -188,16 +212,31 @@ pub fn remove_exiting_links(n_clusters: usize, g: &ClusterGraph, depth: &[f64], 
 /// highest part: a leg then joins the body's end diagonally instead of the
 /// body's axis above it. For each link from the last cluster `t` of a
 /// branch to a junction `j`, the branch's direction `d` is taken over its
-/// last `reach` of length; the clusters within two links of `j` on its other
-/// branches are candidates, and the link moves to the one most in line with
-/// `d` (no farther than 1.5 × |j − t|) when that is more in line than `j` by
+/// last `max(radius[j], reach_floor)` of length: the part of the limb just
+/// outside the body, whatever the resolution. The clusters reached from `j` on its other
+/// branches within 1.5 × |j − t| of `t` are candidates (a thumb entering a
+/// palm obliquely meets the palm's axis several clusters below the
+/// junction its climbs made), and the link moves to the one most in line
+/// with `d` when that is more in line than `j` by
 /// a clear margin (cosine `min_gain`). Links are judged in order on the
 /// graph as it stands, so the result is deterministic; the number of links
 /// and the connectivity do not change (a candidate is reached from `j`
-/// without the moved link), so neither do components or loops.
-pub fn straighten_attachments(centres: &[DVec3], g: &ClusterGraph, reach: f64, min_gain: f64) -> ClusterGraph {
+/// without the moved link), so neither do components or loops. Also
+/// returns, for each returned link, the link it replaced if it was moved.
+pub fn straighten_attachments(
+    centres: &[DVec3],
+    radius: &[f64],
+    g: &ClusterGraph,
+    reach_floor: f64,
+    min_gain: f64,
+) -> (ClusterGraph, Vec<Option<[u32; 2]>>) {
+    let reach: Vec<f64> = radius.iter().map(|r| r.max(reach_floor)).collect();
+    // Bounds the search around one junction; far more than the clusters
+    // within 1.5 link lengths of it on any mesh seen.
+    const MAX_CANDIDATES: usize = 256;
     let n = centres.len();
     let mut links = g.links.clone();
+    let mut moved: Vec<Option<[u32; 2]>> = vec![None; links.len()];
     // Kept up to date as links move, so the pass is linear in the links.
     let mut adj: Vec<Vec<(u32, usize)>> = vec![Vec::new(); n];
     for (k, l) in links.iter().enumerate() {
@@ -214,7 +253,7 @@ pub fn straighten_attachments(centres: &[DVec3], g: &ClusterGraph, reach: f64, m
             // Walk back along t's branch for its direction.
             let (mut prev, mut cur) = (t, adj[t as usize].iter().find(|&&(_, kk)| kk != k).expect("degree 2").0);
             let mut walked = centres[t as usize].distance(centres[cur as usize]);
-            while walked < reach && adj[cur as usize].len() == 2 && cur != t {
+            while walked < reach[j as usize] && adj[cur as usize].len() == 2 && cur != t {
                 let next = adj[cur as usize].iter().find(|&&(v, _)| v != prev).expect("degree 2").0;
                 walked += centres[cur as usize].distance(centres[next as usize]);
                 (prev, cur) = (cur, next);
@@ -224,26 +263,36 @@ pub fn straighten_attachments(centres: &[DVec3], g: &ClusterGraph, reach: f64, m
             let along = |c: DVec3| (c - pt).normalize_or_zero().dot(d);
             let limit = 1.5 * pt.distance(pj);
             let mut best = (along(pj) + min_gain, j);
-            for &(a, ka) in &adj[j as usize] {
-                if ka == k {
-                    continue;
-                }
-                let second = adj[a as usize].iter().map(|&(b, _)| b).filter(|&b| b != j && b != t);
-                for c in std::iter::once(a).chain(second) {
-                    // Never onto t itself or a cluster t already links to: the
-                    // moved link would be a loop or a duplicate.
-                    if c == t || adj[t as usize].iter().any(|&(v, _)| v == c) {
+            // Candidates: the clusters reached from j, without the moved
+            // link, within `limit` of t (a bounded search: the clusters near
+            // a junction, however finely the limb's body is clustered).
+            let mut seen = vec![j];
+            let mut stack = vec![j];
+            while let Some(u) = stack.pop() {
+                for &(c, kc) in &adj[u as usize] {
+                    if kc == k || c == t || seen.contains(&c) || seen.len() >= MAX_CANDIDATES {
                         continue;
                     }
                     let pc = centres[c as usize];
+                    if pc.distance(pt) > limit {
+                        continue;
+                    }
+                    seen.push(c);
+                    stack.push(c);
+                    // Never onto a cluster t already links to: the moved
+                    // link would be a duplicate.
+                    if adj[t as usize].iter().any(|&(v, _)| v == c) {
+                        continue;
+                    }
                     let s = along(pc);
-                    if pc.distance(pt) <= limit && s > best.0 {
+                    if s > best.0 {
                         best = (s, c);
                     }
                 }
             }
             if best.1 != j {
                 let c = best.1;
+                moved[k] = Some(links[k]);
                 links[k] = [t.min(c), t.max(c)];
                 adj[j as usize].retain(|&(_, kk)| kk != k);
                 adj[c as usize].push((t, k));
@@ -254,9 +303,83 @@ pub fn straighten_attachments(centres: &[DVec3], g: &ClusterGraph, reach: f64, m
             }
         }
     }
-    let mut out: Vec<([u32; 2], u32)> = links.into_iter().zip(g.support.iter().copied()).collect();
+    let mut out: Vec<([u32; 2], u32, Option<[u32; 2]>)> =
+        links.into_iter().zip(g.support.iter().copied()).zip(moved).map(|((l, s), m)| (l, s, m)).collect();
     out.sort_unstable();
-    ClusterGraph { links: out.iter().map(|x| x.0).collect(), support: out.iter().map(|x| x.1).collect() }
+    (
+        ClusterGraph { links: out.iter().map(|x| x.0).collect(), support: out.iter().map(|x| x.1).collect() },
+        out.iter().map(|x| x.2).collect(),
+    )
+}
+
+/// Carries each leaf cluster on to where its limb's medial axis ends.
+///
+/// The climbs from a limb's end cap stop where the field stops rising, and
+/// on a limb that widens into its body (a forearm into a palm) the field
+/// keeps rising along the axis, so the leaf cluster sits well inside: the
+/// forearm's leaf ended 1.3 radii short of its axis's end. The end of a
+/// medial axis is where the nearest surface stops being beside the axis and
+/// lies ahead of it (the inscribed ball touches the cap). So from each leaf
+/// `t`, along its branch's direction over its last `reach` of length, the
+/// leaf moves on in steps of `step` while the closest surface point of the
+/// next position lies less than 60° off sideways (its direction from the
+/// point has a component below one half along the branch) and the point is
+/// no nearer the surface than half the leaf's own radius, at most twice that
+/// radius in all. `closest` gives a point's closest surface point and
+/// distance. A leaf already at its end (every well-shaped tip) does not
+/// move; links and connectivity never change.
+pub fn extend_leaves(
+    centres: &[DVec3],
+    g: &ClusterGraph,
+    reach: f64,
+    step: f64,
+    closest: &(dyn Fn(DVec3) -> Option<(DVec3, f64)> + Sync),
+) -> Vec<DVec3> {
+    let n = centres.len();
+    let mut adj: Vec<Vec<u32>> = vec![Vec::new(); n];
+    for l in &g.links {
+        adj[l[0] as usize].push(l[1]);
+        adj[l[1] as usize].push(l[0]);
+    }
+    let ahead = |q: DVec3, d: DVec3| closest(q).map(|(s, r)| ((s - q).dot(d) / r.max(1e-300), r));
+    let moved: Vec<Option<DVec3>> = (0..n)
+        .into_par_iter()
+        .map(|t| {
+            if adj[t].len() != 1 || step <= 0.0 {
+                return None;
+            }
+            // Walk back along the branch for its direction.
+            let (mut prev, mut cur) = (t as u32, adj[t][0]);
+            let mut walked = centres[t].distance(centres[cur as usize]);
+            while walked < reach && adj[cur as usize].len() == 2 {
+                let next = if adj[cur as usize][0] == prev { adj[cur as usize][1] } else { adj[cur as usize][0] };
+                if next as usize == t {
+                    break;
+                }
+                walked += centres[cur as usize].distance(centres[next as usize]);
+                (prev, cur) = (cur, next);
+            }
+            let d = (centres[t] - centres[cur as usize]).normalize_or_zero();
+            if d == DVec3::ZERO {
+                return None;
+            }
+            let (a0, r0) = ahead(centres[t], d)?;
+            if a0 >= 0.5 || !r0.is_finite() || r0 <= 0.0 {
+                return None;
+            }
+            let mut last = centres[t];
+            let max_steps = (2.0 * r0 / step).ceil().min(10_000.0) as usize;
+            for k in 1..=max_steps {
+                let q = centres[t] + d * (k as f64 * step);
+                match ahead(q, d) {
+                    Some((a, r)) if a < 0.5 && r >= 0.5 * r0 => last = q,
+                    _ => break,
+                }
+            }
+            (last != centres[t]).then_some(last)
+        })
+        .collect();
+    centres.iter().zip(moved).map(|(&c, m)| m.unwrap_or(c)).collect()
 }
 
 #[cfg(test)]
@@ -321,10 +444,14 @@ mod tests {
     fn a_leg_joining_the_body_diagonally_is_moved_in_line() {
         let (centres, g) = body_and_diagonal_leg();
         let top = centres.len() as u32 - 1;
-        let s = straighten_attachments(&centres, &g, 0.25, 0.1);
+        let (s, moved) = straighten_attachments(&centres, &vec![0.1; centres.len()], &g, 0.25, 0.1);
         assert_eq!(s.links.len(), g.links.len());
         assert!(s.links.contains(&[4, top]), "{:?}", s.links);
         assert!(!s.links.contains(&[6, top]));
+        // Only the moved link is drawn straight.
+        let k = s.links.iter().position(|&l| l == [4, top]).unwrap();
+        assert_eq!(moved.iter().filter(|m| m.is_some()).count(), 1);
+        assert_eq!(moved[k], Some([6, top]));
     }
 
     #[test]
@@ -334,7 +461,31 @@ mod tests {
         let k = g.links.iter().position(|&l| l == [6, top]).unwrap();
         g.links[k] = [4, top];
         g.links.sort_unstable();
-        assert_eq!(straighten_attachments(&centres, &g, 0.25, 0.1).links, g.links);
+        let (s, moved) = straighten_attachments(&centres, &vec![0.1; centres.len()], &g, 0.25, 0.1);
+        assert_eq!(s.links, g.links);
+        assert!(moved.iter().all(|m| m.is_none()));
+    }
+
+    /// The closest surface point of a capsule of radius 0.2 around
+    /// (0,0,0)–(1,0,0), for points inside it.
+    fn capsule_closest(p: DVec3) -> Option<(DVec3, f64)> {
+        let q = DVec3::new(p.x.clamp(0.0, 1.0), 0.0, 0.0);
+        let dir = (p - q).try_normalize().unwrap_or(DVec3::Y);
+        let s = q + dir * 0.2;
+        Some((s, s.distance(p)))
+    }
+
+    #[test]
+    fn leaves_short_of_a_limbs_end_go_on_to_it_and_leaves_at_it_stay() {
+        // A path along the axis ending 0.3 short of one end and at the other.
+        let centres: Vec<DVec3> = (0..=7).map(|i| DVec3::new(0.3 + 0.1 * i as f64, 0.0, 0.0)).collect();
+        let links: Vec<[u32; 2]> = (0..7).map(|i| [i, i + 1]).collect();
+        let g = ClusterGraph { support: vec![1; links.len()], links };
+        let out = extend_leaves(&centres, &g, 0.3, 0.01, &capsule_closest);
+        assert!(out[0].x < 0.02 && out[0].x > -0.01, "{}", out[0]);
+        assert!(out[0].y.abs() < 1e-12 && out[0].z.abs() < 1e-12);
+        assert_eq!(out[7], centres[7], "a leaf at the axis's end stays");
+        assert_eq!(&out[1..7], &centres[1..7], "only leaves move");
     }
 
     #[test]

@@ -38,11 +38,15 @@ pub struct GraphStats {
     pub loops: usize,
     /// Nodes of degree 1.
     pub leaves: usize,
-    /// Branching regions: nodes of degree 3 or more, where two joined by a
-    /// skeleton path no longer than the larger of their local radii (one
-    /// lies within the other's inscribed ball) count once: four legs leaving
-    /// a body axis a little apart are one junction, as in the truth. Without
-    /// radii every such node counts.
+    /// Branching regions: nodes of degree 3 or more, where one lies within
+    /// the other's inscribed ball (closer than the larger of their local
+    /// radii) and a skeleton path of at most twice that radius joins them,
+    /// count once: four legs leaving a body axis a little apart are one
+    /// junction, as in the truth, and so are two legs that part just below
+    /// the body, still inside its ball (the solid's own axis forks there).
+    /// Distance is measured straight, as the ball is: the path between two
+    /// such points wanders with the snakes, by resolution. Without radii
+    /// every such node counts.
     pub junctions: usize,
 }
 
@@ -105,10 +109,10 @@ impl Skeleton {
             adj[e[0] as usize].push(e[1]);
             adj[e[1] as usize].push(e[0]);
         }
-        // From each junction, walk the graph up to its radius; junctions met
-        // on the way join its region. The larger ball's walk reaches the
-        // smaller, so the test is symmetric, and union-find keeps it
-        // order-free.
+        // From each junction, walk the graph up to twice its radius;
+        // junctions met on the way within its ball join its region. The
+        // larger ball's walk reaches the smaller, so the test is symmetric,
+        // and union-find keeps it order-free.
         let mut parent: Vec<usize> = (0..n).collect();
         fn find(p: &mut [usize], mut x: usize) -> usize {
             while p[x] != x {
@@ -118,7 +122,7 @@ impl Skeleton {
             x
         }
         for j in (0..n).filter(|&v| deg[v] >= 3) {
-            let limit = self.radius[j];
+            let limit = 2.0 * self.radius[j];
             let mut dist = std::collections::HashMap::from([(j, 0.0f64)]);
             let mut stack = vec![j];
             while let Some(v) = stack.pop() {
@@ -129,7 +133,7 @@ impl Skeleton {
                     if du <= limit && dist.get(&u).is_none_or(|&d| du < d) {
                         dist.insert(u, du);
                         stack.push(u);
-                        if deg[u] >= 3 {
+                        if deg[u] >= 3 && self.nodes[u].distance(self.nodes[j]) <= self.radius[j] {
                             let (a, b) = (find(&mut parent, j), find(&mut parent, u));
                             parent[a.max(b)] = a.min(b);
                         }
@@ -186,6 +190,23 @@ mod tests {
     #[test]
     fn a_fork_within_the_body_ball_is_one_junction() {
         assert_eq!(body_with_fork(0.2, 0.08, 0.18).stats().junctions, 1);
+    }
+
+    #[test]
+    fn a_fork_inside_the_body_ball_along_a_winding_path_is_one_junction() {
+        // The stem from the axis to the fork detours sideways: a path longer
+        // than the body's radius to a fork inside its ball.
+        let mut s = body_with_fork(0.2, 0.08, 0.18);
+        let fork = 11u32;
+        let k = s.edges.iter().position(|&e| e == [5, fork]).unwrap();
+        let mid = s.nodes.len() as u32;
+        s.nodes.push(DVec3::new(0.58, -0.09, 0.0));
+        s.radius.push(0.15);
+        s.edges[k] = [5, mid];
+        s.edges.push([mid, fork]);
+        let path = s.nodes[5].distance(s.nodes[mid as usize]) + s.nodes[mid as usize].distance(s.nodes[11]);
+        assert!(path > 0.2 && s.nodes[5].distance(s.nodes[11]) < 0.2);
+        assert_eq!(s.stats().junctions, 1);
     }
 
     #[test]

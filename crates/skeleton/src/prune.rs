@@ -17,13 +17,17 @@
 //! * **Spurs.** A leaf branch (from a leaf to the first junction) shorter
 //!   than `spur_factor · r_j`, r_j the junction's radius, ends inside the
 //!   junction's own inscribed ball scaled by the factor: it is a bump on the
-//!   surface, not a limb. Its clusters are merged into the junction. Real
-//!   limbs stick out of the body by more than the body's radius.
+//!   surface, not a limb. So is a leaf branch of any length whose every
+//!   cluster lies inside `cover_factor` (1.25) inscribed radii of a linked
+//!   cluster off the branch (a strand beside a noisy leg's axis). Its clusters are merged
+//!   into the junction. Real limbs stick out of the body by more than the
+//!   body's radius.
 //!
 //! Both can be switched off (`--no-prune`).
 
 use crate::connect::ClusterGraph;
 use glam::DVec3;
+use rbfskel_mesh::spatial::PointIndex;
 use rbfskel_mesh::union_find::find;
 use std::cmp::Reverse;
 use std::collections::BinaryHeap;
@@ -37,11 +41,14 @@ pub struct PruneParams {
     pub cycle_factor: f64,
     /// Leaf branches shorter than this many junction radii are removed.
     pub spur_factor: f64,
+    /// Leaf branches whose every cluster lies within this many inscribed
+    /// radii of a linked cluster off the branch are removed.
+    pub cover_factor: f64,
 }
 
 impl Default for PruneParams {
     fn default() -> Self {
-        Self { enabled: true, cycle_factor: 1.0, spur_factor: 1.5 }
+        Self { enabled: true, cycle_factor: 1.0, spur_factor: 1.5, cover_factor: 1.25 }
     }
 }
 
@@ -151,6 +158,27 @@ pub fn prune(
     // Spurs, in rounds until nothing changes: each round judges every leaf
     // branch on the same graph.
     let mut removed = vec![false; n];
+    let index = PointIndex::new(centres);
+    let r_max = radius.iter().copied().filter(|r| r.is_finite()).fold(0.0, f64::max);
+    // Whether every cluster of a branch lies inside the inscribed ball,
+    // scaled by `cover_factor`, of a linked cluster off the branch: then the
+    // branch never leaves the solid that the rest of the skeleton already
+    // stands for. On a noisy scan a leg's clusters can split into two
+    // strands for a stretch, and the strand that ends is such a branch,
+    // however long. The factor is measured: at 1.0 the 400k noisy
+    // quadruped kept a 0.2-long strand whose end lay 1.07 radii from the
+    // leg's clusters; at 1.5 the armadillo at 104k lost real leaves
+    // (`cargo xtask quality`).
+    let cover = params.cover_factor;
+    let within_other_balls = |path: &[u32], adj: &[Vec<u32>]| {
+        path.iter().all(|&p| {
+            let pc = centres[p as usize];
+            index
+                .within(pc, cover * r_max)
+                .iter()
+                .any(|&(q, d2)| !path.contains(&(q as u32)) && !adj[q].is_empty() && d2 < (cover * radius[q]).powi(2))
+        })
+    };
     loop {
         let adj = adjacency(n, &g.links, &alive);
         let deg = |v: usize| adj[v].len();
@@ -181,7 +209,9 @@ pub fn prune(
                 prev_link = next;
                 cur = other(next, cur);
             }
-            if deg(cur as usize) >= 3 && length < params.spur_factor * radius[cur as usize] {
+            if deg(cur as usize) >= 3
+                && (length < params.spur_factor * radius[cur as usize] || within_other_balls(&path, &adj))
+            {
                 cut.push((path, links, cur));
             }
         }
@@ -386,6 +416,35 @@ mod tests {
         assert_eq!(target[10], 5);
         assert!(g.links.contains(&[14, 15]));
         assert!(!g.links.contains(&[5, 10]));
+    }
+
+    #[test]
+    fn a_long_strand_beside_a_limb_goes_and_the_limb_stays() {
+        // A leg along −y (radius 0.07, clusters 0.03 apart) and, from its
+        // node 10, a second strand running beside it 0.04 off for 0.3: far
+        // longer than the spur length rule allows, but inside the leg.
+        let mut c: Vec<DVec3> = (0..25).map(|i| DVec3::new(0.0, -0.03 * i as f64, 0.0)).collect();
+        let mut links: Vec<[u32; 2]> = (0..24).map(|i| [i, i + 1]).collect();
+        let first = c.len() as u32;
+        for k in 1..=10 {
+            c.push(DVec3::new(0.04, -0.3 - 0.03 * k as f64, 0.0));
+        }
+        links.push([10, first]);
+        for k in first..first + 9 {
+            links.push([k, k + 1]);
+        }
+        let r = vec![0.07; c.len()];
+        let p = PruneParams { spur_factor: 1.5, ..Default::default() };
+        let (g, target, stats) = prune(&c, &r, &vec![0; c.len()], &[None], &graph(&links), &p);
+        assert_eq!(stats.spur_clusters, 10);
+        assert!(target[first as usize..].iter().all(|&t| t == 10));
+        assert!(g.links.contains(&[0, 1]) && g.links.contains(&[23, 24]), "the leg keeps both ends");
+        // Off the leg (0.2 beside it), the same strand is a limb.
+        for p in &mut c[first as usize..] {
+            p.x = 0.2;
+        }
+        let (_, _, stats) = prune(&c, &r, &vec![0; c.len()], &[None], &graph(&links), &p);
+        assert_eq!(stats.spur_clusters, 0);
     }
 
     #[test]
