@@ -76,6 +76,32 @@ fn octopus_is_a_hub_with_eight_branches() {
 }
 
 #[test]
+fn the_hands_forearm_reaches_its_end_and_the_thumb_meets_the_palm_axis() {
+    // The forearm (radius 0.15) widens into the palm (radius 0.2), so the
+    // field keeps rising along its axis and the climbs from its end stop
+    // well inside: the leaf must still reach the axis's end at (0,−0.9,0).
+    // The thumb enters the palm obliquely toward (0,−0.42,0) and must join
+    // the palm's axis there, not where its climbs curve to (0.1 higher).
+    let (mesh, _) = shape("hand");
+    for solver in [Solver::Pou, Solver::Dense] {
+        let sk = skeletonize(&mesh, solver).skeleton;
+        let deg = sk.degrees();
+        let end = DVec3::new(0.0, -0.9, 0.0);
+        let leaf = (0..sk.nodes.len())
+            .filter(|&i| deg[i] == 1)
+            .map(|i| sk.nodes[i].distance(end))
+            .fold(f64::INFINITY, f64::min);
+        assert!(leaf < 0.25 * 0.15, "{solver:?}: nearest leaf {leaf:.3} from the forearm's end");
+        let base = DVec3::new(0.0, -0.42, 0.0);
+        let joint = (0..sk.nodes.len())
+            .filter(|&i| deg[i] >= 3 && sk.nodes[i].y < -0.2)
+            .map(|i| sk.nodes[i].distance(base))
+            .fold(f64::INFINITY, f64::min);
+        assert!(joint < 0.25 * 0.2, "{solver:?}: thumb joins {joint:.3} from the palm axis's (0,-0.42,0)");
+    }
+}
+
+#[test]
 fn same_skeleton_with_one_and_two_threads() {
     let (mesh, _) = shape("quadruped");
     for solver in [Solver::Pou, Solver::Dense] {
