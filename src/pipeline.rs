@@ -582,12 +582,11 @@ fn closed_genus_per_component(mesh: &TriMesh, comps: &Components) -> Vec<Option<
 }
 
 /// Moved attachments are drawn straight (see `build_skeleton`); on a closed
-/// mesh one whose segment would leave the solid (a limb entering a curved
+/// mesh (`inside_test` given) one whose segment would leave the solid (a limb entering a curved
 /// body) goes back to the link it replaced. Returns the links and which are
 /// straight.
 fn keep_straight_links_inside(
-    cube: &TriMesh,
-    closed: bool,
+    inside_test: Option<&rbfskel_mesh::inside::InsideTest>,
     centres: &[DVec3],
     g: connect::ClusterGraph,
     was: Vec<Option<[u32; 2]>>,
@@ -595,13 +594,13 @@ fn keep_straight_links_inside(
 ) -> (connect::ClusterGraph, Vec<bool>) {
     let moved: Vec<usize> = (0..g.links.len()).filter(|&k| was[k].is_some()).collect();
     let mut exits = vec![false; g.links.len()];
-    if closed && !moved.is_empty() {
+    if let (Some(test), false) = (inside_test, moved.is_empty()) {
         let sub = connect::ClusterGraph {
             links: moved.iter().map(|&k| g.links[k]).collect(),
             support: moved.iter().map(|&k| g.support[k]).collect(),
         };
         let (pts, ranges) = connect::link_samples(centres, &sub, step);
-        let inside = rbfskel_mesh::inside::inside_flags(cube, &pts);
+        let inside = test.flags(&pts);
         for (&k, r) in moved.iter().zip(ranges) {
             exits[k] = !inside[r].iter().all(|&b| b);
         }
@@ -746,8 +745,13 @@ pub fn run(input: &TriMesh, params: &Params, progress: &dyn Progress) -> Result<
     // mesh (the field alone can bridge a narrow gap between two limbs).
     let (link_pts, ranges) = connect::link_samples(&clusters.centres, &graph, params.shrink.step);
     let link_f = field.values(&link_pts);
-    let link_in =
-        if closed { rbfskel_mesh::inside::inside_flags(&cube, &link_pts) } else { vec![true; link_pts.len()] };
+    // Indexed once: the links, the straightened links and the moved leaves
+    // are tested against it.
+    let inside_test = closed.then(|| rbfskel_mesh::inside::InsideTest::new(&cube));
+    let link_in = match &inside_test {
+        Some(t) => t.flags(&link_pts),
+        None => vec![true; link_pts.len()],
+    };
     let depth: Vec<f64> = ranges
         .iter()
         .map(|r| {
@@ -792,7 +796,7 @@ pub fn run(input: &TriMesh, params: &Params, progress: &dyn Progress) -> Result<
     let (links, straight) = if params.prune.enabled {
         let radius: Vec<f64> = kept.par_iter().map(|&c| cube_dist.distance(c)).collect();
         let (moved_links, was) = connect::straighten_attachments(&kept, &radius, &links, 3.0 * cluster_range, 0.05);
-        keep_straight_links_inside(&cube, closed, &kept, moved_links, was, params.shrink.step)
+        keep_straight_links_inside(inside_test.as_ref(), &kept, moved_links, was, params.shrink.step)
     } else {
         let n = links.links.len();
         (links, vec![false; n])
@@ -801,11 +805,11 @@ pub fn run(input: &TriMesh, params: &Params, progress: &dyn Progress) -> Result<
     // on a closed mesh, where the tip ahead stops the walk: through the
     // opening of an open one nothing would, and a leaf whose new place
     // turns out outside (never seen: a safeguard) stays where it was.
-    let kept = if params.prune.enabled && closed {
+    let kept = if let (true, Some(test)) = (params.prune.enabled, &inside_test) {
         let ext =
             connect::extend_leaves(&kept, &links, 3.0 * cluster_range, 0.25 * cluster_range, &|p| cube_dist.closest(p));
         let moved: Vec<usize> = (0..kept.len()).filter(|&i| ext[i] != kept[i]).collect();
-        let inside = rbfskel_mesh::inside::inside_flags(&cube, &moved.iter().map(|&i| ext[i]).collect::<Vec<_>>());
+        let inside = test.flags(&moved.iter().map(|&i| ext[i]).collect::<Vec<_>>());
         let mut out = kept;
         for (&i, ok) in moved.iter().zip(inside) {
             if ok {

@@ -23,25 +23,39 @@ use glam::{DMat3, DVec3, EulerRot};
 use rayon::prelude::*;
 
 /// Whether each point is inside the mesh (majority of three ray parities).
+/// Indexes the mesh for this one call; [`InsideTest`] keeps the index for
+/// several.
 pub fn inside_flags(mesh: &TriMesh, points: &[DVec3]) -> Vec<bool> {
     if points.is_empty() {
         return Vec::new();
     }
-    // A fixed rotation of the coordinate axes: generic enough that the rays
-    // are not parallel to the faces of axis-aligned models (boxes, extruded
-    // shapes), deterministic, and mutually orthogonal for independence.
-    let rot = DMat3::from_euler(EulerRot::XYZ, 0.5417, 0.7171, 1.1197);
-    let axes = [rot.x_axis, rot.y_axis, rot.z_axis];
-    let mut votes = vec![0u8; points.len()];
-    for i in 0..3 {
-        let (d, u, w) = (axes[i], axes[(i + 1) % 3], axes[(i + 2) % 3]);
-        let caster = RayCaster::new(mesh, d, u, w);
-        let odd: Vec<bool> = points.par_iter().map(|&p| caster.crossings(p) % 2 == 1).collect();
-        for (v, o) in votes.iter_mut().zip(odd) {
-            *v += o as u8;
-        }
+    InsideTest::new(mesh).flags(points)
+}
+
+/// A mesh indexed for point-in-mesh queries: indexing a multi-million
+/// triangle mesh takes a good part of a second, so a caller with several
+/// batches of points builds this once.
+pub struct InsideTest<'a> {
+    casters: [RayCaster<'a>; 3],
+}
+
+impl<'a> InsideTest<'a> {
+    /// Indexes the mesh along the three ray directions.
+    pub fn new(mesh: &'a TriMesh) -> Self {
+        // A fixed rotation of the coordinate axes: generic enough that the
+        // rays are not parallel to the faces of axis-aligned models (boxes,
+        // extruded shapes), deterministic, and mutually orthogonal for
+        // independence.
+        let rot = DMat3::from_euler(EulerRot::XYZ, 0.5417, 0.7171, 1.1197);
+        let axes = [rot.x_axis, rot.y_axis, rot.z_axis];
+        let caster = |i: usize| RayCaster::new(mesh, axes[i], axes[(i + 1) % 3], axes[(i + 2) % 3]);
+        Self { casters: [caster(0), caster(1), caster(2)] }
     }
-    votes.into_iter().map(|v| v >= 2).collect()
+
+    /// Whether each point is inside (majority of three ray parities).
+    pub fn flags(&self, points: &[DVec3]) -> Vec<bool> {
+        points.par_iter().map(|&p| self.casters.iter().filter(|c| c.crossings(p) % 2 == 1).count() >= 2).collect()
+    }
 }
 
 /// The fraction of `points` inside the mesh, 0 for no points. Exact (up to
