@@ -1,6 +1,7 @@
-//! Cleaning the cluster graph into a curve skeleton: short cycles and spurs.
+//! Cleaning the cluster graph into a curve skeleton: short cycles, spurs
+//! and forks.
 //!
-//! Two documented rules, both in units of the local radius r (the distance
+//! Documented rules, all in units of the local radius r (the distance
 //! from a cluster to the surface), so they do not depend on the mesh's scale
 //! or resolution:
 //!
@@ -23,7 +24,12 @@
 //!   into the junction. Real limbs stick out of the body by more than the
 //!   body's radius.
 //!
-//! Both can be switched off (`--no-prune`).
+//! * **Forks.** Two limbs that merge just before entering a body fork at a
+//!   cluster linked straight to the body's junction; a fork thinner than 3/4
+//!   of that junction's radius and within 1.25 of its radii goes into it
+//!   (the limbs join the body's axis themselves).
+//!
+//! All can be switched off (`--no-prune`).
 
 use crate::connect::ClusterGraph;
 use glam::DVec3;
@@ -63,6 +69,8 @@ pub struct PruneStats {
     pub spur_clusters: usize,
     /// Isolated clusters merged into their component's nearest cluster.
     pub isolated: usize,
+    /// Forks merged into the deeper junction whose ball holds them.
+    pub fork_clusters: usize,
 }
 
 fn adjacency(n: usize, links: &[[u32; 2]], alive: &[bool]) -> Vec<Vec<u32>> {
@@ -250,6 +258,8 @@ pub fn prune(
             stats.isolated += 1;
         }
     }
+    let mut out = g.retain(&alive);
+    merge_forks(centres, radius, &mut out, &mut target, &mut stats);
     // Follow chains (a spur merged into a junction that itself went away).
     for v in 0..n {
         let mut t = target[v];
@@ -261,7 +271,61 @@ pub fn prune(
         }
         target[v] = t;
     }
-    (g.retain(&alive), target, stats)
+    (out, target, stats)
+}
+
+/// Forks inside a deeper junction's ball go into it. Two limbs that merge
+/// just before entering a body (a pair of legs, two fingers parting at the
+/// palm's surface) fork at a cluster linked straight to the body's junction;
+/// when that fork is clearly thinner (radius below 3/4 of the junction's)
+/// and lies within 1.25 of the junction's radii, its other links move to the
+/// junction and the fork cluster merges into it. Its link to the junction is
+/// a tree edge, so components and loops do not change; a merge that would
+/// duplicate a link is skipped.
+fn merge_forks(centres: &[DVec3], radius: &[f64], g: &mut ClusterGraph, target: &mut [u32], stats: &mut PruneStats) {
+    let n = centres.len();
+    loop {
+        let mut adj: Vec<Vec<usize>> = vec![Vec::new(); n];
+        for (k, l) in g.links.iter().enumerate() {
+            adj[l[0] as usize].push(k);
+            adj[l[1] as usize].push(k);
+        }
+        let other = |k: usize, v: usize| {
+            let l = g.links[k];
+            if l[0] as usize == v {
+                l[1] as usize
+            } else {
+                l[0] as usize
+            }
+        };
+        // The first fork in index order, so the result is deterministic.
+        let found = (0..n).find_map(|f| {
+            if adj[f].len() < 3 {
+                return None;
+            }
+            adj[f].iter().find_map(|&k| {
+                let j = other(k, f);
+                let ok = adj[j].len() >= 3
+                    && radius[f] < 0.75 * radius[j]
+                    && centres[f].distance(centres[j]) <= 1.25 * radius[j]
+                    && adj[f].iter().all(|&kk| kk == k || !adj[j].iter().any(|&kj| other(kj, j) == other(kk, f)));
+                ok.then_some((f, j, k))
+            })
+        });
+        let Some((f, j, k)) = found else { break };
+        let mut links: Vec<([u32; 2], u32)> = Vec::with_capacity(g.links.len() - 1);
+        for (kk, (&l, &s)) in g.links.iter().zip(&g.support).enumerate() {
+            if kk == k {
+                continue;
+            }
+            let l = l.map(|v| if v as usize == f { j as u32 } else { v });
+            links.push(([l[0].min(l[1]), l[0].max(l[1])], s));
+        }
+        links.sort_unstable();
+        *g = ClusterGraph { links: links.iter().map(|x| x.0).collect(), support: links.iter().map(|x| x.1).collect() };
+        target[f] = j as u32;
+        stats.fork_clusters += 1;
+    }
 }
 
 /// Independent loops (E − V + C) of the alive graph in each group.
@@ -445,6 +509,50 @@ mod tests {
         }
         let (_, _, stats) = prune(&c, &r, &vec![0; c.len()], &[None], &graph(&links), &p);
         assert_eq!(stats.spur_clusters, 0);
+    }
+
+    /// A body along x (radius 0.2) and, `depth` below its node 5, a fork
+    /// (radius 0.08) linked straight to it, with two legs of 5 clusters.
+    fn body_with_fork(depth: f64) -> (Vec<DVec3>, Vec<f64>, ClusterGraph) {
+        let mut c: Vec<DVec3> = (0..=10).map(|i| DVec3::new(0.1 * i as f64, 0.0, 0.0)).collect();
+        let mut r = vec![0.2; c.len()];
+        let mut links: Vec<[u32; 2]> = (0..10).map(|i| [i, i + 1]).collect();
+        let fork = c.len() as u32;
+        c.push(DVec3::new(0.5, -depth, 0.0));
+        r.push(0.08);
+        links.push([5, fork]);
+        for z in [-1.0, 1.0] {
+            let mut prev = fork;
+            for k in 1..=5 {
+                let id = c.len() as u32;
+                c.push(DVec3::new(0.5, -depth - 0.1 * k as f64, 0.05 * z * k as f64));
+                r.push(0.07);
+                links.push([prev, id]);
+                prev = id;
+            }
+        }
+        (c, r, graph(&links))
+    }
+
+    #[test]
+    fn a_fork_just_below_the_body_goes_into_its_junction() {
+        let (c, r, g) = body_with_fork(0.22);
+        let (out, target, stats) = prune(&c, &r, &vec![0; c.len()], &[None], &g, &PruneParams::default());
+        assert_eq!(stats.fork_clusters, 1);
+        assert_eq!(target[11], 5);
+        // Both legs now start at the body's node 5; nothing else changed.
+        assert!(out.links.contains(&[5, 12]) && out.links.contains(&[5, 17]), "{:?}", out.links);
+        assert_eq!(out.links.len(), g.links.len() - 1);
+        assert!(out.links.iter().all(|l| !l.contains(&11)));
+    }
+
+    #[test]
+    fn a_fork_well_below_the_body_stays() {
+        let (c, r, g) = body_with_fork(0.3);
+        let (out, target, stats) = prune(&c, &r, &vec![0; c.len()], &[None], &g, &PruneParams::default());
+        assert_eq!(stats.fork_clusters, 0);
+        assert_eq!(target[11], 11);
+        assert_eq!(out.links, g.links);
     }
 
     #[test]
