@@ -820,6 +820,9 @@ pub fn run(input: &TriMesh, params: &Params, progress: &dyn Progress) -> Result<
     } else {
         kept
     };
+    // The ray grids are the largest thing alive here; the surface index
+    // below would otherwise be built beside them.
+    drop(inside_test);
     let snake_params = SnakeParams { spacing: cluster_range, ..params.snake };
     let mut skel = connect::build_skeleton(field, &kept, &links, &straight, &snake_params);
     for p in &mut skel.nodes {
