@@ -5,6 +5,7 @@
 mod common;
 use common::*;
 use glam::DVec3;
+use rbfskel::eval::Truth;
 use rbfskel::pipeline::Solver;
 
 const SHAPES: [&str; 8] =
@@ -210,4 +211,21 @@ fn skeleton_does_not_change_with_the_scan_resolution() {
         let (la, lb) = (base.stats().leaves as i64, s.stats().leaves as i64);
         assert!((la - lb).abs() <= 2, "leaves {la} vs {lb}");
     }
+}
+
+#[test]
+fn a_noisy_scan_at_40k_vertices_meets_every_bar() {
+    // The noisy quadruped (every vertex moved along its normal by up to 0.3%
+    // of the diagonal) at 40,000 vertices, where the noise is 0.5 edge
+    // lengths: issue 6's bars for every shape, on a scan-like mesh.
+    let shape = rbfskel_shapes::noisy_quadruped(rbfskel_shapes::DEFAULT_NOISE_SEED);
+    let truth = Truth::from_json(&shape.truth().to_json()).expect("generated truth parses");
+    let mesh = shape.mesh(40_000);
+    let out = skeletonize(&mesh, Solver::Auto);
+    let rep = eval(&mesh, &out, &truth);
+    assert_meets_bars("noisy_quadruped at 40k", &rep, 0.08, 0.99);
+    let t = rep.truth.as_ref().unwrap();
+    assert!(t.max_dist_r <= 0.5, "max {:.3} r", t.max_dist_r);
+    let s = t.skeleton_stats;
+    assert_eq!((s.leaves, s.junctions), (6, 2), "{s:?}");
 }
