@@ -290,8 +290,8 @@ pub fn human_bytes(b: u64) -> String {
 /// spacing made the field depend on the resolution. A narrow kernel also
 /// passes scan noise through to the interior: on the noisy quadruped at 40k
 /// vertices c = 0.05 left the legs' axis 0.084 r off on average, c = 0.1
-/// 0.061 r (`cargo xtask quality`), while the clean shapes stayed within
-/// their bars.
+/// 0.061 r (the whole skeleton 0.093 and 0.076 r, `cargo xtask quality`),
+/// while the clean shapes stayed within their bars.
 pub fn default_rbf_radius(mean_edge_cube: f64) -> f64 {
     (3.0 * mean_edge_cube).clamp(0.1, 0.2)
 }
@@ -582,9 +582,9 @@ fn closed_genus_per_component(mesh: &TriMesh, comps: &Components) -> Vec<Option<
 }
 
 /// Moved attachments are drawn straight (see `build_skeleton`); on a closed
-/// mesh (`inside_test` given) one whose segment would leave the solid (a limb entering a curved
-/// body) goes back to the link it replaced. Returns the links and which are
-/// straight.
+/// mesh (`inside_test` given) one whose segment would leave the solid (a
+/// limb entering a curved body) goes back to the link it replaced. Returns
+/// the links and which are straight.
 fn keep_straight_links_inside(
     inside_test: Option<&rbfskel_mesh::inside::InsideTest>,
     centres: &[DVec3],

@@ -213,12 +213,12 @@ pub fn remove_exiting_links(n_clusters: usize, g: &ClusterGraph, depth: &[f64], 
 /// body's axis above it. For each link from the last cluster `t` of a
 /// branch to a junction `j`, the branch's direction `d` is taken over its
 /// last `max(radius[j], reach_floor)` of length: the part of the limb just
-/// outside the body, whatever the resolution. The clusters reached from `j` on its other
-/// branches within 1.5 × |j − t| of `t` are candidates (a thumb entering a
-/// palm obliquely meets the palm's axis several clusters below the
-/// junction its climbs made), and the link moves to the one most in line
-/// with `d` when that is more in line than `j` by
-/// a clear margin (cosine `min_gain`). Links are judged in order on the
+/// outside the body, whatever the resolution. The clusters reached from
+/// `j` on its other branches within 1.5 × |j − t| of `t` are candidates (a
+/// thumb entering a palm obliquely meets the palm's axis several clusters
+/// below the junction its climbs made), and the link moves to the one most
+/// in line with `d` when that is more in line than `j` by a clear margin
+/// (cosine `min_gain`). Links are judged in order on the
 /// graph as it stands, so the result is deterministic; the number of links
 /// and the connectivity do not change (a candidate is reached from `j`
 /// without the moved link), so neither do components or loops. Also
@@ -231,8 +231,8 @@ pub fn straighten_attachments(
     min_gain: f64,
 ) -> (ClusterGraph, Vec<Option<[u32; 2]>>) {
     let reach: Vec<f64> = radius.iter().map(|r| r.max(reach_floor)).collect();
-    // Bounds the search around one junction; far more than the clusters
-    // within 1.5 link lengths of it on any mesh seen.
+    // Bounds the search around one junction: far more clusters than lie
+    // within 1.5 × |j − t| of a limb's end on any mesh seen.
     const MAX_CANDIDATES: usize = 256;
     let n = centres.len();
     let mut links = g.links.clone();
@@ -322,11 +322,11 @@ pub fn straighten_attachments(
 /// lies ahead of it (the inscribed ball touches the cap). So from each leaf
 /// `t`, along its branch's direction over its last `reach` of length, the
 /// leaf moves on in steps of `step` while the closest surface point of the
-/// next position lies less than 60° off sideways (its direction from the
-/// point has a component below one half along the branch) and the point is
-/// no nearer the surface than half the leaf's own radius, at most twice that
-/// radius in all. `closest` gives a point's closest surface point and
-/// distance. A leaf already at its end (every well-shaped tip) does not
+/// next position lies more than 60° away from straight ahead (its direction
+/// from the point has a component below one half along the branch) and the
+/// point is no nearer the surface than half the leaf's own radius, at most
+/// twice that radius in all. `closest` gives a point's closest surface
+/// point and distance. A leaf already at its end (every well-shaped tip) does not
 /// move; links and connectivity never change.
 pub fn extend_leaves(
     centres: &[DVec3],
