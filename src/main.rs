@@ -160,7 +160,8 @@ struct SkeletonArgs {
     /// machine's memory.
     #[arg(long, value_name = "SIZE", value_parser = parse_size)]
     max_memory: Option<u64>,
-    /// Keep spurs and short cycles (see `rbfskel_skeleton::prune`).
+    /// Keep the cluster graph as linked: no spur, cycle or fork clean-up, no
+    /// straightened attachments or extended leaves (see `rbfskel_skeleton::prune`).
     #[arg(long)]
     no_prune: bool,
     /// Spurs shorter than this many junction radii are removed.
