@@ -774,10 +774,12 @@ pub fn run(input: &TriMesh, params: &Params, progress: &dyn Progress) -> Result<
     // Renumber the clusters that stand for themselves.
     let mut new_id = vec![u32::MAX; target.len()];
     let mut kept = Vec::new();
+    let mut kept_radius = Vec::new();
     for (c, &t) in target.iter().enumerate() {
         if t as usize == c {
             new_id[c] = kept.len() as u32;
             kept.push(clusters.centres[c]);
+            kept_radius.push(crad[c]);
         }
     }
     let links = connect::ClusterGraph {
@@ -794,8 +796,8 @@ pub fn run(input: &TriMesh, params: &Params, progress: &dyn Progress) -> Result<
     // Limbs join the body where their axis, continued, meets it (see
     // straighten_attachments).
     let (links, straight) = if params.prune.enabled {
-        let radius: Vec<f64> = kept.par_iter().map(|&c| cube_dist.distance(c)).collect();
-        let (moved_links, was) = connect::straighten_attachments(&kept, &radius, &links, 3.0 * cluster_range, 0.05);
+        let (moved_links, was) =
+            connect::straighten_attachments(&kept, &kept_radius, &links, 3.0 * cluster_range, 0.05);
         keep_straight_links_inside(inside_test.as_ref(), &kept, moved_links, was, params.shrink.step)
     } else {
         let n = links.links.len();

@@ -137,17 +137,12 @@ fn real_meshes(root: &std::path::Path, solver: Solver, levels: usize) -> anyhow:
     let mut failed = 0;
     let mut base: Option<Vec<glam::DVec3>> = None;
     let mut leaves = Vec::new();
-    let mut armadillo = None;
+    // The previous armadillo level, subdivided for the next one.
+    let mut previous: Option<rbfskel_mesh::TriMesh> = None;
     for name in std::iter::once("elephant.off").chain(std::iter::repeat_n("armadillo.off", levels + 1)) {
-        let mesh = if name == "armadillo.off" {
-            let m = match armadillo.take() {
-                None => rbfskel_mesh::read(&root.join("data").join(name))?.0,
-                Some(m) => crate::subdivide::loop_once(&m),
-            };
-            armadillo = Some(m.clone());
-            m
-        } else {
-            rbfskel_mesh::read(&root.join("data").join(name))?.0
+        let mesh = match previous.take() {
+            Some(m) => crate::subdivide::loop_once(&m),
+            None => rbfskel_mesh::read(&root.join("data").join(name))?.0,
         };
         let diag = mesh.diagonal();
         let t = Instant::now();
@@ -203,6 +198,9 @@ fn real_meshes(root: &std::path::Path, solver: Solver, levels: usize) -> anyhow:
             secs,
             verdict(&bars),
         );
+        if name == "armadillo.off" {
+            previous = Some(mesh);
+        }
     }
     Ok(failed)
 }
