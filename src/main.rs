@@ -164,6 +164,10 @@ struct SkeletonArgs {
     /// straightened attachments or extended leaves (see `rbfskel_skeleton::prune`).
     #[arg(long)]
     no_prune: bool,
+    /// Leave the skeleton where the field's ridge put it: do not centre it
+    /// on the inscribed balls (see `rbfskel_skeleton::centre`).
+    #[arg(long)]
+    no_centre: bool,
     /// Spurs shorter than this many junction radii are removed.
     #[arg(long, default_value_t = 1.5)]
     spur_factor: f64,
@@ -352,6 +356,7 @@ fn skeleton(a: &SkeletonArgs, quiet: bool) -> Result<(), Failure> {
             spur_factor: a.spur_factor,
             ..Default::default()
         },
+        centre: rbfskel::skeleton::centre::CentreParams { enabled: !a.no_centre, ..Default::default() },
     };
     let bars = Bars { bar: Mutex::new(None), quiet };
     let out = pipeline::run(&mesh, &params, &bars)

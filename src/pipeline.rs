@@ -10,6 +10,7 @@ use rbfskel_field::{
 };
 use rbfskel_mesh::spatial::{grid_groups, SurfaceDistance};
 use rbfskel_mesh::{Components, EdgeTopology, Normalization, TriMesh};
+use rbfskel_skeleton::centre::{self, CentreParams, SurfaceSamples};
 use rbfskel_skeleton::prune::{PruneParams, PruneStats};
 use rbfskel_skeleton::shrink::{ShrinkParams, ShrinkStats};
 use rbfskel_skeleton::snake::SnakeParams;
@@ -60,6 +61,8 @@ pub struct Params {
     pub snake: SnakeParams,
     /// Clean-up of short cycles and spurs.
     pub prune: PruneParams,
+    /// Centring the finished skeleton on the inscribed balls.
+    pub centre: CentreParams,
     /// Most memory a run may use, bytes: checked against an estimate before
     /// the field is fitted, so a run that cannot fit stops at once with a
     /// message instead of being killed by the system much later. `auto`
@@ -86,6 +89,7 @@ impl Default for Params {
             cluster_range: None,
             snake: SnakeParams::default(),
             prune: PruneParams::default(),
+            centre: CentreParams::default(),
             max_memory_bytes: default_max_memory_bytes(),
             pou_spacing: 0.012,
             csrbf: CsrbfParams::default(),
@@ -826,7 +830,13 @@ pub fn run(input: &TriMesh, params: &Params, progress: &dyn Progress) -> Result<
     // below would otherwise be built beside them.
     drop(inside_test);
     let snake_params = SnakeParams { spacing: cluster_range, ..params.snake };
-    let mut skel = connect::build_skeleton(field, &kept, &links, &straight, &snake_params);
+    let (mut skel, on_straight) = connect::build_skeleton(field, &kept, &links, &straight, &snake_params);
+    // Centred on the inscribed balls (see rbfskel_skeleton::centre), with
+    // the surface sampled every 0.01 in the cube: finer than any part the
+    // field resolves, and a bound on the cost at any vertex count.
+    let samples = SurfaceSamples::new(cube.positions(), 0.01);
+    skel.nodes =
+        centre::centre(&skel.nodes, &skel.edges, &on_straight, &samples, &|p| cube_dist.distance(p), &params.centre);
     for p in &mut skel.nodes {
         *p = norm.from_cube(*p);
     }

@@ -113,13 +113,14 @@ pub fn remove_shortcuts(centres: &[DVec3], g: &ClusterGraph) -> ClusterGraph {
 /// every `params.spacing`): a moved attachment (see
 /// [`straighten_attachments`]) is the limb's axis continued into the body,
 /// and a snake would bend it back onto the ridge the climbs followed.
+/// The second result flags the nodes drawn on such lines.
 pub fn build_skeleton(
     field: &dyn Field,
     centres: &[DVec3],
     g: &ClusterGraph,
     straight: &[bool],
     params: &SnakeParams,
-) -> Skeleton {
+) -> (Skeleton, Vec<bool>) {
     let snakes: Vec<Vec<DVec3>> = g
         .links
         .par_iter()
@@ -136,12 +137,14 @@ pub fn build_skeleton(
         })
         .collect();
     let mut sk = Skeleton { nodes: centres.to_vec(), is_maximum: vec![true; centres.len()], ..Default::default() };
-    for (&[a, b], pts) in g.links.iter().zip(&snakes) {
+    let mut on_straight = vec![false; centres.len()];
+    for (k, (&[a, b], pts)) in g.links.iter().zip(&snakes).enumerate() {
         let mut prev = a;
         for &p in pts {
             let id = sk.nodes.len() as u32;
             sk.nodes.push(p);
             sk.is_maximum.push(false);
+            on_straight.push(straight.get(k).copied().unwrap_or(false));
             sk.edges.push([prev.min(id), prev.max(id)]);
             prev = id;
         }
@@ -149,7 +152,7 @@ pub fn build_skeleton(
     }
     sk.edges.sort_unstable();
     sk.edges.dedup();
-    sk
+    (sk, on_straight)
 }
 
 /// Points every `step` along each link (ends excluded), and the range of

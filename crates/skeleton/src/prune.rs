@@ -10,11 +10,12 @@
 //!   handle has to encircle a tube at least as thick as the local radius. Such
 //!   cycles appear where the vertices of a thick part shrink to two parallel
 //!   rows of clusters, or where a part's medial structure is a sheet (a
-//!   torso). Links are judged shallowest first: the one whose shallower end
-//!   is nearest the surface (ties: the longer), so the path through the
-//!   deepest part of the cycle survives (a geometric choice, where longest
-//!   first depended on how the clusters happened to fall). Removing a link
-//!   of a cycle keeps the graph connected.
+//!   torso). The links of a shortest-path forest from each component's
+//!   deepest cluster, where a link costs its length over its radius to the
+//!   6th power, always stay: the path between two deep places follows the
+//!   deep corridor between them whatever the clusters' scatter. Every other
+//!   link stays only if the shortest cycle it closes is long. Removing a
+//!   link outside the forest keeps the graph connected.
 //! * **Spurs.** A leaf branch (from a leaf to the first junction) shorter
 //!   than `spur_factor · r_j`, r_j the junction's radius, ends inside the
 //!   junction's own inscribed ball scaled by the factor: it is a bump on the
@@ -103,29 +104,32 @@ pub fn prune(
     let len = |l: &[u32; 2]| centres[l[0] as usize].distance(centres[l[1] as usize]);
     let mut alive = vec![true; g.links.len()];
 
-    // Short cycles: shallowest link first (then longest, then by index), a
-    // bounded Dijkstra for the shortest other path between its ends.
-    let mut by_len: Vec<usize> = (0..g.links.len()).collect();
+    // Short cycles. The links of a shortest-path forest grown from each
+    // component's deepest cluster stay (a link costing its length over its
+    // mean radius to the power DEPTH_POWER, so paths keep to the deep
+    // middle of a part); every other link closes a cycle and stays only if
+    // that cycle is long enough to go around a hole. Judged deepest link
+    // first against the forest and the links kept so far.
     let depth = |l: &[u32; 2]| radius[l[0] as usize].min(radius[l[1] as usize]);
-    by_len.sort_by(|&a, &b| {
-        depth(&g.links[a])
-            .total_cmp(&depth(&g.links[b]))
-            .then(len(&g.links[b]).total_cmp(&len(&g.links[a])))
-            .then(a.cmp(&b))
-    });
+    let in_tree = depth_tree(centres, radius, &g.links, n);
+    alive.copy_from_slice(&in_tree);
+    let mut others: Vec<usize> = (0..g.links.len()).filter(|&k| !in_tree[k]).collect();
+    others.sort_by(|&a, &b| depth(&g.links[b]).total_cmp(&depth(&g.links[a])).then(a.cmp(&b)));
     let mut adj = adjacency(n, &g.links, &alive);
-    for &k in &by_len {
+    for k in others {
         let [a, b] = g.links[k];
         let lk = len(&g.links[k]);
         let rmax = radius[a as usize].max(radius[b as usize]);
         let limit = params.cycle_factor * std::f64::consts::TAU * rmax * 2.0;
-        if let Some((path_len, path_rmax)) = shortest_other_path(centres, radius, &g.links, &adj, &alive, k, limit) {
-            let cycle = path_len + lk;
-            if cycle < params.cycle_factor * std::f64::consts::TAU * path_rmax.max(rmax) {
-                alive[k] = false;
-                stats.cycle_links += 1;
-                adj = adjacency(n, &g.links, &alive);
-            }
+        let short = shortest_other_path(centres, radius, &g.links, &adj, &alive, k, limit).is_some_and(
+            |(path_len, path_rmax)| path_len + lk < params.cycle_factor * std::f64::consts::TAU * path_rmax.max(rmax),
+        );
+        if short {
+            stats.cycle_links += 1;
+        } else {
+            alive[k] = true;
+            adj[a as usize].push(k as u32);
+            adj[b as usize].push(k as u32);
         }
     }
 
@@ -326,6 +330,63 @@ fn merge_forks(centres: &[DVec3], radius: &[f64], g: &mut ClusterGraph, target: 
         target[f] = j as u32;
         stats.fork_clusters += 1;
     }
+}
+
+/// How strongly the short-cycle forest prefers deep links: a link costs its
+/// length over its mean radius to this power. Measured on the armadillo
+/// (`cargo xtask quality`): at 1 or 2 the leaf counts over its four
+/// resolutions spread by 4 (19/23/21/20), at 6 by 2 (19/21/21/20), and
+/// the skeletons lie nearer each other; 10 changed nothing more.
+const DEPTH_POWER: i32 = 6;
+
+/// Links of a shortest-path forest grown from each component's deepest
+/// cluster (ties: lowest index), a link costing its length over its mean
+/// radius to the power [`DEPTH_POWER`]. A shortest path between two deep
+/// places follows the deep corridor between them, which moves little when
+/// the clusters do; cutting cycles link by link, shallowest first, kept
+/// whichever chain of a sheet-like part happened to lose its shallowest
+/// link last.
+fn depth_tree(centres: &[DVec3], radius: &[f64], links: &[[u32; 2]], n: usize) -> Vec<bool> {
+    let alive = vec![true; links.len()];
+    let adj = adjacency(n, links, &alive);
+    let mut done = vec![false; n];
+    let mut dist = vec![f64::INFINITY; n];
+    let mut via: Vec<Option<u32>> = vec![None; n];
+    let mut order: Vec<u32> = (0..n as u32).collect();
+    order.sort_by(|&a, &b| radius[b as usize].total_cmp(&radius[a as usize]).then(a.cmp(&b)));
+    let mut in_tree = vec![false; links.len()];
+    for root in order {
+        if done[root as usize] || dist[root as usize].is_finite() {
+            continue;
+        }
+        dist[root as usize] = 0.0;
+        let mut heap = BinaryHeap::new();
+        heap.push((Reverse(OrdF(0.0)), root));
+        while let Some((Reverse(OrdF(d)), v)) = heap.pop() {
+            if done[v as usize] {
+                continue;
+            }
+            done[v as usize] = true;
+            if let Some(k) = via[v as usize] {
+                in_tree[k as usize] = true;
+            }
+            for &k in &adj[v as usize] {
+                let l = links[k as usize];
+                let u = if l[0] == v { l[1] } else { l[0] };
+                let r = 0.5 * (radius[v as usize] + radius[u as usize]);
+                let w = centres[v as usize].distance(centres[u as usize]) / r.max(1e-12).powi(DEPTH_POWER);
+                let nd = d + w;
+                if !done[u as usize]
+                    && (nd < dist[u as usize] || (nd == dist[u as usize] && via[u as usize].is_some_and(|x| k < x)))
+                {
+                    dist[u as usize] = nd;
+                    via[u as usize] = Some(k);
+                    heap.push((Reverse(OrdF(nd)), u));
+                }
+            }
+        }
+    }
+    in_tree
 }
 
 /// Independent loops (E − V + C) of the alive graph in each group.
@@ -581,7 +642,10 @@ mod tests {
             &PruneParams { spur_factor: 0.0, ..Default::default() },
         );
         assert_eq!(stats.cycle_links, 1);
-        // One loop left: E − V + C over the used nodes.
-        assert_eq!(g.links.len(), links.len() - 1);
+        // One loop left: E − V + C over the used nodes (the square's
+        // remnant may go as a spur beside the ring).
+        let used: std::collections::HashSet<u32> = g.links.iter().flatten().copied().collect();
+        assert!(used.len() >= n as usize, "the ring is whole");
+        assert_eq!(g.links.len(), used.len(), "one loop: as many links as nodes");
     }
 }

@@ -1,0 +1,220 @@
+//! Centring the skeleton on the inscribed balls: each point climbs the
+//! distance to the surface, across its curve.
+//!
+//! Why: the field's ridge is the skeleton only where a part is a tube. In a
+//! thick, flattened part (a torso, whose medial structure is a sheet) the
+//! ridge is a plateau: the climbs stop all over it, the clusters scatter,
+//! and which path through them survives the clean-up changes with the
+//! smallest change of the input. The armadillo's chest junction moved 15
+//! units (6.5% of the diagonal) between its 26k and 416k meshes. The
+//! distance to the surface has a sharp ridge there (the inscribed balls'
+//! centres: within ±3 units across the torso), and it is a property of the
+//! surface alone, so the same shape at any resolution gives the same ridge.
+//!
+//! Each point moves in the plane perpendicular to its curve (a junction in
+//! any direction) along the mean direction away from the nearby surface:
+//! the surface samples within `band` times its distance. On a tube that
+//! points straight to the axis; the mean over a band, rather than the one
+//! closest point, keeps the climb from zig-zagging across the ridge and
+//! averages out scan noise. A step is taken only if the exact distance to
+//! the surface grows, so a point never leaves the solid; it moves at most
+//! `max_move` of its starting radius, so it stays on its own part.
+//!
+//! Two kinds of point stay where they are. Inside a body, a limb's branch
+//! is the limb's axis continued to the body's (the hand's thumb to its
+//! palm): the inscribed balls there are the body's, and climbing them
+//! pulled the thumb's branch 0.9 of its radius off its axis on the hand at
+//! 400k vertices. So the points of a leaf branch within one junction radius
+//! of a junction stay, and so do the points of a link drawn straight (see
+//! `connect::straighten_attachments`). A branch between two junctions (a
+//! torso's axis) is the body's own, and is centred.
+
+use glam::DVec3;
+use rayon::prelude::*;
+use rbfskel_mesh::spatial::PointIndex;
+
+/// How far and how finely the points climb.
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize)]
+pub struct CentreParams {
+    /// Whether to centre at all.
+    pub enabled: bool,
+    /// Surface samples within this many distances of a point pull it.
+    pub band: f64,
+    /// Step, as a fraction of the point's distance to the surface.
+    pub step: f64,
+    /// Largest move, as a fraction of the starting distance.
+    pub max_move: f64,
+    /// Steps per point.
+    pub iterations: usize,
+    /// Points of a leaf branch within this many of a junction's radii of
+    /// it stay.
+    pub leaf_hold: f64,
+}
+
+impl Default for CentreParams {
+    fn default() -> Self {
+        Self { enabled: true, band: 1.2, step: 0.1, max_move: 0.5, iterations: 20, leaf_hold: 1.0 }
+    }
+}
+
+/// Surface samples for [`centre`]: points on the surface, one per grid cell
+/// of `spacing`, so the cost and the averaging do not grow with the vertex
+/// count.
+pub struct SurfaceSamples {
+    points: Vec<DVec3>,
+    index: PointIndex,
+    spacing: f64,
+}
+
+impl SurfaceSamples {
+    /// Samples `points` (the surface's vertices) at `spacing`.
+    pub fn new(points: &[DVec3], spacing: f64) -> Self {
+        let (_, reps) = rbfskel_mesh::spatial::grid_groups(points, |_| 0, spacing);
+        let points: Vec<DVec3> = reps.iter().map(|&i| points[i]).collect();
+        Self { index: PointIndex::new(&points), points, spacing }
+    }
+
+    /// Mean unit direction from the samples within `reach` of `p` to `p`.
+    fn away(&self, p: DVec3, reach: f64) -> DVec3 {
+        let mut sum = DVec3::ZERO;
+        let mut n = 0usize;
+        for (i, _) in self.index.within(p, reach) {
+            let d = p - self.points[i];
+            let l = d.length();
+            if l > 0.0 && l.is_finite() {
+                sum += d / l;
+                n += 1;
+            }
+        }
+        if n == 0 {
+            DVec3::ZERO
+        } else {
+            sum / n as f64
+        }
+    }
+}
+
+/// The skeleton's points moved onto the ridge of the distance to the
+/// surface (see the module's documentation). `distance` is the exact
+/// distance to the surface; points where it is not finite and positive
+/// stay, and so do those flagged in `fixed`.
+pub fn centre(
+    nodes: &[DVec3],
+    edges: &[[u32; 2]],
+    fixed: &[bool],
+    samples: &SurfaceSamples,
+    distance: &(dyn Fn(DVec3) -> f64 + Sync),
+    params: &CentreParams,
+) -> Vec<DVec3> {
+    if !params.enabled {
+        return nodes.to_vec();
+    }
+    let mut adj: Vec<Vec<u32>> = vec![Vec::new(); nodes.len()];
+    for &[a, b] in edges {
+        adj[a as usize].push(b);
+        adj[b as usize].push(a);
+    }
+    let junctions: Vec<(DVec3, f64)> =
+        (0..nodes.len()).filter(|&i| adj[i].len() >= 3).map(|i| (nodes[i], distance(nodes[i]))).collect();
+    // Whether each chain point is on a leaf branch: one end of its chain is a
+    // leaf.
+    let mut on_leaf_branch = vec![false; nodes.len()];
+    for leaf in (0..nodes.len()).filter(|&i| adj[i].len() == 1) {
+        let (mut prev, mut cur) = (leaf, adj[leaf][0] as usize);
+        on_leaf_branch[leaf] = true;
+        while adj[cur].len() == 2 && !on_leaf_branch[cur] {
+            on_leaf_branch[cur] = true;
+            let next = if adj[cur][0] as usize == prev { adj[cur][1] } else { adj[cur][0] } as usize;
+            (prev, cur) = (cur, next);
+        }
+    }
+    (0..nodes.len())
+        .into_par_iter()
+        .map(|i| {
+            let x0 = nodes[i];
+            if on_leaf_branch[i] && junctions.iter().any(|&(c, r)| c.distance(x0) < params.leaf_hold * r) {
+                return x0;
+            }
+            if fixed.get(i).copied().unwrap_or(false) {
+                return x0;
+            }
+            // The curve's direction: through a chain point's neighbours, along
+            // a leaf's one edge; a junction has none and moves freely.
+            let tangent = match adj[i].as_slice() {
+                [a, b] => (nodes[*b as usize] - nodes[*a as usize]).try_normalize(),
+                [a] => (nodes[*a as usize] - x0).try_normalize(),
+                _ => None,
+            };
+            let r0 = distance(x0);
+            if !(r0.is_finite() && r0 > 0.0) {
+                return x0;
+            }
+            let (mut x, mut r) = (x0, r0);
+            let mut step = params.step;
+            for _ in 0..params.iterations {
+                let mut g = samples.away(x, params.band * r + samples.spacing);
+                if let Some(t) = tangent {
+                    g -= t * g.dot(t);
+                }
+                let Some(dir) = g.try_normalize() else { break };
+                let y = x + dir * (step * r);
+                if y.distance(x0) > params.max_move * r0 {
+                    step *= 0.5;
+                    continue;
+                }
+                let ry = distance(y);
+                if ry > r {
+                    (x, r) = (y, ry);
+                } else {
+                    step *= 0.5;
+                }
+            }
+            x
+        })
+        .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Points on a cylinder of radius `rad` around the z axis.
+    fn cylinder(rad: f64) -> Vec<DVec3> {
+        let mut p = Vec::new();
+        for k in 0..200 {
+            for a in 0..64 {
+                let t = a as f64 / 64.0 * std::f64::consts::TAU;
+                p.push(DVec3::new(rad * t.cos(), rad * t.sin(), -1.0 + k as f64 * 0.01));
+            }
+        }
+        p
+    }
+
+    #[test]
+    fn points_beside_a_tubes_axis_move_onto_it_and_not_along_it() {
+        let rad = 0.2;
+        let s = SurfaceSamples::new(&cylinder(rad), 0.005);
+        let dist = |p: DVec3| rad - (p.x * p.x + p.y * p.y).sqrt();
+        let nodes: Vec<DVec3> = (0..5).map(|k| DVec3::new(0.06, -0.03, -0.2 + 0.1 * k as f64)).collect();
+        let edges: Vec<[u32; 2]> = (0..4).map(|k| [k, k + 1]).collect();
+        let out = centre(&nodes, &edges, &[], &s, &dist, &CentreParams::default());
+        for (a, b) in nodes.iter().zip(&out) {
+            assert!(b.truncate().length() < 0.02 * rad, "{b} should be on the axis");
+            assert!((a.z - b.z).abs() < 1e-9, "a chain point moved along its curve: {a} -> {b}");
+        }
+        let off = CentreParams { enabled: false, ..CentreParams::default() };
+        assert_eq!(centre(&nodes, &edges, &[], &s, &dist, &off), nodes);
+    }
+
+    #[test]
+    fn a_point_never_moves_beyond_its_share_of_its_radius() {
+        let rad = 0.2;
+        let s = SurfaceSamples::new(&cylinder(rad), 0.005);
+        let dist = |p: DVec3| rad - (p.x * p.x + p.y * p.y).sqrt();
+        let x0 = DVec3::new(0.15, 0.0, 0.0);
+        let p = CentreParams { max_move: 0.5, ..CentreParams::default() };
+        let out = centre(&[x0], &[], &[], &s, &dist, &p);
+        assert!(out[0].distance(x0) <= 0.5 * dist(x0) + 1e-12);
+        assert!(dist(out[0]) > dist(x0), "it climbed");
+    }
+}
