@@ -128,14 +128,17 @@ pub fn centre(
             (prev, cur) = (cur, next);
         }
     }
-    (0..nodes.len())
+    let held: Vec<bool> = (0..nodes.len())
+        .map(|i| {
+            fixed.get(i).copied().unwrap_or(false)
+                || (on_leaf_branch[i] && junctions.iter().any(|&(c, r)| c.distance(nodes[i]) < params.leaf_hold * r))
+        })
+        .collect();
+    let mut out: Vec<DVec3> = (0..nodes.len())
         .into_par_iter()
         .map(|i| {
             let x0 = nodes[i];
-            if on_leaf_branch[i] && junctions.iter().any(|&(c, r)| c.distance(x0) < params.leaf_hold * r) {
-                return x0;
-            }
-            if fixed.get(i).copied().unwrap_or(false) {
+            if held[i] {
                 return x0;
             }
             // The curve's direction: through a chain point's neighbours, along
@@ -171,7 +174,49 @@ pub fn centre(
             }
             x
         })
-        .collect()
+        .collect();
+    // A held chain follows the points on either side of it: its
+    // displacement is blended along it from one end's to the other's, so a
+    // straight link stays straight between its moved ends and a limb's held
+    // stretch meets its junction where that went, with no hook.
+    let mut done = vec![false; nodes.len()];
+    for start in 0..nodes.len() {
+        if !held[start] || done[start] || adj[start].len() != 2 {
+            continue;
+        }
+        // Walk both ways through held chain points to the chain's two ends.
+        let mut ends = [0usize; 2];
+        let mut sides: [Vec<usize>; 2] = [Vec::new(), Vec::new()];
+        for (side, &first) in adj[start].iter().enumerate() {
+            let (mut prev, mut cur) = (start, first as usize);
+            while held[cur] && adj[cur].len() == 2 && cur != start {
+                sides[side].push(cur);
+                let next = if adj[cur][0] as usize == prev { adj[cur][1] } else { adj[cur][0] } as usize;
+                (prev, cur) = (cur, next);
+            }
+            ends[side] = cur;
+        }
+        if ends[0] == start || ends[1] == start {
+            continue; // a closed loop of held points: nothing to follow
+        }
+        let chain: Vec<usize> = sides[0].iter().rev().copied().chain([start]).chain(sides[1].iter().copied()).collect();
+        let mut along = Vec::with_capacity(chain.len());
+        let mut s = 0.0;
+        let mut prev = ends[0];
+        for &c in &chain {
+            s += nodes[c].distance(nodes[prev]);
+            along.push(s);
+            prev = c;
+        }
+        let total = s + nodes[ends[1]].distance(nodes[prev]);
+        let (d0, d1) = (out[ends[0]] - nodes[ends[0]], out[ends[1]] - nodes[ends[1]]);
+        for (&c, &sc) in chain.iter().zip(&along) {
+            let t = if total > 0.0 { sc / total } else { 0.5 };
+            out[c] = nodes[c] + d0.lerp(d1, t);
+            done[c] = true;
+        }
+    }
+    out
 }
 
 #[cfg(test)]

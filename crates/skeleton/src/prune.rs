@@ -136,6 +136,10 @@ pub fn prune(
     // Loops beyond the shape's genus: a closed surface of genus g bounds a
     // solid whose curve skeleton has g independent loops, so any more are
     // artefacts (ladders across a thick part, links between touching parts).
+    // Only links outside the depth forest are candidates, so its deep paths
+    // stay whole and a cycle is opened where the forest's two fronts met
+    // (cutting a forest link moved the armadillo's skeleton at 104k and
+    // 416k vertices 0.1-0.2% of the diagonal further from the 26k one).
     // The least plausible handle goes first: the link whose shortest cycle
     // is shortest relative to the largest radius on it (ties: longer link,
     // then lower index).
@@ -148,7 +152,7 @@ pub fn prune(
         }
         let mut best: Option<(f64, f64, usize)> = None;
         for (k, l) in g.links.iter().enumerate() {
-            if !alive[k] || !over.contains(&(group[l[0] as usize] as usize)) {
+            if !alive[k] || in_tree[k] || !over.contains(&(group[l[0] as usize] as usize)) {
                 continue;
             }
             let lk = len(l);
