@@ -252,6 +252,22 @@ mod tests {
     }
 
     #[test]
+    fn a_held_point_follows_the_points_on_either_side_of_it() {
+        let rad = 0.2;
+        let s = SurfaceSamples::new(&cylinder(rad), 0.005);
+        let dist = |p: DVec3| rad - (p.x * p.x + p.y * p.y).sqrt();
+        let nodes: Vec<DVec3> = (0..5).map(|k| DVec3::new(0.06, 0.0, -0.2 + 0.1 * k as f64)).collect();
+        let edges: Vec<[u32; 2]> = (0..4).map(|k| [k, k + 1]).collect();
+        let fixed = [false, false, true, false, false];
+        let out = centre(&nodes, &edges, &fixed, &s, &dist, &CentreParams::default());
+        // Its neighbours went to the axis, and so did it, without climbing.
+        for p in &out {
+            assert!(p.truncate().length() < 0.02 * rad, "{p} should be on the axis");
+        }
+        assert!((out[2].z - nodes[2].z).abs() < 1e-9);
+    }
+
+    #[test]
     fn a_point_never_moves_beyond_its_share_of_its_radius() {
         let rad = 0.2;
         let s = SurfaceSamples::new(&cylinder(rad), 0.005);

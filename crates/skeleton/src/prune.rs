@@ -16,6 +16,9 @@
 //!   deep corridor between them whatever the clusters' scatter. Every other
 //!   link stays only if the shortest cycle it closes is long. Removing a
 //!   link outside the forest keeps the graph connected.
+//! * **Loops beyond the genus.** A closed component keeps at most as many
+//!   independent loops as its surface's genus; the extra ones are opened at
+//!   links outside the forest, the least plausible handle first.
 //! * **Spurs.** A leaf branch (from a leaf to the first junction) shorter
 //!   than `spur_factor · r_j`, r_j the junction's radius, ends inside the
 //!   junction's own inscribed ball scaled by the factor: it is a bump on the
