@@ -20,14 +20,17 @@
 //! the surface grows, so a point never leaves the solid; it moves at most
 //! `max_move` of its starting radius, so it stays on its own part.
 //!
-//! Two kinds of point stay where they are. Inside a body, a limb's branch
-//! is the limb's axis continued to the body's (the hand's thumb to its
-//! palm): the inscribed balls there are the body's, and climbing them
-//! pulled the thumb's branch 0.9 of its radius off its axis on the hand at
-//! 400k vertices. So the points of a leaf branch within one junction radius
-//! of a junction stay, and so do the points of a link drawn straight (see
-//! `connect::straighten_attachments`). A branch between two junctions (a
-//! torso's axis) is the body's own, and is centred.
+//! Two kinds of point do not climb. Inside a body, a limb's branch is the
+//! limb's axis continued to the body's (the hand's thumb to its palm): the
+//! inscribed balls there are the body's, and climbing them pulled the
+//! thumb's branch 0.9 of its radius off its axis on the hand at 400k
+//! vertices. So the points of a leaf branch within one junction radius of
+//! a junction are held, and so are the points of a link drawn straight
+//! (see `connect::straighten_attachments`). A held stretch only follows its
+//! two ends: its displacement is blended along it between theirs, so it
+//! stays as straight as it was and meets its moved junction without a hook.
+//! A branch between two junctions (a torso's axis) is the body's own, and
+//! climbs.
 
 use glam::DVec3;
 use rayon::prelude::*;
@@ -47,7 +50,7 @@ pub struct CentreParams {
     /// Steps per point.
     pub iterations: usize,
     /// Points of a leaf branch within this many of a junction's radii of
-    /// it stay.
+    /// it are held (they follow their stretch's ends instead of climbing).
     pub leaf_hold: f64,
 }
 
@@ -97,7 +100,8 @@ impl SurfaceSamples {
 /// The skeleton's points moved onto the ridge of the distance to the
 /// surface (see the module's documentation). `distance` is the exact
 /// distance to the surface; points where it is not finite and positive
-/// stay, and so do those flagged in `fixed`.
+/// stay. Those flagged in `fixed`, and a leaf branch's points near its
+/// junction, are held: they follow the ends of their stretch.
 pub fn centre(
     nodes: &[DVec3],
     edges: &[[u32; 2]],
