@@ -223,5 +223,8 @@ fn a_noisy_scan_at_40k_vertices_meets_every_bar() {
     let mesh = shape.mesh(40_000);
     let out = skeletonize(&mesh, Solver::Auto);
     let rep = eval(&mesh, &out, &truth);
-    assert_meets_bars("noisy_quadruped at 40k", &rep, 0.08, 0.99);
+    // Mean 0.05 r, not the 0.08: centring on the inscribed balls
+    // averages the noise out (0.076 r here with --no-centre), and this bar
+    // catches that being lost.
+    assert_meets_bars("noisy_quadruped at 40k", &rep, 0.05, 0.99);
 }

@@ -528,6 +528,32 @@ mod tests {
     }
 
     #[test]
+    fn of_two_rails_the_deeper_one_is_kept() {
+        // A ladder along x: rail A (radius 0.2) at y = 0, rail B (radius
+        // 0.15) at y = 0.1, rungs between them. Every cycle is short; the
+        // skeleton must run along the deeper rail, whatever the rungs' order.
+        let n = 20u32;
+        let mut c: Vec<DVec3> = (0..n).map(|i| DVec3::new(i as f64 * 0.05, 0.0, 0.0)).collect();
+        c.extend((0..n).map(|i| DVec3::new(i as f64 * 0.05, 0.1, 0.0)));
+        let mut r = vec![0.2; n as usize];
+        r.extend(vec![0.15; n as usize]);
+        let mut links: Vec<[u32; 2]> = Vec::new();
+        for i in 0..n - 1 {
+            links.push([i, i + 1]);
+            links.push([n + i, n + i + 1]);
+        }
+        for i in 0..n {
+            links.push([i, n + i]);
+        }
+        let (g, target, _) = prune(&c, &r, &vec![0; c.len()], &[Some(0)], &graph(&links), &PruneParams::default());
+        let used: std::collections::HashSet<u32> = g.links.iter().flatten().copied().collect();
+        // Its two end clusters may go as spurs (0.05 long beside a 0.2 radius).
+        assert!((1..n - 1).all(|i| used.contains(&i)), "rail A is whole: {:?}", g.links);
+        assert!(used.iter().all(|&v| v < n), "nothing of rail B is left: {:?}", g.links);
+        assert!((n..2 * n).all(|v| target[v as usize] < n), "rail B merged into rail A");
+    }
+
+    #[test]
     fn a_short_spur_goes_and_a_long_limb_stays() {
         // A path 0..10 along x (radius 0.1) with a short spur at 5 (length
         // 0.1) and a long branch at 2 (length 1.0).
