@@ -220,8 +220,12 @@ pub fn remove_exiting_links(n_clusters: usize, g: &ClusterGraph, depth: &[f64], 
 /// `j` on its other branches within 1.5 × |j − t| of `t` are candidates (a
 /// thumb entering a palm obliquely meets the palm's axis several clusters
 /// below the junction its climbs made), and the link moves to the one most
-/// in line with `d` when that is more in line than `j` by a clear margin
-/// (cosine `min_gain`). Links are judged in order on the
+/// in line with `d` when that is more in line than `j` by a clear margin:
+/// a cosine gain of `min_gain`, or, for a junction already within about 26°
+/// of straight ahead (where that gain cannot be had), the off-axis part
+/// 1 − cos at least halved. The hand's thumb at 400k vertices needed the
+/// second: its junction lay at cosine 0.960 and the palm-axis cluster on
+/// the thumb's axis continued at 0.984. Links are judged in order on the
 /// graph as it stands, so the result is deterministic; the number of links
 /// and the connectivity do not change (a candidate is reached from `j`
 /// without the moved link), so neither do components or loops. Also
@@ -265,7 +269,11 @@ pub fn straighten_attachments(
             let d = (pt - centres[cur as usize]).normalize_or_zero();
             let along = |c: DVec3| (c - pt).normalize_or_zero().dot(d);
             let limit = 1.5 * pt.distance(pj);
-            let mut best = (along(pj) + min_gain, j);
+            // A clear margin: a cosine gain of `min_gain`, or, for a junction
+            // already near straight ahead (where that gain cannot be had), an
+            // off-axis part 1 − cos at least halved.
+            let cj = along(pj);
+            let mut best = ((cj + min_gain).min(1.0 - 0.5 * (1.0 - cj)), j);
             // Candidates: the clusters reached from j, without the moved
             // link, within `limit` of t (a bounded search: the clusters near
             // a junction, however finely the limb's body is clustered).
@@ -455,6 +463,29 @@ mod tests {
         let k = s.links.iter().position(|&l| l == [4, top]).unwrap();
         assert_eq!(moved.iter().filter(|m| m.is_some()).count(), 1);
         assert_eq!(moved[k], Some([6, top]));
+    }
+
+    #[test]
+    fn a_leg_joining_nearly_in_line_is_moved_onto_its_axis() {
+        // The leg's top at (0.4, -0.3) is linked to the body's node at x =
+        // 0.5, 18° off its axis (cosine 0.949): no cosine gain of 0.1 is
+        // possible, but the node at x = 0.4 lies on the axis continued.
+        let mut centres: Vec<DVec3> = (0..=8).map(|i| DVec3::new(0.1 * i as f64, 0.0, 0.0)).collect();
+        let mut links: Vec<[u32; 2]> = (0..8).map(|i| [i, i + 1]).collect();
+        let leg0 = centres.len() as u32;
+        for k in 0..5 {
+            centres.push(DVec3::new(0.4, -0.7 + 0.1 * k as f64, 0.0));
+        }
+        for k in 0..4 {
+            links.push([leg0 + k, leg0 + k + 1]);
+        }
+        let top = leg0 + 4;
+        links.push([5, top]);
+        links.sort_unstable();
+        let g = ClusterGraph { support: vec![1; links.len()], links };
+        let (s, _) = straighten_attachments(&centres, &vec![0.1; centres.len()], &g, 0.25, 0.1);
+        assert!(s.links.contains(&[4, top]), "{:?}", s.links);
+        assert!(!s.links.contains(&[5, top]));
     }
 
     #[test]
