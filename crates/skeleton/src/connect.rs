@@ -434,21 +434,27 @@ mod tests {
         assert_eq!(remove_shortcuts(&centres, &g).links, links);
     }
 
-    /// A body chain along x, a leg coming up at x = 0.4 whose top is linked
-    /// diagonally to the body's node at x = 0.6.
-    fn body_and_diagonal_leg() -> (Vec<DVec3>, ClusterGraph) {
+    /// A body chain along x (nodes every 0.1), a leg of five clusters coming
+    /// up at x = 0.4 from y = `bottom`, whose top is linked to body node
+    /// `joined`.
+    fn body_and_leg(bottom: f64, joined: u32) -> (Vec<DVec3>, ClusterGraph) {
         let mut centres: Vec<DVec3> = (0..=8).map(|i| DVec3::new(0.1 * i as f64, 0.0, 0.0)).collect();
         let mut links: Vec<[u32; 2]> = (0..8).map(|i| [i, i + 1]).collect();
         let leg0 = centres.len() as u32;
         for k in 0..5 {
-            centres.push(DVec3::new(0.4, -0.6 + 0.1 * k as f64, 0.0));
+            centres.push(DVec3::new(0.4, bottom + 0.1 * k as f64, 0.0));
         }
         for k in 0..4 {
             links.push([leg0 + k, leg0 + k + 1]);
         }
-        links.push([6, leg0 + 4]);
+        links.push([joined, leg0 + 4]);
         links.sort_unstable();
         (centres, ClusterGraph { support: vec![1; links.len()], links })
+    }
+
+    /// The leg's top (0.4, -0.2) linked diagonally to the body's node at x = 0.6.
+    fn body_and_diagonal_leg() -> (Vec<DVec3>, ClusterGraph) {
+        body_and_leg(-0.6, 6)
     }
 
     #[test]
@@ -470,19 +476,8 @@ mod tests {
         // The leg's top at (0.4, -0.3) is linked to the body's node at x =
         // 0.5, 18° off its axis (cosine 0.949): no cosine gain of 0.1 is
         // possible, but the node at x = 0.4 lies on the axis continued.
-        let mut centres: Vec<DVec3> = (0..=8).map(|i| DVec3::new(0.1 * i as f64, 0.0, 0.0)).collect();
-        let mut links: Vec<[u32; 2]> = (0..8).map(|i| [i, i + 1]).collect();
-        let leg0 = centres.len() as u32;
-        for k in 0..5 {
-            centres.push(DVec3::new(0.4, -0.7 + 0.1 * k as f64, 0.0));
-        }
-        for k in 0..4 {
-            links.push([leg0 + k, leg0 + k + 1]);
-        }
-        let top = leg0 + 4;
-        links.push([5, top]);
-        links.sort_unstable();
-        let g = ClusterGraph { support: vec![1; links.len()], links };
+        let (centres, g) = body_and_leg(-0.7, 5);
+        let top = centres.len() as u32 - 1;
         let (s, _) = straighten_attachments(&centres, &vec![0.1; centres.len()], &g, 0.25, 0.1);
         assert!(s.links.contains(&[4, top]), "{:?}", s.links);
         assert!(!s.links.contains(&[5, top]));
