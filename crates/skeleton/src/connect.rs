@@ -221,9 +221,10 @@ pub fn remove_exiting_links(n_clusters: usize, g: &ClusterGraph, depth: &[f64], 
 /// thumb entering a palm obliquely meets the palm's axis several clusters
 /// below the junction its climbs made), and the link moves to the one most
 /// in line with `d` when that is more in line than `j` by a clear margin:
-/// a cosine gain of `min_gain`, or, for a junction already within about 26°
-/// of straight ahead (where that gain cannot be had), the off-axis part
-/// 1 − cos at least halved. The hand's thumb at 400k vertices needed the
+/// a cosine gain of `min_gain`, or the off-axis part 1 − cos at least
+/// halved, whichever is easier. The second is easier for a junction within
+/// about 26° of straight ahead, and within about 18° it is the only one
+/// possible (a gain of 0.05 on a cosine above 0.95 cannot be had). The hand's thumb at 400k vertices needed the
 /// second: its junction lay at cosine 0.960 and the palm-axis cluster on
 /// the thumb's axis continued at 0.984. Links are judged in order on the
 /// graph as it stands, so the result is deterministic; the number of links
@@ -269,9 +270,8 @@ pub fn straighten_attachments(
             let d = (pt - centres[cur as usize]).normalize_or_zero();
             let along = |c: DVec3| (c - pt).normalize_or_zero().dot(d);
             let limit = 1.5 * pt.distance(pj);
-            // A clear margin: a cosine gain of `min_gain`, or, for a junction
-            // already near straight ahead (where that gain cannot be had), an
-            // off-axis part 1 − cos at least halved.
+            // A clear margin: a cosine gain of `min_gain`, or an off-axis part
+            // 1 − cos at least halved, whichever is easier (see above).
             let cj = along(pj);
             let mut best = ((cj + min_gain).min(1.0 - 0.5 * (1.0 - cj)), j);
             // Candidates: the clusters reached from j, without the moved
