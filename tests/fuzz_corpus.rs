@@ -218,3 +218,15 @@ fn regression_snakes_stay_near_their_link_on_a_thin_open_sheet() {
         fuzz_checks::check_skeleton(&mesh, &out.skeleton);
     }
 }
+
+#[test]
+fn regression_obj_face_vertex_with_a_trailing_slash_is_refused() {
+    // A face vertex "7/" (or "4/4/") has an empty trailing index, which is
+    // not OBJ; tobj read it as usize::MAX and overflowed on it. Found by
+    // CI's 60-second fuzzing.
+    let p = root().join("fuzz/regressions/read_obj/face_vertex_with_trailing_slash.obj");
+    let err = rbfskel::mesh::read(&p).expect_err("a malformed face vertex");
+    let msg = format!("{err:#}");
+    assert!(msg.contains("malformed face vertex"), "{msg}");
+    assert!(msg.contains("face_vertex_with_trailing_slash.obj"), "the file is named: {msg}");
+}

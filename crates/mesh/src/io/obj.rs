@@ -64,7 +64,10 @@ struct Counts {
 /// declared so far (relative indices) or in the whole file (absolute ones).
 fn check_ref(tok: &str, line: usize, face: u64, so_far: Counts, total: Counts) -> Result<(), MeshErrorKind> {
     let parts: Vec<&str> = tok.split('/').collect();
-    if parts.len() > 3 || parts[0].is_empty() {
+    // A trailing slash ("7/", "4/4/") is not OBJ (v, v/vt, v/vt/vn, v//vn),
+    // and tobj 4.0.5 reads its empty index as usize::MAX and overflows on it
+    // (found by CI's fuzzing): refused here.
+    if parts.len() > 3 || parts[0].is_empty() || (parts.len() > 1 && parts[parts.len() - 1].is_empty()) {
         return Err(syntax(line, format!("malformed face vertex {}", quote(tok))));
     }
     let kinds =
