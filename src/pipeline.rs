@@ -834,9 +834,17 @@ pub fn run(input: &TriMesh, params: &Params, progress: &dyn Progress) -> Result<
     // Centred on the inscribed balls (see rbfskel_skeleton::centre), with
     // the surface sampled every 0.01 in the cube: finer than any part the
     // field resolves, and a bound on the cost at any vertex count.
-    let samples = SurfaceSamples::new(cube.positions(), 0.01);
-    skel.nodes =
-        centre::centre(&skel.nodes, &skel.edges, &on_straight, &samples, &|p| cube_dist.distance(p), &params.centre);
+    if params.centre.enabled {
+        let samples = SurfaceSamples::new(cube.positions(), 0.01);
+        skel.nodes = centre::centre(
+            &skel.nodes,
+            &skel.edges,
+            &on_straight,
+            &samples,
+            &|p| cube_dist.distance(p),
+            &params.centre,
+        );
+    }
     for p in &mut skel.nodes {
         *p = norm.from_cube(*p);
     }

@@ -97,6 +97,12 @@ impl SurfaceSamples {
     }
 }
 
+/// The next point along a chain: `cur`'s neighbour other than `prev`
+/// (`cur` has two).
+fn along_chain(adj: &[Vec<u32>], prev: usize, cur: usize) -> usize {
+    (if adj[cur][0] as usize == prev { adj[cur][1] } else { adj[cur][0] }) as usize
+}
+
 /// The skeleton's points moved onto the ridge of the distance to the
 /// surface (see the module's documentation). `distance` is the exact
 /// distance to the surface; points where it is not finite and positive
@@ -128,8 +134,7 @@ pub fn centre(
         on_leaf_branch[leaf] = true;
         while adj[cur].len() == 2 && !on_leaf_branch[cur] {
             on_leaf_branch[cur] = true;
-            let next = if adj[cur][0] as usize == prev { adj[cur][1] } else { adj[cur][0] } as usize;
-            (prev, cur) = (cur, next);
+            (prev, cur) = (cur, along_chain(&adj, prev, cur));
         }
     }
     let held: Vec<bool> = (0..nodes.len())
@@ -195,8 +200,7 @@ pub fn centre(
             let (mut prev, mut cur) = (start, first as usize);
             while held[cur] && adj[cur].len() == 2 && cur != start {
                 sides[side].push(cur);
-                let next = if adj[cur][0] as usize == prev { adj[cur][1] } else { adj[cur][0] } as usize;
-                (prev, cur) = (cur, next);
+                (prev, cur) = (cur, along_chain(&adj, prev, cur));
             }
             ends[side] = cur;
         }

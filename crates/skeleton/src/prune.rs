@@ -142,7 +142,7 @@ pub fn prune(
     // Only links outside the depth forest are candidates, so its deep paths
     // stay whole and a cycle is opened where the forest's two fronts met
     // (cutting a forest link moved the armadillo's skeleton at 104k and
-    // 416k vertices 0.1-0.2% of the diagonal further from the 26k one).
+    // 416k vertices 0.11-0.15% of the diagonal further from the 26k one).
     // The least plausible handle goes first: the link whose shortest cycle
     // is shortest relative to the largest radius on it (ties: longer link,
     // then lower index).
@@ -340,10 +340,11 @@ fn merge_forks(centres: &[DVec3], radius: &[f64], g: &mut ClusterGraph, target: 
 }
 
 /// How strongly the short-cycle forest prefers deep links: a link costs its
-/// length over its mean radius to this power. Measured on the armadillo
-/// (`cargo xtask quality`): at 1 or 2 the leaf counts over its four
-/// resolutions spread by 4 (19/23/21/20), at 6 by 2 (19/21/21/20), and
-/// the skeletons lie nearer each other; 10 changed nothing more.
+/// length over its mean radius to this power. Measured on the armadillo's
+/// four levels from `cargo xtask bench` (`rbfskel skeleton` on each,
+/// Hausdorff distance to the 26k skeleton): with centring, powers 2, 4 and
+/// 8 gave 3.3–4.5% of the diagonal and 6 gave 2.6–3.0%; before centring,
+/// powers 1 and 2 spread the leaf counts by 4 (19/23/21/20), 6 by 2.
 const DEPTH_POWER: i32 = 6;
 
 /// Links of a shortest-path forest grown from each component's deepest
@@ -363,7 +364,7 @@ fn depth_tree(centres: &[DVec3], radius: &[f64], links: &[[u32; 2]], n: usize) -
     order.sort_by(|&a, &b| radius[b as usize].total_cmp(&radius[a as usize]).then(a.cmp(&b)));
     let mut in_tree = vec![false; links.len()];
     for root in order {
-        if done[root as usize] || dist[root as usize].is_finite() {
+        if done[root as usize] {
             continue;
         }
         dist[root as usize] = 0.0;
