@@ -26,7 +26,15 @@
 //!   cluster lies inside `cover_factor` (1.25) inscribed radii of a linked
 //!   cluster off the branch (a strand beside a noisy leg's axis). Its clusters are merged
 //!   into the junction. Real limbs stick out of the body by more than the
-//!   body's radius.
+//!   body's radius. A leaf branch shorter than `min_length` goes too,
+//!   whatever the radius: the pipeline sets it to the field's RBF radius,
+//!   the smallest part the field resolves. In a thin sheet (an ear) the
+//!   radius is the sheet's thickness, and the radius rule alone let the
+//!   armadillo at 416k vertices keep three forks of one or two clusters in
+//!   its ears (21 leaves against 18 at 26k). When every leaf branch of a
+//!   fork is to go in the same round, the longest stays and goes on as the
+//!   limb's end; otherwise the fork would become a leaf and the next round
+//!   would eat the limb back toward the body.
 //!
 //! * **Forks.** Two limbs that merge just before entering a body fork at a
 //!   cluster linked straight to the body's junction; a fork thinner than 3/4
@@ -54,11 +62,16 @@ pub struct PruneParams {
     /// Leaf branches whose every cluster lies within this many inscribed
     /// radii of a linked cluster off the branch are removed.
     pub cover_factor: f64,
+    /// Leaf branches shorter than this are removed whatever the radius
+    /// (the mesh's units as given to [`prune`]). The pipeline raises it to
+    /// the field's RBF radius: the field does not resolve a part shorter
+    /// than its kernel.
+    pub min_length: f64,
 }
 
 impl Default for PruneParams {
     fn default() -> Self {
-        Self { enabled: true, cycle_factor: 1.0, spur_factor: 1.5, cover_factor: 1.25 }
+        Self { enabled: true, cycle_factor: 1.0, spur_factor: 1.5, cover_factor: 1.25, min_length: 0.0 }
     }
 }
 
@@ -209,7 +222,7 @@ pub fn prune(
                 l[0]
             }
         };
-        let mut cut: Vec<(Vec<u32>, Vec<u32>, u32)> = Vec::new();
+        let mut cut: Vec<(Vec<u32>, Vec<u32>, u32, f64)> = Vec::new();
         for leaf in 0..n as u32 {
             if removed[leaf as usize] || deg(leaf as usize) != 1 {
                 continue;
@@ -229,15 +242,31 @@ pub fn prune(
                 cur = other(next, cur);
             }
             if deg(cur as usize) >= 3
-                && (length < params.spur_factor * radius[cur as usize] || within_other_balls(&path, &adj))
+                && (length < params.spur_factor * radius[cur as usize]
+                    || length < params.min_length
+                    || within_other_balls(&path, &adj))
             {
-                cut.push((path, links, cur));
+                cut.push((path, links, cur, length));
             }
         }
         if cut.is_empty() {
             break;
         }
-        for (path, links, junction) in cut {
+        // A junction keeps at least two branches: when every leaf branch of
+        // a fork is short (the two prongs at a limb's end), the longest one
+        // stays and goes on as the limb's end, instead of the fork becoming
+        // a leaf whose own branch the next round would judge.
+        cut.sort_by(|a, b| a.2.cmp(&b.2).then(b.3.total_cmp(&a.3)).then(a.0[0].cmp(&b.0[0])));
+        let mut spared = Vec::with_capacity(cut.len());
+        for fork in cut.chunk_by(|a, b| a.2 == b.2) {
+            let keep = (2 + fork.len()).saturating_sub(deg(fork[0].2 as usize));
+            spared.extend((0..fork.len()).map(|k| k < keep));
+        }
+        let cut: Vec<_> = cut.into_iter().zip(spared).filter(|(_, s)| !s).map(|(c, _)| c).collect();
+        if cut.is_empty() {
+            break;
+        }
+        for (path, links, junction, _) in cut {
             for k in links {
                 alive[k as usize] = false;
             }
@@ -548,10 +577,13 @@ mod tests {
         }
         let (g, target, _) = prune(&c, &r, &vec![0; c.len()], &[Some(0)], &graph(&links), &PruneParams::default());
         let used: std::collections::HashSet<u32> = g.links.iter().flatten().copied().collect();
-        // Its two end clusters may go as spurs (0.05 long beside a 0.2 radius).
+        // Its two end clusters may go as spurs (0.05 long beside a 0.2
+        // radius). At an end, the last rung and the rail's end are two short
+        // prongs of one fork, and the longer stays: B's end cluster may end
+        // the skeleton, 0.1 off A's end, well inside its ball.
         assert!((1..n - 1).all(|i| used.contains(&i)), "rail A is whole: {:?}", g.links);
-        assert!(used.iter().all(|&v| v < n), "nothing of rail B is left: {:?}", g.links);
-        assert!((n..2 * n).all(|v| target[v as usize] < n), "rail B merged into rail A");
+        assert!(used.iter().all(|&v| v < n || v == n || v == 2 * n - 1), "nothing of rail B is left: {:?}", g.links);
+        assert!((n + 1..2 * n - 1).all(|v| target[v as usize] < n), "rail B merged into rail A");
     }
 
     #[test]
@@ -575,6 +607,66 @@ mod tests {
         assert_eq!(target[10], 5);
         assert!(g.links.contains(&[14, 15]));
         assert!(!g.links.contains(&[5, 10]));
+    }
+
+    /// A body along x (radius 0.1) and, from its node 5, a limb along +y
+    /// (radius 0.05, 8 clusters 0.05 apart) ending in a fork of two prongs,
+    /// of `prong` and `prong + 1` clusters 0.028 apart.
+    fn limb_with_forked_end(prong: u32) -> (Vec<DVec3>, Vec<f64>, Vec<[u32; 2]>, u32, u32) {
+        let mut c: Vec<DVec3> = (0..10).map(|i| DVec3::new(i as f64 * 0.1, 0.0, 0.0)).collect();
+        let mut r = vec![0.1; c.len()];
+        let mut links: Vec<[u32; 2]> = (0..9).map(|i| [i, i + 1]).collect();
+        let limb0 = c.len() as u32;
+        for k in 1..=8 {
+            c.push(DVec3::new(0.5, 0.05 * k as f64, 0.0));
+        }
+        links.push([5, limb0]);
+        for k in limb0..limb0 + 7 {
+            links.push([k, k + 1]);
+        }
+        let fork = limb0 + 7;
+        let mut tips = [0u32; 2];
+        for (side, (dx, n)) in [(-0.02, prong), (0.02, prong + 1)].into_iter().enumerate() {
+            let mut prev = fork;
+            for k in 1..=n {
+                let id = c.len() as u32;
+                c.push(DVec3::new(0.5 + dx * k as f64, 0.4 + 0.02 * k as f64, 0.0));
+                links.push([prev.min(id), prev.max(id)]);
+                prev = id;
+            }
+            tips[side] = prev;
+        }
+        r.resize(c.len(), 0.05);
+        (c, r, links, tips[0], tips[1])
+    }
+
+    #[test]
+    fn of_two_short_prongs_at_a_limbs_end_the_longer_stays() {
+        // Both prongs are shorter than 1.5 fork radii. Cut together in one
+        // round, the fork would become the limb's leaf and the next round
+        // would eat the limb back to the body.
+        let (c, r, links, short, long) = limb_with_forked_end(1);
+        let (g, target, _) = prune(&c, &r, &vec![0; c.len()], &[None], &graph(&links), &PruneParams::default());
+        let used: std::collections::HashSet<u32> = g.links.iter().flatten().copied().collect();
+        assert!(used.contains(&long), "the longer prong is the limb's end: {:?}", g.links);
+        assert!(!used.contains(&short));
+        assert_eq!(target[short as usize], 17, "the shorter prong goes into the fork");
+        assert!((10..18).all(|v| used.contains(&v)), "the limb is whole");
+    }
+
+    #[test]
+    fn a_branch_shorter_than_the_floor_goes_whatever_its_radius() {
+        // Prongs of 3 and 4 clusters (0.085 and 0.113 long) against a fork
+        // radius of 0.05: long by the radius rule, short by a 0.25 floor
+        // (the field's resolution, in the pipeline).
+        let (c, r, links, short, long) = limb_with_forked_end(3);
+        let leaves = |p: &PruneParams| {
+            let (g, _, _) = prune(&c, &r, &vec![0; c.len()], &[None], &graph(&links), p);
+            let used: std::collections::HashSet<u32> = g.links.iter().flatten().copied().collect();
+            (used.contains(&short), used.contains(&long))
+        };
+        assert_eq!(leaves(&PruneParams::default()), (true, true));
+        assert_eq!(leaves(&PruneParams { min_length: 0.25, ..Default::default() }), (false, true));
     }
 
     #[test]
