@@ -295,6 +295,13 @@ pub fn straighten_attachments(
                     if adj[t as usize].iter().any(|&(v, _)| v == c) {
                         continue;
                     }
+                    // Never onto a thinner part than the branch's own end: a
+                    // limb joins a body at least as thick as itself. Without
+                    // this the armadillo's torso, at 26k and 416k vertices,
+                    // was drawn on past the head's junction to an ear's.
+                    if radius[c as usize] < radius[t as usize] {
+                        continue;
+                    }
                     let s = along(pc);
                     if s > best.0 {
                         best = (s, c);
@@ -469,6 +476,22 @@ mod tests {
         let k = s.links.iter().position(|&l| l == [4, top]).unwrap();
         assert_eq!(moved.iter().filter(|m| m.is_some()).count(), 1);
         assert_eq!(moved[k], Some([6, top]));
+    }
+
+    #[test]
+    fn a_branch_is_never_moved_onto_a_thinner_part() {
+        // The diagonal leg of the test above, but the body clusters in line
+        // with it are thinner than the leg's end: a limb joins a body at
+        // least as thick as itself, so the link stays where it is.
+        let (centres, g) = body_and_diagonal_leg();
+        let top = centres.len() as u32 - 1;
+        let mut radius = vec![0.1; centres.len()];
+        for r in &mut radius[..6] {
+            *r = 0.05;
+        }
+        let (s, moved) = straighten_attachments(&centres, &radius, &g, 0.25, 0.1);
+        assert!(s.links.contains(&[6, top]), "{:?}", s.links);
+        assert!(moved.iter().all(|m| m.is_none()));
     }
 
     #[test]
