@@ -739,7 +739,22 @@ pub fn run(input: &TriMesh, params: &Params, progress: &dyn Progress) -> Result<
     progress.start("building the skeleton", 1);
     let keep: Vec<bool> = shrunk.outcome.iter().map(|o| *o == shrink::Outcome::Converged).collect();
     let cube_dist = SurfaceDistance::new(&cube);
-    let clusters = cluster::cluster(&shrunk.positions, &shrunk.values, &keep, &comps.vertex_label, cluster_range);
+    let mut clusters = cluster::cluster(&shrunk.positions, &shrunk.values, &keep, &comps.vertex_label, cluster_range);
+    // The surface samples of the centring (see rbfskel_skeleton::centre),
+    // every 0.01 in the cube: finer than any part the field resolves, and a
+    // bound on the cost at any vertex count.
+    let samples = params.centre.enabled.then(|| SurfaceSamples::new(cube.positions(), 0.01));
+    // The clusters climb to the inscribed balls' centres before they are
+    // linked and pruned, so the cycles, the depth forest and the spurs are
+    // judged where the shape's own ridge is, not where the field's plateau
+    // in a thick part happened to scatter them (the armadillo's skeletons
+    // at 104k, 416k and 1.66M vertices went from 2.7-3.2% to within 2% of
+    // the 26k one's, with this and the guards below).
+    let uncentred = clusters.centres.clone();
+    if let Some(samples) = &samples {
+        clusters.centres =
+            centre::centre(&clusters.centres, &[], &[], samples, &|p| cube_dist.distance(p), &params.centre);
+    }
     let edges = EdgeTopology::of(&cube).edges;
     let raw = connect::cluster_graph(&edges, &clusters.of_point);
     // Exiting links go first: the shortcut rule below would otherwise
@@ -773,8 +788,14 @@ pub fn run(input: &TriMesh, params: &Params, progress: &dyn Progress) -> Result<
         }
     }
     let max_loops = closed_genus_per_component(&cube, &comps);
-    let (pruned, target, prune_stats) =
-        prune::prune(&clusters.centres, &crad, &cgroup, &max_loops, &graph, &params.prune);
+    let (pruned, target, prune_stats) = prune::prune(
+        &clusters.centres,
+        &crad,
+        &cgroup,
+        &max_loops,
+        &graph,
+        &PruneParams { min_length: params.prune.min_length.max(rbf_radius), ..params.prune },
+    );
     // Renumber the clusters that stand for themselves.
     let mut new_id = vec![u32::MAX; target.len()];
     let mut kept = Vec::new();
@@ -796,6 +817,32 @@ pub fn run(input: &TriMesh, params: &Params, progress: &dyn Progress) -> Result<
             })
             .collect(),
         support: pruned.support.clone(),
+    };
+    // A limb's branch inside a body is the limb's axis continued (see
+    // rbfskel_skeleton::centre): its clusters there go back to where the
+    // field's ridge, which follows the limb, put them, before the
+    // straightening takes the limb's direction from them. Left centred,
+    // the 400k hand's thumb branch lay on the palm's balls, 1.2 of its
+    // radius off its axis; reverted only after the straightening, the
+    // 2.5k hand's thumb joined the palm's axis 0.06 from its base.
+    let (kept, kept_radius) = if samples.is_some() {
+        let mut adj: Vec<Vec<u32>> = vec![Vec::new(); kept.len()];
+        for &[a, b] in &links.links {
+            adj[a as usize].push(b);
+            adj[b as usize].push(a);
+        }
+        let near = centre::leaf_branch_near_junction(&kept, &adj, &|p| cube_dist.distance(p), params.centre.leaf_hold);
+        let (mut out, mut rad) = (kept, kept_radius);
+        for (c, &t) in target.iter().enumerate() {
+            let k = new_id[c] as usize;
+            if t as usize == c && near[k] {
+                out[k] = uncentred[c];
+                rad[k] = cube_dist.distance(out[k]);
+            }
+        }
+        (out, rad)
+    } else {
+        (kept, kept_radius)
     };
     // Limbs join the body where their axis, continued, meets it (see
     // straighten_attachments).
@@ -831,19 +878,10 @@ pub fn run(input: &TriMesh, params: &Params, progress: &dyn Progress) -> Result<
     drop(inside_test);
     let snake_params = SnakeParams { spacing: cluster_range, ..params.snake };
     let (mut skel, on_straight) = connect::build_skeleton(field, &kept, &links, &straight, &snake_params);
-    // Centred on the inscribed balls (see rbfskel_skeleton::centre), with
-    // the surface sampled every 0.01 in the cube: finer than any part the
-    // field resolves, and a bound on the cost at any vertex count.
-    if params.centre.enabled {
-        let samples = SurfaceSamples::new(cube.positions(), 0.01);
-        skel.nodes = centre::centre(
-            &skel.nodes,
-            &skel.edges,
-            &on_straight,
-            &samples,
-            &|p| cube_dist.distance(p),
-            &params.centre,
-        );
+    // The snakes' points centred too, across their curve.
+    if let Some(samples) = &samples {
+        skel.nodes =
+            centre::centre(&skel.nodes, &skel.edges, &on_straight, samples, &|p| cube_dist.distance(p), &params.centre);
     }
     for p in &mut skel.nodes {
         *p = norm.from_cube(*p);

@@ -31,6 +31,13 @@
 //! stays as straight as it was and meets its moved junction without a hook.
 //! A branch between two junctions (a torso's axis) is the body's own, and
 //! climbs.
+//!
+//! The pipeline centres twice with [`centre`]: the clusters first, freely
+//! (no edges yet, so nothing is held), before they are linked and pruned,
+//! so that the cycles and spurs are judged on the shape's ridge; then the
+//! finished skeleton, as above. The clusters of a leaf branch near its
+//! junction ([`leaf_branch_near_junction`]) go back to where the field put
+//! them once the graph is known, for the reason above.
 
 use glam::DVec3;
 use rayon::prelude::*;
@@ -103,6 +110,66 @@ fn along_chain(adj: &[Vec<u32>], prev: usize, cur: usize) -> usize {
     (if adj[cur][0] as usize == prev { adj[cur][1] } else { adj[cur][0] }) as usize
 }
 
+/// Whether each point is on a leaf branch (a chain with a leaf at one end)
+/// within `hold` times a junction's radius of that junction.
+pub fn leaf_branch_near_junction(
+    nodes: &[DVec3],
+    adj: &[Vec<u32>],
+    distance: &(dyn Fn(DVec3) -> f64 + Sync),
+    hold: f64,
+) -> Vec<bool> {
+    let junctions: Vec<(DVec3, f64)> =
+        (0..nodes.len()).filter(|&i| adj[i].len() >= 3).map(|i| (nodes[i], distance(nodes[i]))).collect();
+    let mut on_leaf_branch = vec![false; nodes.len()];
+    for leaf in (0..nodes.len()).filter(|&i| adj[i].len() == 1) {
+        let (mut prev, mut cur) = (leaf, adj[leaf][0] as usize);
+        on_leaf_branch[leaf] = true;
+        while adj[cur].len() == 2 && !on_leaf_branch[cur] {
+            on_leaf_branch[cur] = true;
+            (prev, cur) = (cur, along_chain(adj, prev, cur));
+        }
+    }
+    (0..nodes.len())
+        .map(|i| on_leaf_branch[i] && junctions.iter().any(|&(c, r)| c.distance(nodes[i]) < hold * r))
+        .collect()
+}
+
+/// `x0` moved up the distance to the surface, across `tangent` if given
+/// (see the module's documentation).
+fn climb(
+    x0: DVec3,
+    tangent: Option<DVec3>,
+    samples: &SurfaceSamples,
+    distance: &(dyn Fn(DVec3) -> f64 + Sync),
+    params: &CentreParams,
+) -> DVec3 {
+    let r0 = distance(x0);
+    if !(r0.is_finite() && r0 > 0.0) {
+        return x0;
+    }
+    let (mut x, mut r) = (x0, r0);
+    let mut step = params.step;
+    for _ in 0..params.iterations {
+        let mut g = samples.away(x, params.band * r + samples.spacing);
+        if let Some(t) = tangent {
+            g -= t * g.dot(t);
+        }
+        let Some(dir) = g.try_normalize() else { break };
+        let y = x + dir * (step * r);
+        if y.distance(x0) > params.max_move * r0 {
+            step *= 0.5;
+            continue;
+        }
+        let ry = distance(y);
+        if ry > r {
+            (x, r) = (y, ry);
+        } else {
+            step *= 0.5;
+        }
+    }
+    x
+}
+
 /// The skeleton's points moved onto the ridge of the distance to the
 /// surface (see the module's documentation). `distance` is the exact
 /// distance to the surface; points where it is not finite and positive
@@ -124,25 +191,8 @@ pub fn centre(
         adj[a as usize].push(b);
         adj[b as usize].push(a);
     }
-    let junctions: Vec<(DVec3, f64)> =
-        (0..nodes.len()).filter(|&i| adj[i].len() >= 3).map(|i| (nodes[i], distance(nodes[i]))).collect();
-    // Whether each chain point is on a leaf branch: one end of its chain is a
-    // leaf.
-    let mut on_leaf_branch = vec![false; nodes.len()];
-    for leaf in (0..nodes.len()).filter(|&i| adj[i].len() == 1) {
-        let (mut prev, mut cur) = (leaf, adj[leaf][0] as usize);
-        on_leaf_branch[leaf] = true;
-        while adj[cur].len() == 2 && !on_leaf_branch[cur] {
-            on_leaf_branch[cur] = true;
-            (prev, cur) = (cur, along_chain(&adj, prev, cur));
-        }
-    }
-    let held: Vec<bool> = (0..nodes.len())
-        .map(|i| {
-            fixed.get(i).copied().unwrap_or(false)
-                || (on_leaf_branch[i] && junctions.iter().any(|&(c, r)| c.distance(nodes[i]) < params.leaf_hold * r))
-        })
-        .collect();
+    let near = leaf_branch_near_junction(nodes, &adj, distance, params.leaf_hold);
+    let held: Vec<bool> = (0..nodes.len()).map(|i| fixed.get(i).copied().unwrap_or(false) || near[i]).collect();
     let mut out: Vec<DVec3> = (0..nodes.len())
         .into_par_iter()
         .map(|i| {
@@ -157,31 +207,7 @@ pub fn centre(
                 [a] => (nodes[*a as usize] - x0).try_normalize(),
                 _ => None,
             };
-            let r0 = distance(x0);
-            if !(r0.is_finite() && r0 > 0.0) {
-                return x0;
-            }
-            let (mut x, mut r) = (x0, r0);
-            let mut step = params.step;
-            for _ in 0..params.iterations {
-                let mut g = samples.away(x, params.band * r + samples.spacing);
-                if let Some(t) = tangent {
-                    g -= t * g.dot(t);
-                }
-                let Some(dir) = g.try_normalize() else { break };
-                let y = x + dir * (step * r);
-                if y.distance(x0) > params.max_move * r0 {
-                    step *= 0.5;
-                    continue;
-                }
-                let ry = distance(y);
-                if ry > r {
-                    (x, r) = (y, ry);
-                } else {
-                    step *= 0.5;
-                }
-            }
-            x
+            climb(x0, tangent, samples, distance, params)
         })
         .collect();
     // A held chain follows the points on either side of it: its
@@ -273,6 +299,35 @@ mod tests {
             assert!(p.truncate().length() < 0.02 * rad, "{p} should be on the axis");
         }
         assert!((out[2].z - nodes[2].z).abs() < 1e-9);
+    }
+
+    #[test]
+    fn only_a_leaf_branchs_points_near_its_junction_are_near() {
+        // A junction at the origin (radius 0.2 everywhere) with a leaf
+        // branch along +x, and a chain along -x to a second junction at
+        // x = -1 that has two leaf branches of its own.
+        let mut nodes: Vec<DVec3> = (1..=5).map(|i| DVec3::new(0.1 * i as f64, 0.0, 0.0)).collect();
+        nodes.push(DVec3::ZERO); // 5: junction
+        nodes.extend((1..=9).map(|i| DVec3::new(-0.1 * i as f64, 0.0, 0.0))); // 6..14
+        nodes.push(DVec3::new(-1.0, 0.0, 0.0)); // 15: junction
+        nodes.push(DVec3::new(-1.0, 0.1, 0.0)); // 16: leaf
+        nodes.push(DVec3::new(-1.0, -0.1, 0.0)); // 17: leaf
+        nodes.push(DVec3::new(0.0, 0.1, 0.0)); // 18: leaf on junction 5
+        let mut edges: Vec<[u32; 2]> = (0..4).map(|i| [i, i + 1]).collect();
+        edges.extend([[0, 5], [5, 6], [14, 15], [15, 16], [15, 17], [5, 18]]);
+        edges.extend((6..14).map(|i| [i, i + 1]));
+        let mut adj: Vec<Vec<u32>> = vec![Vec::new(); nodes.len()];
+        for &[a, b] in &edges {
+            adj[a as usize].push(b);
+            adj[b as usize].push(a);
+        }
+        let near = leaf_branch_near_junction(&nodes, &adj, &|_| 0.2, 1.0);
+        // On the leaf branch along +x: within 0.2 of the junction, not beyond.
+        assert!(near[0] && !near[1] && !near[4]);
+        // The chain between the junctions is no leaf branch, even beside one.
+        assert!((6..15).all(|i| !near[i]));
+        assert!(near[16] && near[17] && near[18]);
+        assert!(!near[5] && !near[15], "junctions are not on a leaf branch");
     }
 
     #[test]
