@@ -188,28 +188,31 @@ fn an_open_mesh_still_gives_its_skeleton() {
 
 #[test]
 fn skeleton_does_not_change_with_the_scan_resolution() {
-    // The octopus meshed at three resolutions: the scalable field thins its
-    // constraints and shares ascents at fixed spacings, so the skeletons must
-    // agree as point sets and in their branches.
-    let shape = rbfskel_shapes::octopus();
-    let skels: Vec<_> = [2500, 6000, 12000]
-        .iter()
-        .map(|&n| {
-            let mesh = shape.mesh(n);
-            (mesh.diagonal(), skeletonize(&mesh, Solver::Pou).skeleton)
-        })
-        .collect();
-    let far = |from: &[DVec3], to: &[DVec3]| {
-        from.iter().map(|p| to.iter().map(|q| p.distance(*q)).fold(f64::INFINITY, f64::min)).fold(0.0, f64::max)
-    };
-    let (diag, base) = &skels[0];
-    let a = base.sample(0.01 * diag);
-    for (_, s) in &skels[1..] {
-        let b = s.sample(0.01 * diag);
-        let h = far(&a, &b).max(far(&b, &a));
-        assert!(h < 0.02 * diag, "skeletons {h:.4} apart, more than 2% of the diagonal {diag:.3}");
-        let (la, lb) = (base.stats().leaves as i64, s.stats().leaves as i64);
-        assert!((la - lb).abs() <= 2, "leaves {la} vs {lb}");
+    // The octopus (a hub and eight tubes) and the hand (a flat palm that the
+    // fingers, thumb and forearm join, where attachments are straightened
+    // and clusters centred) meshed at three resolutions: the scalable field
+    // thins its constraints and shares ascents at fixed spacings, so the
+    // skeletons must agree as point sets and in their branches.
+    for shape in [rbfskel_shapes::octopus(), rbfskel_shapes::hand()] {
+        let skels: Vec<_> = [2500, 6000, 12000]
+            .iter()
+            .map(|&n| {
+                let mesh = shape.mesh(n);
+                (mesh.diagonal(), skeletonize(&mesh, Solver::Pou).skeleton)
+            })
+            .collect();
+        let far = |from: &[DVec3], to: &[DVec3]| {
+            from.iter().map(|p| to.iter().map(|q| p.distance(*q)).fold(f64::INFINITY, f64::min)).fold(0.0, f64::max)
+        };
+        let (diag, base) = &skels[0];
+        let a = base.sample(0.01 * diag);
+        for (_, s) in &skels[1..] {
+            let b = s.sample(0.01 * diag);
+            let h = far(&a, &b).max(far(&b, &a));
+            assert!(h < 0.02 * diag, "{}: skeletons {h:.4} apart, more than 2% of the diagonal {diag:.3}", shape.name);
+            let (la, lb) = (base.stats().leaves as i64, s.stats().leaves as i64);
+            assert!((la - lb).abs() <= 2, "{}: leaves {la} vs {lb}", shape.name);
+        }
     }
 }
 
