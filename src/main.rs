@@ -168,6 +168,11 @@ struct SkeletonArgs {
     /// on the inscribed balls (see `rbfskel_skeleton::centre`).
     #[arg(long)]
     no_centre: bool,
+    /// Centre only the finished skeleton, not the clusters before they are
+    /// linked and pruned: the field's own cluster places, which on a coarse
+    /// mesh whose parts touch can keep more branches.
+    #[arg(long)]
+    no_centre_clusters: bool,
     /// Spurs shorter than this many junction radii are removed.
     #[arg(long, default_value_t = 1.5)]
     spur_factor: f64,
@@ -356,7 +361,11 @@ fn skeleton(a: &SkeletonArgs, quiet: bool) -> Result<(), Failure> {
             spur_factor: a.spur_factor,
             ..Default::default()
         },
-        centre: rbfskel::skeleton::centre::CentreParams { enabled: !a.no_centre, ..Default::default() },
+        centre: rbfskel::skeleton::centre::CentreParams {
+            enabled: !a.no_centre,
+            clusters: !a.no_centre_clusters,
+            ..Default::default()
+        },
     };
     let bars = Bars { bar: Mutex::new(None), quiet };
     let out = pipeline::run(&mesh, &params, &bars)

@@ -751,7 +751,8 @@ pub fn run(input: &TriMesh, params: &Params, progress: &dyn Progress) -> Result<
     // at 104k, 416k and 1.66M vertices went from 2.7-3.2% to within 2% of
     // the 26k one's, with this and the guards below).
     let uncentred = clusters.centres.clone();
-    if let Some(samples) = &samples {
+    let centre_clusters = samples.as_ref().filter(|_| params.centre.clusters);
+    if let Some(samples) = centre_clusters {
         clusters.centres =
             centre::centre(&clusters.centres, &[], &[], samples, &|p| cube_dist.distance(p), &params.centre);
     }
@@ -825,7 +826,7 @@ pub fn run(input: &TriMesh, params: &Params, progress: &dyn Progress) -> Result<
     // the 400k hand's thumb branch lay on the palm's balls, 1.2 of its
     // radius off its axis; reverted only after the straightening, the
     // 2.5k hand's thumb joined the palm's axis 0.06 from its base.
-    let (kept, kept_radius) = if samples.is_some() {
+    let (kept, kept_radius) = if centre_clusters.is_some() {
         let mut adj: Vec<Vec<u32>> = vec![Vec::new(); kept.len()];
         for &[a, b] in &links.links {
             adj[a as usize].push(b);

@@ -48,6 +48,11 @@ use rbfskel_mesh::spatial::PointIndex;
 pub struct CentreParams {
     /// Whether to centre at all.
     pub enabled: bool,
+    /// Whether the clusters are centred too, before they are linked and
+    /// pruned (see the module's documentation). On a coarse mesh whose
+    /// parts touch (a fist, 1.2k vertices) it cost branches: the field's
+    /// own places give more.
+    pub clusters: bool,
     /// Surface samples within this many distances of a point pull it.
     pub band: f64,
     /// Step, as a fraction of the point's distance to the surface.
@@ -63,7 +68,7 @@ pub struct CentreParams {
 
 impl Default for CentreParams {
     fn default() -> Self {
-        Self { enabled: true, band: 1.2, step: 0.1, max_move: 0.5, iterations: 20, leaf_hold: 1.0 }
+        Self { enabled: true, clusters: true, band: 1.2, step: 0.1, max_move: 0.5, iterations: 20, leaf_hold: 1.0 }
     }
 }
 
