@@ -37,7 +37,9 @@
 //! so that the cycles and spurs are judged on the shape's ridge; then the
 //! finished skeleton, as above. The clusters of a leaf branch near its
 //! junction ([`leaf_branch_near_junction`]) go back to where the field put
-//! them once the graph is known, for the reason above.
+//! them once the graph is pruned, for the reason above, and before the
+//! limbs' attachments are straightened from their direction.
+//! `CentreParams::clusters` switches the first pass off.
 
 use glam::DVec3;
 use rayon::prelude::*;

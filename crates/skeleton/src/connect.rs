@@ -224,9 +224,11 @@ pub fn remove_exiting_links(n_clusters: usize, g: &ClusterGraph, depth: &[f64], 
 /// a cosine gain of `min_gain`, or the off-axis part 1 − cos at least
 /// halved, whichever is easier. The second is easier for a junction within
 /// about 26° of straight ahead, and within about 18° it is the only one
-/// possible (a gain of 0.05 on a cosine above 0.95 cannot be had). The hand's thumb at 400k vertices needed the
-/// second: its junction lay at cosine 0.960 and the palm-axis cluster on
-/// the thumb's axis continued at 0.984. Links are judged in order on the
+/// possible (a gain of 0.05 on a cosine above 0.95 cannot be had). The
+/// hand's thumb at 400k vertices needed the second: its junction lay at
+/// cosine 0.960 and the palm-axis cluster on the thumb's axis continued at
+/// 0.984. A candidate thinner than `t` is never taken: a limb joins a body
+/// at least as thick as itself. Links are judged in order on the
 /// graph as it stands, so the result is deterministic; the number of links
 /// and the connectivity do not change (a candidate is reached from `j`
 /// without the moved link), so neither do components or loops. Also

@@ -4,7 +4,7 @@
 //! | --- | --- | --- |
 //! | `.obj` | nodes, edges | `v x y z` and `l i j` (1-based); opens in Blender and MeshLab |
 //! | `.json` | everything, plus caller's `meta` | `{"format": "rbfskel-skeleton", "version": 1, ...}` |
-//! | `.ply` | nodes, edges, radius | ASCII; `element vertex` (x y z [radius]) and `element edge` |
+//! | `.ply` | nodes, edges, radius | ASCII; `element vertex` (x y z \[radius\]) and `element edge` |
 //! | `.swc` | nodes, edges, radius | neuron morphology; forests only; nodes come back in BFS order |
 //!
 //! Writing is atomic: the file is written to a temporary sibling and renamed
