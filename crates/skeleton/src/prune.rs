@@ -582,7 +582,7 @@ mod tests {
         // prongs of one fork, and the longer stays: B's end cluster may end
         // the skeleton, 0.1 off A's end, well inside its ball.
         assert!((1..n - 1).all(|i| used.contains(&i)), "rail A is whole: {:?}", g.links);
-        assert!(used.iter().all(|&v| v < n || v == n || v == 2 * n - 1), "nothing of rail B is left: {:?}", g.links);
+        assert!(used.iter().all(|&v| v <= n || v == 2 * n - 1), "nothing of rail B is left: {:?}", g.links);
         assert!((n + 1..2 * n - 1).all(|v| target[v as usize] < n), "rail B merged into rail A");
     }
 
