@@ -750,12 +750,12 @@ pub fn run(input: &TriMesh, params: &Params, progress: &dyn Progress) -> Result<
     // in a thick part happened to scatter them (the armadillo's skeletons
     // at 104k, 416k and 1.66M vertices went from 2.7-3.2% to within 2% of
     // the 26k one's, with this and the guards below).
-    let uncentred = clusters.centres.clone();
-    let centre_clusters = samples.as_ref().filter(|_| params.centre.clusters);
-    if let Some(samples) = centre_clusters {
+    let uncentred = samples.as_ref().filter(|_| params.centre.clusters).map(|samples| {
+        let field_places = clusters.centres.clone();
         clusters.centres =
             centre::centre(&clusters.centres, &[], &[], samples, &|p| cube_dist.distance(p), &params.centre);
-    }
+        field_places
+    });
     let edges = EdgeTopology::of(&cube).edges;
     let raw = connect::cluster_graph(&edges, &clusters.of_point);
     // Exiting links go first: the shortcut rule below would otherwise
@@ -826,12 +826,8 @@ pub fn run(input: &TriMesh, params: &Params, progress: &dyn Progress) -> Result<
     // the 400k hand's thumb branch lay on the palm's balls, 1.2 of its
     // radius off its axis; reverted only after the straightening, the
     // 2.5k hand's thumb joined the palm's axis 0.06 from its base.
-    let (kept, kept_radius) = if centre_clusters.is_some() {
-        let mut adj: Vec<Vec<u32>> = vec![Vec::new(); kept.len()];
-        for &[a, b] in &links.links {
-            adj[a as usize].push(b);
-            adj[b as usize].push(a);
-        }
+    let (kept, kept_radius) = if let Some(uncentred) = &uncentred {
+        let adj = rbfskel_skeleton::neighbours(kept.len(), &links.links);
         let near = centre::leaf_branch_near_junction(&kept, &adj, &|p| cube_dist.distance(p), params.centre.leaf_hold);
         let (mut out, mut rad) = (kept, kept_radius);
         for (c, &t) in target.iter().enumerate() {

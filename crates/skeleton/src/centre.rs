@@ -193,11 +193,7 @@ pub fn centre(
     if !params.enabled {
         return nodes.to_vec();
     }
-    let mut adj: Vec<Vec<u32>> = vec![Vec::new(); nodes.len()];
-    for &[a, b] in edges {
-        adj[a as usize].push(b);
-        adj[b as usize].push(a);
-    }
+    let adj = crate::neighbours(nodes.len(), edges);
     let near = leaf_branch_near_junction(nodes, &adj, distance, params.leaf_hold);
     let held: Vec<bool> = (0..nodes.len()).map(|i| fixed.get(i).copied().unwrap_or(false) || near[i]).collect();
     let mut out: Vec<DVec3> = (0..nodes.len())
@@ -323,11 +319,7 @@ mod tests {
         let mut edges: Vec<[u32; 2]> = (0..4).map(|i| [i, i + 1]).collect();
         edges.extend([[0, 5], [5, 6], [14, 15], [15, 16], [15, 17], [5, 18]]);
         edges.extend((6..14).map(|i| [i, i + 1]));
-        let mut adj: Vec<Vec<u32>> = vec![Vec::new(); nodes.len()];
-        for &[a, b] in &edges {
-            adj[a as usize].push(b);
-            adj[b as usize].push(a);
-        }
+        let adj = crate::neighbours(nodes.len(), &edges);
         let near = leaf_branch_near_junction(&nodes, &adj, &|_| 0.2, 1.0);
         // On the leaf branch along +x: within 0.2 of the junction, not beyond.
         assert!(near[0] && !near[1] && !near[4]);

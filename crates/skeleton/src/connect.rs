@@ -66,11 +66,7 @@ pub fn cluster_graph(mesh_edges: &[[u32; 2]], cluster_of: &[Option<u32>]) -> Clu
 /// a real loop is much longer than three links and is kept.
 pub fn remove_shortcuts(centres: &[DVec3], g: &ClusterGraph) -> ClusterGraph {
     let n = centres.len();
-    let mut adj: Vec<Vec<u32>> = vec![Vec::new(); n];
-    for l in &g.links {
-        adj[l[0] as usize].push(l[1]);
-        adj[l[1] as usize].push(l[0]);
-    }
+    let mut adj = crate::neighbours(n, &g.links);
     for a in &mut adj {
         a.sort_unstable();
     }
@@ -356,11 +352,7 @@ pub fn extend_leaves(
     closest: &(dyn Fn(DVec3) -> Option<(DVec3, f64)> + Sync),
 ) -> Vec<DVec3> {
     let n = centres.len();
-    let mut adj: Vec<Vec<u32>> = vec![Vec::new(); n];
-    for l in &g.links {
-        adj[l[0] as usize].push(l[1]);
-        adj[l[1] as usize].push(l[0]);
-    }
+    let adj = crate::neighbours(n, &g.links);
     let ahead = |q: DVec3, d: DVec3| closest(q).map(|(s, r)| ((s - q).dot(d) / r.max(1e-300), r));
     let moved: Vec<Option<DVec3>> = (0..n)
         .into_par_iter()

@@ -50,6 +50,16 @@ pub struct GraphStats {
     pub junctions: usize,
 }
 
+/// Each node's neighbours along `edges`, in edge order.
+pub fn neighbours(n: usize, edges: &[[u32; 2]]) -> Vec<Vec<u32>> {
+    let mut adj: Vec<Vec<u32>> = vec![Vec::new(); n];
+    for &[a, b] in edges {
+        adj[a as usize].push(b);
+        adj[b as usize].push(a);
+    }
+    adj
+}
+
 impl Skeleton {
     /// Degree of every node.
     pub fn degrees(&self) -> Vec<u32> {
@@ -104,11 +114,7 @@ impl Skeleton {
         if self.radius.len() != n {
             return deg.iter().filter(|&&d| d >= 3).count();
         }
-        let mut adj: Vec<Vec<u32>> = vec![Vec::new(); n];
-        for e in &self.edges {
-            adj[e[0] as usize].push(e[1]);
-            adj[e[1] as usize].push(e[0]);
-        }
+        let adj = neighbours(n, &self.edges);
         // From each junction, walk the graph up to twice its radius;
         // junctions met on the way within its ball join its region. The
         // larger ball's walk reaches the smaller, so the test is symmetric,

@@ -14,4 +14,4 @@ pub mod prune;
 pub mod shrink;
 pub mod snake;
 
-pub use graph::{GraphStats, Skeleton};
+pub use graph::{neighbours, GraphStats, Skeleton};

@@ -249,9 +249,6 @@ pub fn prune(
                 cut.push((path, links, cur, length));
             }
         }
-        if cut.is_empty() {
-            break;
-        }
         // A junction keeps at least two branches: when every leaf branch of
         // a fork is short (the two prongs at a limb's end), the longest one
         // stays and goes on as the limb's end, instead of the fork becoming
@@ -553,6 +550,11 @@ mod tests {
         assert_eq!(none.genus_links, 0);
     }
 
+    /// The clusters that some kept link touches.
+    fn linked(g: &ClusterGraph) -> std::collections::HashSet<u32> {
+        g.links.iter().flatten().copied().collect()
+    }
+
     fn graph(links: &[[u32; 2]]) -> ClusterGraph {
         ClusterGraph { links: links.to_vec(), support: vec![1; links.len()] }
     }
@@ -576,7 +578,7 @@ mod tests {
             links.push([i, n + i]);
         }
         let (g, target, _) = prune(&c, &r, &vec![0; c.len()], &[Some(0)], &graph(&links), &PruneParams::default());
-        let used: std::collections::HashSet<u32> = g.links.iter().flatten().copied().collect();
+        let used = linked(&g);
         // Its two end clusters may go as spurs (0.05 long beside a 0.2
         // radius). At an end, the last rung and the rail's end are two short
         // prongs of one fork, and the longer stays: B's end cluster may end
@@ -647,7 +649,7 @@ mod tests {
         // would eat the limb back to the body.
         let (c, r, links, short, long) = limb_with_forked_end(1);
         let (g, target, _) = prune(&c, &r, &vec![0; c.len()], &[None], &graph(&links), &PruneParams::default());
-        let used: std::collections::HashSet<u32> = g.links.iter().flatten().copied().collect();
+        let used = linked(&g);
         assert!(used.contains(&long), "the longer prong is the limb's end: {:?}", g.links);
         assert!(!used.contains(&short));
         assert_eq!(target[short as usize], 17, "the shorter prong goes into the fork");
@@ -662,7 +664,7 @@ mod tests {
         let (c, r, links, short, long) = limb_with_forked_end(3);
         let leaves = |p: &PruneParams| {
             let (g, _, _) = prune(&c, &r, &vec![0; c.len()], &[None], &graph(&links), p);
-            let used: std::collections::HashSet<u32> = g.links.iter().flatten().copied().collect();
+            let used = linked(&g);
             (used.contains(&short), used.contains(&long))
         };
         assert_eq!(leaves(&PruneParams::default()), (true, true));
@@ -770,7 +772,7 @@ mod tests {
         assert_eq!(stats.cycle_links, 1);
         // One loop left: E − V + C over the used nodes (the square's
         // remnant may go as a spur beside the ring).
-        let used: std::collections::HashSet<u32> = g.links.iter().flatten().copied().collect();
+        let used = linked(&g);
         assert!(used.len() >= n as usize, "the ring is whole");
         assert_eq!(g.links.len(), used.len(), "one loop: as many links as nodes");
     }

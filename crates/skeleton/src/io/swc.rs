@@ -30,11 +30,7 @@ pub(super) fn plan(skel: &Skeleton, edges: &[[u32; 2]]) -> Result<Plan, Skeleton
     if loops > 0 {
         return Err(SkeletonIoErrorKind::NotATree(loops));
     }
-    let mut adj: Vec<Vec<u32>> = vec![Vec::new(); n];
-    for e in edges {
-        adj[e[0] as usize].push(e[1]);
-        adj[e[1] as usize].push(e[0]);
-    }
+    let adj = crate::neighbours(n, edges);
     // First node of largest radius per component (ties and unknown radii go
     // to the lowest index).
     let mut root: Vec<Option<u32>> = vec![None; components];
