@@ -301,6 +301,15 @@ fn obj_short_faces_warn_and_lines_are_ignored() {
     let (m, w) = read_ok(&dir.write("tet.obj", s.as_bytes()));
     assert_eq!(m.triangles().len(), 4);
     assert!(has_warning(&w, "skipped 1 faces with fewer than 3 vertices"), "{w:?}");
+    assert!(has_warning(&w, "skipped 1 polylines"), "{w:?}");
+    // A polyline through points no face joins is not a triangle either, and
+    // one with a texture index before any exists (which tobj 4.0.5's
+    // arithmetic overflowed on: CI's fuzzing) is skipped, not parsed.
+    let s = "v 0 0 0\nv 1 0 0\nv 0 1 0\nv 0 0 1\nv 5 5 5\nvt 0 0\nf 1 3 2\nf 1 2 4\nf 1 4 3\nf 2 3 4\n\
+        l 1 2 5\nl 1/-5 2/1 5/1\nusemtl x\no part\n";
+    let (m, w) = read_ok(&dir.write("poly.obj", s.as_bytes()));
+    assert_eq!(m.triangles().len(), 4);
+    assert!(has_warning(&w, "skipped 2 polylines"), "{w:?}");
 }
 
 // ------------------------------------------------------------------ repairs

@@ -190,6 +190,8 @@ pub(crate) struct Soup {
     pub tris: Vec<[u32; 3]>,
     /// Faces with one or two vertices, skipped.
     pub short_faces: usize,
+    /// OBJ polylines (`l`), skipped: they are not surface.
+    pub polylines: usize,
 }
 
 impl Soup {
@@ -328,7 +330,7 @@ fn parse_bytes(data: &[u8], format: Format) -> Result<(TriMesh, Vec<Warning>), M
 /// The format-independent part of reading: validate, weld, build, and
 /// report repairs and topology.
 fn finish(soup: Soup, warn_welded: bool, warnings: &mut Vec<Warning>) -> Result<TriMesh, MeshErrorKind> {
-    let Soup { positions, mut tris, short_faces } = soup;
+    let Soup { positions, mut tris, short_faces, polylines } = soup;
     if positions.is_empty() {
         return Err(MeshErrorKind::NoVertices);
     }
@@ -346,6 +348,9 @@ fn finish(soup: Soup, warn_welded: bool, warnings: &mut Vec<Warning>) -> Result<
     }
     if short_faces > 0 {
         warnings.push(Warning(format!("skipped {short_faces} faces with fewer than 3 vertices")));
+    }
+    if polylines > 0 {
+        warnings.push(Warning(format!("skipped {polylines} polylines (OBJ `l` lines are not surface)")));
     }
 
     let (positions, remap, tol) = weld(&positions);

@@ -112,12 +112,14 @@ pub(crate) fn parse(data: &[u8]) -> Result<Soup, MeshErrorKind> {
     let text = String::from_utf8_lossy(data);
 
     let mut total = Counts::default();
+    let mut other_lines = false;
     for line in text.lines() {
         match line.split_whitespace().next() {
             Some("v") => total.v += 1,
             Some("vt") => total.vt += 1,
             Some("vn") => total.vn += 1,
-            _ => {}
+            Some("f") | None => {}
+            Some(_) => other_lines = true,
         }
     }
     if total.v > u32::MAX as usize {
@@ -152,6 +154,7 @@ pub(crate) fn parse(data: &[u8]) -> Result<Soup, MeshErrorKind> {
             }
             Some("vt") => so_far.vt += 1,
             Some("vn") => so_far.vn += 1,
+            Some("l") => soup.polylines += 1,
             Some("f") => {
                 let toks: Vec<&str> = w.collect();
                 if toks.is_empty() {
@@ -181,7 +184,30 @@ pub(crate) fn parse(data: &[u8]) -> Result<Soup, MeshErrorKind> {
         ignore_lines: true,
         ..Default::default()
     };
-    let mut reader = Counting { data: text.as_bytes(), pos: 0 };
+    // tobj is handed only the statements checked above (v, vt, vn, f); the
+    // rest become blank lines, so its line numbers stay ours. It reads an
+    // `l` polyline of three or more points as a triangle (a polyline is not
+    // surface) and without the checks `f` gets: `l 1/-9 2 3` overflowed its
+    // texture index arithmetic (found by CI's fuzzing). Materials, groups
+    // and smoothing do not change the geometry.
+    let filtered: String;
+    let feed: &str = if other_lines {
+        filtered = text
+            .lines()
+            .map(|l| match l.split_whitespace().next() {
+                Some("v" | "vt" | "vn" | "f") => l,
+                _ => "",
+            })
+            .fold(String::with_capacity(text.len()), |mut acc, l| {
+                acc.push_str(l);
+                acc.push('\n');
+                acc
+            });
+        &filtered
+    } else {
+        &text
+    };
+    let mut reader = Counting { data: feed.as_bytes(), pos: 0 };
     // Materials are irrelevant to the geometry; never open .mtl files.
     let loaded = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
         tobj::load_obj_buf(&mut reader, &opts, |_| Err(tobj::LoadError::OpenFileFailed))
@@ -220,7 +246,7 @@ pub(crate) fn parse(data: &[u8]) -> Result<Soup, MeshErrorKind> {
         for c in m.mesh.positions.chunks_exact(3) {
             match first.get(&[c[0].to_bits(), c[1].to_bits(), c[2].to_bits()]) {
                 Some(&g) => local.push(g),
-                None => return Ok(tobj_numbering(&models, soup.short_faces)),
+                None => return Ok(tobj_numbering(&models, soup.short_faces, soup.polylines)),
             }
         }
         for t in m.mesh.indices.chunks_exact(3) {
@@ -234,8 +260,8 @@ pub(crate) fn parse(data: &[u8]) -> Result<Soup, MeshErrorKind> {
 /// Fallback should a tobj position not match the pre-scan (it should not
 /// happen): tobj's own numbering, models concatenated; welding still joins
 /// shared vertices.
-fn tobj_numbering(models: &[tobj::Model], short_faces: usize) -> Soup {
-    let mut soup = Soup { short_faces, ..Soup::default() };
+fn tobj_numbering(models: &[tobj::Model], short_faces: usize, polylines: usize) -> Soup {
+    let mut soup = Soup { short_faces, polylines, ..Soup::default() };
     for m in models {
         let base = soup.positions.len() as u32;
         soup.positions.extend(m.mesh.positions.chunks_exact(3).map(|c| DVec3::new(c[0], c[1], c[2])));
