@@ -789,9 +789,18 @@ pub fn run(input: &TriMesh, params: &Params, progress: &dyn Progress) -> Result<
         }
     }
     let max_loops = closed_genus_per_component(&cube, &comps);
-    let (pruned, target, prune_stats) = prune::prune(
+    // How far each cluster's part reaches across its thickness (see
+    // prune::sheet_reach): a sheet's clusters are judged by it. Traced at
+    // most the cube's size, beyond any leaf branch it is compared with.
+    let reach: Vec<f64> = if params.prune.enabled {
+        clusters.centres.par_iter().map(|&c| prune::sheet_reach(c, &|p| cube_dist.closest(p), 2.0)).collect()
+    } else {
+        crad.clone()
+    };
+    let (pruned, target, prune_stats) = prune::prune_with_reach(
         &clusters.centres,
         &crad,
+        &reach,
         &cgroup,
         &max_loops,
         &graph,

@@ -9,7 +9,7 @@ const USAGE: &str = "usage: cargo xtask shapes [--vertices N] [--out DIR] [--onl
 
   --vertices N   target vertex count per mesh (default 2500)
   --out DIR      output directory (default <workspace>/data/shapes)
-  --only NAME    only this shape; repeatable";
+  --only NAME    only this shape (also one of the extra shapes: eared); repeatable";
 
 /// Runs the `shapes` command with the arguments after its name.
 pub fn run(args: &[String]) -> anyhow::Result<()> {

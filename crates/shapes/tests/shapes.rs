@@ -267,8 +267,24 @@ fn off_output_is_well_formed() {
 }
 
 #[test]
+fn the_eared_shape_is_a_closed_sphere_with_a_thin_ear() {
+    let s = shapes::eared();
+    let t = s.truth();
+    assert_eq!((t.components, t.loops, t.leaves, t.junctions), (1, 0, 3, 1));
+    let m = s.mesh_with_info(DEFAULT_VERTICES);
+    let topo = m.mesh.topology();
+    assert!(topo.closed && topo.genus == 0 && topo.components == 1, "{topo:?}");
+    // The grid resolved the ear: vertices on both of its faces.
+    let ear = |z: f64| m.mesh.positions().iter().any(|p| p.y > 0.5 && (p.z - z).abs() < 1e-3);
+    assert!(ear(0.035) && ear(-0.035));
+    for p in m.mesh.positions() {
+        assert!(s.sdf(*p).abs() < 1e-6, "{p} is off the surface");
+    }
+}
+
+#[test]
 fn names_are_unique_and_found() {
-    let all = shapes::all();
+    let all: Vec<Shape> = shapes::all().into_iter().chain(shapes::extra()).collect();
     for s in &all {
         assert_eq!(shapes::by_name(s.name).as_ref(), Some(s));
     }

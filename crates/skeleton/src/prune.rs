@@ -36,6 +36,16 @@
 //!   limb's end; otherwise the fork would become a leaf and the next round
 //!   would eat the limb back toward the body.
 //!
+//! * **Sheets.** In a thin sheet (an ear) the inscribed radius is half the
+//!   thickness everywhere, while the sheet reaches much further in its own
+//!   plane. [`prune_with_reach`] takes that reach ([`sheet_reach`]) per
+//!   cluster: the spur rule compares a leaf branch with `spur_factor`
+//!   times the junction's reach instead of its radius (a strand to the
+//!   sheet's rim ends inside the sheet), and the depth forest counts half
+//!   the reach as depth where that is more than the radius (so its paths
+//!   keep to the sheet's midline). In tubes and balls the reach is about
+//!   the radius and nothing changes.
+//!
 //! * **Forks.** Two limbs that merge just before entering a body fork at a
 //!   cluster linked straight to the body's junction; a fork thinner than 3/4
 //!   of that junction's radius and within 1.25 of its radii goes into it
@@ -101,11 +111,80 @@ fn adjacency(n: usize, links: &[[u32; 2]], alive: &[bool]) -> Vec<Vec<u32>> {
     adj
 }
 
+/// How far the solid reaches from `p` across the direction to its nearest
+/// surface point: the shortest of 16 rays in the plane orthogonal to that
+/// direction, traced with `closest` (the nearest surface point and its
+/// distance) until they come within a quarter of `p`'s own distance of
+/// the surface, and at most `cap` long. In a tube or a ball that is about
+/// the inscribed radius; in a sheet (an ear, a flat torso) it is the
+/// distance to the sheet's rim, while the inscribed radius is only its
+/// half thickness.
+///
+/// No crate traces rays against a triangle soup through a kd-tree of
+/// vertices; sphere tracing with the nearest-point query the pipeline
+/// already has costs a few dozen queries per point.
+pub fn sheet_reach(p: DVec3, closest: &dyn Fn(DVec3) -> Option<(DVec3, f64)>, cap: f64) -> f64 {
+    let Some((q, r0)) = closest(p) else { return 0.0 };
+    let n = p - q;
+    if r0.is_nan() || r0 <= 0.0 || !n.is_finite() || n.length_squared() == 0.0 {
+        return r0.max(0.0);
+    }
+    let n = n.normalize();
+    let u = n.any_orthonormal_vector();
+    let v = n.cross(u);
+    let eps = 0.25 * r0;
+    let mut best = cap.max(r0);
+    for k in 0..16 {
+        let a = k as f64 * std::f64::consts::PI / 8.0;
+        let dir = a.cos() * u + a.sin() * v;
+        let mut t = 0.0;
+        for _ in 0..64 {
+            if t >= best {
+                break;
+            }
+            let d = closest(p + dir * t).map_or(0.0, |(_, d)| d);
+            if d < eps {
+                break;
+            }
+            t += d;
+        }
+        best = best.min(t);
+    }
+    best.max(r0)
+}
+
+/// Share of a cluster's [`sheet_reach`] that counts as its depth in the
+/// depth forest, where it is more than the radius. In a sheet the radius is
+/// the same everywhere (the half thickness), so a forest by radius alone
+/// fans out over the whole sheet; by reach its paths keep to the sheet's
+/// midline, which is the sheet's curve skeleton. Measured: with the whole
+/// reach the armadillo's skeletons at 104k-1.66M vertices went from
+/// 1.25-1.83% to 2.7-3.5% of the diagonal from the 26k one (its flat chest
+/// pulled the trunk aside); with half of it they are node for node the
+/// same as by radius alone, and the sheet still thins to its midline.
+pub const REACH_SHARE: f64 = 0.5;
+
 /// Cleans the graph; returns the kept links and, for every cluster, the
 /// cluster that now stands for it (itself if kept).
 pub fn prune(
     centres: &[DVec3],
     radius: &[f64],
+    group: &[u32],
+    max_loops: &[Option<usize>],
+    g: &ClusterGraph,
+    params: &PruneParams,
+) -> (ClusterGraph, Vec<u32>, PruneStats) {
+    prune_with_reach(centres, radius, radius, group, max_loops, g, params)
+}
+
+/// [`prune`] with each cluster's `reach` (see [`sheet_reach`]; at least
+/// its radius) for the spur rule and, as [`REACH_SHARE`] of it, the depth
+/// forest: in a sheet the inscribed radius is the half thickness, and a
+/// strand across the sheet is long by it but ends inside the sheet.
+pub fn prune_with_reach(
+    centres: &[DVec3],
+    radius: &[f64],
+    reach: &[f64],
     group: &[u32],
     max_loops: &[Option<usize>],
     g: &ClusterGraph,
@@ -127,7 +206,8 @@ pub fn prune(
     // that cycle is long enough to go around a hole. Judged deepest link
     // first against the forest and the links kept so far.
     let depth = |l: &[u32; 2]| radius[l[0] as usize].min(radius[l[1] as usize]);
-    let in_tree = depth_tree(centres, radius, &g.links, n);
+    let forest_depth: Vec<f64> = radius.iter().zip(reach).map(|(&r, &w)| r.max(REACH_SHARE * w)).collect();
+    let in_tree = depth_tree(centres, &forest_depth, &g.links, n);
     alive.copy_from_slice(&in_tree);
     let mut others: Vec<usize> = (0..g.links.len()).filter(|&k| !in_tree[k]).collect();
     others.sort_by(|&a, &b| depth(&g.links[b]).total_cmp(&depth(&g.links[a])).then(a.cmp(&b)));
@@ -242,7 +322,7 @@ pub fn prune(
                 cur = other(next, cur);
             }
             if deg(cur as usize) >= 3
-                && (length < params.spur_factor * radius[cur as usize]
+                && (length < params.spur_factor * reach[cur as usize]
                     || length < params.min_length
                     || within_other_balls(&path, &adj))
             {
@@ -557,6 +637,99 @@ mod tests {
 
     fn graph(links: &[[u32; 2]]) -> ClusterGraph {
         ClusterGraph { links: links.to_vec(), support: vec![1; links.len()] }
+    }
+
+    #[test]
+    fn reach_is_the_radius_in_a_tube_and_the_half_width_in_a_plate() {
+        // A long tube of radius 0.1 around the x axis.
+        let tube = |p: DVec3| {
+            let radial = DVec3::new(0.0, p.y, p.z);
+            let l = radial.length();
+            let dir = if l > 0.0 { radial / l } else { DVec3::Y };
+            Some((DVec3::new(p.x, 0.0, 0.0) + dir * 0.1, (0.1 - l).abs()))
+        };
+        // A plate 0.04 thick, 0.4 wide (x) and 2 long (y).
+        let half = DVec3::new(0.2, 1.0, 0.02);
+        let plate = |p: DVec3| {
+            let gap = half - p.abs();
+            let (axis, d) = if gap.x <= gap.y && gap.x <= gap.z {
+                (0, gap.x)
+            } else if gap.y <= gap.z {
+                (1, gap.y)
+            } else {
+                (2, gap.z)
+            };
+            let mut q = p;
+            q[axis] = half[axis].copysign(p[axis]);
+            Some((q, d.abs()))
+        };
+        let on_axis = sheet_reach(DVec3::new(0.0, 0.0, 0.001), &tube, 2.0);
+        assert!((0.075..=0.1 + 1e-9).contains(&on_axis), "tube: {on_axis}");
+        let mid = sheet_reach(DVec3::new(0.0, 0.0, 0.0005), &plate, 2.0);
+        assert!((0.18..=0.2 + 1e-9).contains(&mid), "plate: {mid}");
+        // Nearer the rim the reach is the distance to it, and it is never
+        // below the inscribed radius.
+        let off = sheet_reach(DVec3::new(0.15, 0.0, 0.0005), &plate, 2.0);
+        assert!((0.03..=0.05 + 1e-9).contains(&off), "plate off the midline: {off}");
+    }
+
+    #[test]
+    fn a_sheet_thins_to_its_midline_when_spurs_are_judged_by_reach() {
+        // A body along x (radius 0.2) and, above it, a plate (radius 0.02:
+        // half its thickness) shaped like an ear, the points within 0.2 of
+        // the segment (0, 0.25)-(0, 0.8). Its clusters lie on a grid 0.05
+        // apart with every neighbour linked, as a sheet's clusters are;
+        // their reach is the distance to the plate's rim. Each column's
+        // foot is linked to the body.
+        let mut c: Vec<DVec3> = (0..=40).map(|i| DVec3::new(-1.0 + 0.05 * i as f64, 0.0, 0.0)).collect();
+        let mut r = vec![0.2; c.len()];
+        let mut reach = r.clone();
+        let mut links = Vec::new();
+        for i in 0..40u32 {
+            links.push([i, i + 1]);
+        }
+        let first = c.len() as u32;
+        let mut at = std::collections::HashMap::new();
+        for row in 0..16i32 {
+            for col in -4..=4i32 {
+                let p = DVec3::new(0.05 * col as f64, 0.25 + 0.05 * row as f64, 0.0);
+                let axis = DVec3::new(0.0, p.y.clamp(0.25, 0.8), 0.0);
+                if p.distance(axis) > 0.2 + 1e-9 {
+                    continue;
+                }
+                at.insert((col, row), c.len() as u32);
+                c.push(p);
+                r.push(0.02);
+                reach.push((0.2 - p.distance(axis)).max(0.02));
+            }
+        }
+        for (&(col, row), &v) in &at {
+            for next in [(col + 1, row), (col, row + 1)] {
+                if let Some(&u) = at.get(&next) {
+                    links.push([v, u]);
+                }
+            }
+            if row == 0 {
+                links.push([(20 + col) as u32, v]);
+            }
+        }
+        links.sort_unstable();
+        let p = PruneParams::default();
+        let leaves_on_the_plate = |g: &ClusterGraph| {
+            let mut deg = vec![0; c.len()];
+            for l in &g.links {
+                deg[l[0] as usize] += 1;
+                deg[l[1] as usize] += 1;
+            }
+            (first as usize..c.len()).filter(|&v| deg[v] == 1).map(|v| c[v]).collect::<Vec<_>>()
+        };
+        let (g, _, _) = prune_with_reach(&c, &r, &reach, &vec![0; c.len()], &[Some(0)], &graph(&links), &p);
+        let leaves = leaves_on_the_plate(&g);
+        assert_eq!(leaves.len(), 1, "one sheet, one leaf: {leaves:?}");
+        assert!(leaves[0].y >= 0.9 && leaves[0].x.abs() <= 0.1, "the leaf is the plate's tip: {leaves:?}");
+        // Judged by the radius alone the sheet keeps strands to its rim.
+        let (g, _, _) = prune(&c, &r, &vec![0; c.len()], &[Some(0)], &graph(&links), &p);
+        assert!(leaves_on_the_plate(&g).len() > 1);
     }
 
     #[test]
