@@ -217,6 +217,34 @@ fn skeleton_does_not_change_with_the_scan_resolution() {
 }
 
 #[test]
+fn a_thin_ear_gives_one_leaf_at_every_resolution() {
+    // A capsule body with a plate-like ear (0.07 thick, 0.36 wide, like
+    // the armadillo's ears): inside the ear the inscribed radius is half
+    // the thickness, so judged by it alone the sheet of clusters kept
+    // strands to its rim (7 to 13 leaves where the truth has 3). The
+    // skeleton must have the body's two ends and one ear tip, whatever the
+    // resolution.
+    let shape = rbfskel_shapes::eared();
+    for n in [2500, 12000, 40000] {
+        let sk = skeletonize(&shape.mesh(n), Solver::Auto).skeleton;
+        let s = sk.stats();
+        assert_eq!((s.components, s.loops, s.leaves), (1, 0, 3), "{n} vertices: {s:?}");
+        let deg = sk.degrees();
+        let leaves: Vec<DVec3> = (0..deg.len()).filter(|&i| deg[i] == 1).map(|i| sk.nodes[i]).collect();
+        let ear: Vec<_> = leaves.iter().filter(|p| p.y > 0.25).collect();
+        assert_eq!(ear.len(), 1, "{n} vertices: one leaf in the ear, not {leaves:?}");
+        // The ear's tip: its midline ends at y = 0.75 and its rim 0.18 on.
+        assert!(ear[0].y > 0.6 && ear[0].x.abs() < 0.18, "{n} vertices: ear leaf at {}", ear[0]);
+        for x in [-0.6, 0.6] {
+            assert!(
+                leaves.iter().any(|p| (p.x - x).abs() < 0.15 && p.y.abs() < 0.1),
+                "{n}: no body end at {x}: {leaves:?}"
+            );
+        }
+    }
+}
+
+#[test]
 fn a_noisy_scan_at_40k_vertices_meets_every_bar() {
     // The noisy quadruped (every vertex moved along its normal by up to 0.3%
     // of the diagonal) at 40,000 vertices, where the noise is 0.5 edge

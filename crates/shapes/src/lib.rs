@@ -367,14 +367,16 @@ pub fn hand() -> Shape {
 
 /// A capsule body with one ear: a thin plate standing up from it, like
 /// the armadillo's ears. Body (−0.6,0,0)–(0.6,0,0) of radius 0.25; the ear
-/// a [`Primitive::Slab`] from the body's axis at (0.3,0,0) up to
-/// (0.3,0.75,0), lying in the xy plane (normal z), 0.36 wide and 0.07
+/// a [`Primitive::Slab`] from the body's axis at the origin up to
+/// (0,0.75,0), lying in the xy plane (normal z), 0.36 wide and 0.07
 /// thick (half width 0.18, radius 0.035).
 ///
-/// Skeleton: 1 junction of degree 3 at (0.3,0,0); 3 leaves (the body's two
-/// ends and the ear's tip at (0.3,0.75,0)).
+/// Skeleton: 1 junction of degree 3 at the origin; 3 leaves (the body's two
+/// ends and the ear's tip at (0,0.75,0)). The ear stands mid-body, so
+/// that the body's two branches are each 2.4 body radii long, clearly
+/// limbs by the spur rule (1.5 radii).
 ///
-/// Not in [`all`]: inside the ear the inscribed balls are 0.035 across
+/// Not in [`all`]: inside the ear the inscribed balls are 0.035 in radius
 /// while the curve skeleton is the plate's midline, so the per-radius bars
 /// of the quality table mean little there. It is for tests of what a
 /// sheet does to the skeleton (one ear, one leaf, at every resolution).
@@ -383,7 +385,7 @@ pub fn eared() -> Shape {
         name: "eared",
         primitives: vec![
             Primitive::capsule(v(-0.6, 0.0, 0.0), v(0.6, 0.0, 0.0), 0.25),
-            Primitive::slab(v(0.3, 0.0, 0.0), v(0.3, 0.75, 0.0), DVec3::Z, 0.18, 0.035),
+            Primitive::slab(v(0.0, 0.0, 0.0), v(0.0, 0.75, 0.0), DVec3::Z, 0.18, 0.035),
         ],
         noise: None,
     }

@@ -24,7 +24,11 @@
 //!   junction's own inscribed ball scaled by the factor: it is a bump on the
 //!   surface, not a limb. So is a leaf branch of any length whose every
 //!   cluster lies inside `cover_factor` (1.25) inscribed radii of a linked
-//!   cluster off the branch (a strand beside a noisy leg's axis). Its clusters are merged
+//!   cluster off the branch (a strand beside a noisy leg's axis); such
+//!   strands are judged shortest first, each without the clusters of those
+//!   already going, so that of two rows side by side the longer stays
+//!   (judged together, each in the other's balls, both went and took the
+//!   part's end with them). Its clusters are merged
 //!   into the junction. Real limbs stick out of the body by more than the
 //!   body's radius. A leaf branch shorter than `min_length` goes too,
 //!   whatever the radius: the pipeline sets it to the field's RBF radius,
@@ -41,7 +45,10 @@
 //!   plane. [`prune_with_reach`] takes that reach ([`sheet_reach`]) per
 //!   cluster: the spur rule compares a leaf branch with `spur_factor`
 //!   times the junction's reach instead of its radius (a strand to the
-//!   sheet's rim ends inside the sheet), and the depth forest counts half
+//!   sheet's rim ends inside the sheet), the balls of the strand rule are
+//!   discs of that reach less the radius, where that is more than the
+//!   radius (a strand along the rim lies inside the sheet that the midline
+//!   stands for), and the depth forest counts half
 //!   the reach as depth where that is more than the radius (so its paths
 //!   keep to the sheet's midline). In tubes and balls the reach is about
 //!   the radius and nothing changes.
@@ -178,8 +185,8 @@ pub fn prune(
 }
 
 /// [`prune`] with each cluster's `reach` (see [`sheet_reach`]; at least
-/// its radius) for the spur rule and, as [`REACH_SHARE`] of it, the depth
-/// forest: in a sheet the inscribed radius is the half thickness, and a
+/// its radius) for the spur and strand rules and, as [`REACH_SHARE`] of
+/// it, the depth forest: in a sheet the inscribed radius is the half thickness, and a
 /// strand across the sheet is long by it but ends inside the sheet.
 pub fn prune_with_reach(
     centres: &[DVec3],
@@ -271,9 +278,19 @@ pub fn prune_with_reach(
     // branch on the same graph.
     let mut removed = vec![false; n];
     let index = PointIndex::new(centres);
-    let r_max = radius.iter().copied().filter(|r| r.is_finite()).fold(0.0, f64::max);
-    // Whether every cluster of a branch lies inside the inscribed ball,
-    // scaled by `cover_factor`, of a linked cluster off the branch: then the
+    // The balls' radii: in a sheet its reach less its half thickness, the
+    // in-plane disc that the sheet's midline stands for. Where the reach is
+    // under twice the radius (tubes, balls, a fist's fingers curled onto
+    // its palm) that is the radius itself. With the whole reach the
+    // 1.2k-vertex fist lost its fingers (3 leaves, deviation 0.62 against
+    // 4 and 0.41 before, 2 and 0.83 against 8 and 0.24 with
+    // --no-centre-clusters); with this it keeps them (5 and 0.33, 7 and
+    // 0.27) and the eared shape still thins to one leaf per part.
+    let ball: Vec<f64> = radius.iter().zip(reach).map(|(&r, &w)| r.max(w - r)).collect();
+    let r_max = ball.iter().copied().filter(|r| r.is_finite()).fold(0.0, f64::max);
+    // Whether every cluster of a branch lies inside the inscribed ball (in
+    // a sheet, the disc of its reach), scaled by `cover_factor`, of a
+    // linked cluster off the branch and not going in this round: then the
     // branch never leaves the solid that the rest of the skeleton already
     // stands for. On a noisy scan a leg's clusters can split into two
     // strands for a stretch, and the strand that ends is such a branch,
@@ -282,17 +299,18 @@ pub fn prune_with_reach(
     // leg's clusters; at 1.5 the armadillo at 104k lost real leaves
     // (`cargo xtask quality`).
     let cover = params.cover_factor;
-    let within_other_balls = |path: &[u32], adj: &[Vec<u32>]| {
+    let within_other_balls = |path: &[u32], adj: &[Vec<u32>], gone: &[bool]| {
         path.iter().all(|&p| {
             let pc = centres[p as usize];
-            index
-                .within(pc, cover * r_max)
-                .iter()
-                .any(|&(q, d2)| !path.contains(&(q as u32)) && !adj[q].is_empty() && d2 < (cover * radius[q]).powi(2))
+            index.within(pc, cover * r_max).iter().any(|&(q, d2)| {
+                !path.contains(&(q as u32)) && !adj[q].is_empty() && !gone[q] && d2 < (cover * ball[q]).powi(2)
+            })
         })
     };
+    let mut gone = vec![false; n];
     loop {
         let adj = adjacency(n, &g.links, &alive);
+        gone.fill(false);
         let deg = |v: usize| adj[v].len();
         let other = |k: u32, v: u32| {
             let l = g.links[k as usize];
@@ -302,7 +320,10 @@ pub fn prune_with_reach(
                 l[0]
             }
         };
+        // (clusters from the leaf, links, junction, length) of each branch
+        // to go; `covered` holds those that only the balls rule takes.
         let mut cut: Vec<(Vec<u32>, Vec<u32>, u32, f64)> = Vec::new();
+        let mut covered: Vec<(Vec<u32>, Vec<u32>, u32, f64)> = Vec::new();
         for leaf in 0..n as u32 {
             if removed[leaf as usize] || deg(leaf as usize) != 1 {
                 continue;
@@ -321,12 +342,29 @@ pub fn prune_with_reach(
                 prev_link = next;
                 cur = other(next, cur);
             }
-            if deg(cur as usize) >= 3
-                && (length < params.spur_factor * reach[cur as usize]
-                    || length < params.min_length
-                    || within_other_balls(&path, &adj))
-            {
+            if deg(cur as usize) < 3 {
+                continue;
+            }
+            if length < params.spur_factor * reach[cur as usize] || length < params.min_length {
                 cut.push((path, links, cur, length));
+            } else if within_other_balls(&path, &adj, &gone) {
+                covered.push((path, links, cur, length));
+            }
+        }
+        // Two strands side by side (a thick part's clusters in two rows)
+        // each lie in the other's balls; judged on the same graph both
+        // would go and take the part with them (the eared shape's body at
+        // 160k vertices lost its end that way). So covered strands are
+        // judged again, shortest first, without the clusters of those
+        // already going: of two rows the longer stays.
+        for c in &cut {
+            c.0.iter().for_each(|&v| gone[v as usize] = true);
+        }
+        covered.sort_by(|a, b| a.3.total_cmp(&b.3).then(a.0[0].cmp(&b.0[0])));
+        for c in covered {
+            if within_other_balls(&c.0, &adj, &gone) {
+                c.0.iter().for_each(|&v| gone[v as usize] = true);
+                cut.push(c);
             }
         }
         // A junction keeps at least two branches: when every leaf branch of
@@ -637,6 +675,37 @@ mod tests {
 
     fn graph(links: &[[u32; 2]]) -> ClusterGraph {
         ClusterGraph { links: links.to_vec(), support: vec![1; links.len()] }
+    }
+
+    #[test]
+    fn of_two_rows_side_by_side_the_longer_stays() {
+        // A trunk along x from −1 to 0 (radius 0.1), a limb up +y from its
+        // end, and two rows of clusters 0.02 apart along +x, as a thick
+        // part's clusters can fall: row A from the trunk's end (0, 0) to
+        // x = 1.0, row B from the trunk's node at x = −0.1 to x = 0.95, so
+        // 0.05 longer. Each row lies in the other's balls, both are long,
+        // and they leave the trunk at different junctions (so the fork rule
+        // spares neither).
+        let mut c: Vec<DVec3> = (0..=20).map(|i| DVec3::new(-1.0 + 0.05 * i as f64, 0.0, 0.0)).collect();
+        let mut links: Vec<[u32; 2]> = (0..20).map(|i| [i, i + 1]).collect();
+        let mut chain = |from: u32, pts: Vec<DVec3>, c: &mut Vec<DVec3>| {
+            let mut prev = from;
+            for p in pts {
+                c.push(p);
+                let id = c.len() as u32 - 1;
+                links.push([prev, id]);
+                prev = id;
+            }
+            prev
+        };
+        chain(20, (1..=20).map(|i| DVec3::new(0.0, 0.05 * i as f64, 0.0)).collect(), &mut c);
+        let end_a = chain(20, (1..=20).map(|i| DVec3::new(0.05 * i as f64, 0.0, 0.0)).collect(), &mut c);
+        let end_b = chain(18, (-1..=19).map(|i| DVec3::new(0.05 * i as f64, 0.02, 0.0)).collect(), &mut c);
+        let r = vec![0.1; c.len()];
+        let (g, target, _) = prune(&c, &r, &vec![0; c.len()], &[None], &graph(&links), &PruneParams::default());
+        let kept = linked(&g);
+        assert!(kept.contains(&end_b), "the longer row stays whole");
+        assert!(!kept.contains(&end_a) && target[end_a as usize] == 20, "the shorter row goes into its junction");
     }
 
     #[test]
