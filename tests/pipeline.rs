@@ -217,13 +217,15 @@ fn skeleton_does_not_change_with_the_scan_resolution() {
 }
 
 #[test]
-fn a_thin_ear_gives_one_leaf_at_every_resolution() {
+fn a_thin_ear_gives_one_leaf_from_2500_to_40000_vertices() {
     // A capsule body with a plate-like ear (0.07 thick, 0.36 wide, like
     // the armadillo's ears): inside the ear the inscribed radius is half
     // the thickness, so judged by it alone the sheet of clusters kept
     // strands to its rim (7 to 13 leaves where the truth has 3). The
-    // skeleton must have the body's two ends and one ear tip, whatever the
-    // resolution.
+    // skeleton must have the body's two ends and one ear tip. Not yet at
+    // 400k vertices: there the ear's path reaches the body's axis 0.25
+    // off the ear, and the body's end beyond that junction is short enough
+    // to go as a spur (`cargo xtask quality` shows the row).
     let shape = rbfskel_shapes::eared();
     for n in [2500, 12000, 40000] {
         let sk = skeletonize(&shape.mesh(n), Solver::Auto).skeleton;

@@ -26,7 +26,8 @@ commands:
             vertices, end to end [--levels 3] [--solver auto]
             [--csrbf-support S] [--no-shapes]; then the shapes, dense and pou
   quality   issue 6's figures, one table with a verdict per row: every
-            test shape against its truth, the real meshes' topology, the
+            test shape against its truth (the extra ones, such as the thin
+            ear, on topology only), the real meshes' topology, the
             armadillo at 26k..1.66M vertices against the 26k skeleton:
             [--vertices 2500,40000,400000] [--solver auto|dense|pou|csrbf]
             [--csrbf-support S] [--no-depth] [--levels N] [--shapes-only]

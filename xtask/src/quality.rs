@@ -1,5 +1,6 @@
 //! `cargo xtask quality`: the figures of issue 6 with default parameters,
-//! as one table with a verdict per row. Every test shape at several
+//! as one table with a verdict per row. Every test shape (and, held to the
+//! topology bars only, the extra ones such as the thin ear) at several
 //! resolutions measured against its truth (shapes are generated in memory,
 //! so resolutions other than the shipped 2,500 vertices need no files);
 //! the closed meshes in `data/`, their skeletons' topology against the
@@ -45,7 +46,14 @@ pub fn run(args: &[String]) -> anyhow::Result<()> {
         if iter_cols { "---|---|---|" } else { "" }
     );
     let mut failed = 0usize;
-    for shape in rbfskel_shapes::all() {
+    // Rows of the extra shapes that miss a bar: reported apart, since they
+    // are not among the shapes the issue's bars are set for.
+    let mut extra_failed = 0usize;
+    // The extra shapes (a thin ear) are held to the topology bars only: in a
+    // sheet the local radius is half the thickness, so distances in radii
+    // say little about where in the sheet the skeleton runs.
+    let shapes = rbfskel_shapes::all().into_iter().map(|s| (s, false));
+    for (shape, sheet) in shapes.chain(rbfskel_shapes::extra().into_iter().map(|s| (s, true))) {
         let st = shape.truth();
         let truth = Truth::from_json(&st.to_json()).map_err(|e| anyhow::anyhow!("{}: {}", shape.name, e.0))?;
         for &n in &sizes {
@@ -64,15 +72,21 @@ pub fn run(args: &[String]) -> anyhow::Result<()> {
                     bars.push(name);
                 }
             };
-            bar(tr.mean_dist_r <= 0.08, "mean");
-            bar(tr.max_dist_r <= 0.5, "max");
-            bar(tr.coverage >= 0.99, "coverage");
+            if !sheet {
+                bar(tr.mean_dist_r <= 0.08, "mean");
+                bar(tr.max_dist_r <= 0.5, "max");
+                bar(tr.coverage >= 0.99, "coverage");
+            }
             bar(inside >= 1.0, "inside");
             bar(tr.components_match == Some(true), "comps");
             bar(tr.loops_match == Some(true), "loops");
             bar(tr.truth_leaves == Some(s.leaves), "leaves");
             bar(tr.truth_junctions == Some(s.junctions), "junctions");
-            failed += !bars.is_empty() as usize;
+            if sheet {
+                extra_failed += !bars.is_empty() as usize;
+            } else {
+                failed += !bars.is_empty() as usize;
+            }
             let extra = match &out.report.csrbf {
                 Some(c) if iter_cols => format!(" {} | {:.1e} | {:.0} |", c.iterations, c.rel_residual, c.nnz_per_row),
                 _ => String::new(),
@@ -94,19 +108,19 @@ pub fn run(args: &[String]) -> anyhow::Result<()> {
                 rep.appendix_b.as_ref().map_or(f64::NAN, |a| a.deviation),
                 out.report.n_clusters,
                 secs,
-                verdict(&bars),
+                if sheet && bars.is_empty() { "✓ (topology)".to_string() } else { verdict(&bars) },
                 extra,
             );
         }
     }
     if args.iter().any(|a| a == "--shapes-only") {
-        summary(failed);
+        summary(failed, extra_failed);
         return Ok(());
     }
     let levels: usize = opt("--levels").map_or(Ok(3), |s| s.parse().context("--levels takes a number"))?;
     let root = crate::workspace_root();
     failed += real_meshes(&root, solver, levels)?;
-    summary(failed);
+    summary(failed, extra_failed);
     Ok(())
 }
 
@@ -119,12 +133,15 @@ fn verdict(missed: &[&str]) -> String {
     }
 }
 
-fn summary(failed: usize) {
+fn summary(failed: usize, extra_failed: usize) {
     println!();
     if failed == 0 {
-        println!("every row meets its bars");
+        println!("every row of the test shapes and real meshes meets its bars");
     } else {
-        println!("{failed} row(s) miss a bar");
+        println!("{failed} row(s) of the test shapes and real meshes miss a bar");
+    }
+    if extra_failed > 0 {
+        println!("{extra_failed} row(s) of the extra shapes miss a topology bar");
     }
 }
 
