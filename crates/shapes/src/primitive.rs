@@ -264,6 +264,12 @@ mod tests {
     use super::*;
     use std::f64::consts::PI;
 
+    /// A random point of the box `lo`..`hi`.
+    fn random_in(s: &mut u64, lo: DVec3, hi: DVec3) -> DVec3 {
+        let u = DVec3::new(crate::rng::uniform(s), crate::rng::uniform(s), crate::rng::uniform(s));
+        lo + u * (hi - lo)
+    }
+
     #[test]
     fn slab_distance_matches_brute_force() {
         let slab = Primitive::slab(DVec3::ZERO, DVec3::Y, DVec3::new(0.0, 0.3, 1.0), 0.2, 0.03);
@@ -271,11 +277,7 @@ mod tests {
         let across = DVec3::Y.cross(normal);
         let mut s = 999u64;
         for _ in 0..500 {
-            let p = DVec3::new(
-                crate::rng::uniform(&mut s) * 1.0 - 0.5,
-                crate::rng::uniform(&mut s) * 2.0 - 0.5,
-                crate::rng::uniform(&mut s) * 1.0 - 0.5,
-            );
+            let p = random_in(&mut s, DVec3::new(-0.5, -0.5, -0.5), DVec3::new(0.5, 1.5, 0.5));
             // The stadium sampled densely: segments across the axis, and
             // half discs (sampled as whole ones: the inner half is inside
             // the stadium anyway) at its ends.
@@ -304,11 +306,7 @@ mod tests {
         let arc = Primitive::arc(DVec3::ZERO, DVec3::X, DVec3::Y, 0.7, PI, 0.15);
         let mut s = 12345u64;
         for _ in 0..2000 {
-            let p = DVec3::new(
-                crate::rng::uniform(&mut s) * 2.0 - 1.0,
-                crate::rng::uniform(&mut s) * 2.0 - 1.0,
-                crate::rng::uniform(&mut s) * 2.0 - 1.0,
-            );
+            let p = random_in(&mut s, DVec3::splat(-1.0), DVec3::ONE);
             let brute =
                 (0..=20000).map(|i| (p - arc.axis_point(i as f64 / 20000.0)).length()).fold(f64::INFINITY, f64::min);
             let d = arc.sdf(p) + 0.15;

@@ -160,6 +160,10 @@ pub fn sheet_reach(p: DVec3, closest: &dyn Fn(DVec3) -> Option<(DVec3, f64)>, ca
     best.max(r0)
 }
 
+/// A leaf branch: its clusters from the leaf on, its links, the junction
+/// it ends at, and its length.
+type LeafBranch = (Vec<u32>, Vec<u32>, u32, f64);
+
 /// Share of a cluster's [`sheet_reach`] that counts as its depth in the
 /// depth forest, where it is more than the radius. In a sheet the radius is
 /// the same everywhere (the half thickness), so a forest by radius alone
@@ -186,8 +190,9 @@ pub fn prune(
 
 /// [`prune`] with each cluster's `reach` (see [`sheet_reach`]; at least
 /// its radius) for the spur and strand rules and, as [`REACH_SHARE`] of
-/// it, the depth forest: in a sheet the inscribed radius is the half thickness, and a
-/// strand across the sheet is long by it but ends inside the sheet.
+/// it, the depth forest: in a sheet the inscribed radius is the half
+/// thickness, and a strand across the sheet is long by it but ends inside
+/// the sheet.
 pub fn prune_with_reach(
     centres: &[DVec3],
     radius: &[f64],
@@ -320,10 +325,10 @@ pub fn prune_with_reach(
                 l[0]
             }
         };
-        // (clusters from the leaf, links, junction, length) of each branch
-        // to go; `covered` holds those that only the balls rule takes.
-        let mut cut: Vec<(Vec<u32>, Vec<u32>, u32, f64)> = Vec::new();
-        let mut covered: Vec<(Vec<u32>, Vec<u32>, u32, f64)> = Vec::new();
+        // The leaf branches to go, and those too long for the length rules
+        // that the balls rule may still take.
+        let mut cut: Vec<LeafBranch> = Vec::new();
+        let mut long: Vec<LeafBranch> = Vec::new();
         for leaf in 0..n as u32 {
             if removed[leaf as usize] || deg(leaf as usize) != 1 {
                 continue;
@@ -347,21 +352,21 @@ pub fn prune_with_reach(
             }
             if length < params.spur_factor * reach[cur as usize] || length < params.min_length {
                 cut.push((path, links, cur, length));
-            } else if within_other_balls(&path, &adj, &gone) {
-                covered.push((path, links, cur, length));
+            } else {
+                long.push((path, links, cur, length));
             }
         }
         // Two strands side by side (a thick part's clusters in two rows)
         // each lie in the other's balls; judged on the same graph both
         // would go and take the part with them (the eared shape's body at
-        // 160k vertices lost its end that way). So covered strands are
-        // judged again, shortest first, without the clusters of those
-        // already going: of two rows the longer stays.
+        // 160k vertices lost its end that way). So the long branches are
+        // judged by the balls rule shortest first, without the clusters of
+        // those already going: of two rows the longer stays.
         for c in &cut {
             c.0.iter().for_each(|&v| gone[v as usize] = true);
         }
-        covered.sort_by(|a, b| a.3.total_cmp(&b.3).then(a.0[0].cmp(&b.0[0])));
-        for c in covered {
+        long.sort_by(|a, b| a.3.total_cmp(&b.3).then(a.0[0].cmp(&b.0[0])));
+        for c in long {
             if within_other_balls(&c.0, &adj, &gone) {
                 c.0.iter().for_each(|&v| gone[v as usize] = true);
                 cut.push(c);

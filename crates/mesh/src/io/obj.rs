@@ -194,15 +194,11 @@ pub(crate) fn parse(data: &[u8]) -> Result<Soup, MeshErrorKind> {
     let feed: &str = if other_lines {
         filtered = text
             .lines()
-            .map(|l| match l.split_whitespace().next() {
-                Some("v" | "vt" | "vn" | "f") => l,
-                _ => "",
+            .flat_map(|l| match l.split_whitespace().next() {
+                Some("v" | "vt" | "vn" | "f") => [l, "\n"],
+                _ => ["", "\n"],
             })
-            .fold(String::with_capacity(text.len()), |mut acc, l| {
-                acc.push_str(l);
-                acc.push('\n');
-                acc
-            });
+            .collect();
         &filtered
     } else {
         &text
