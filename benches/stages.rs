@@ -7,15 +7,15 @@
 #![allow(missing_docs)]
 use criterion::{criterion_group, criterion_main, Criterion};
 use glam::DVec3;
-use rbfskel::field::{ConstraintParams, Constraints, DenseField, DenseParams, Field, PouField, PouParams};
-use rbfskel::mesh::Normalization;
-use rbfskel::pipeline::{run, NoProgress, Params, Solver};
+use rbfskel_field::{ConstraintParams, Constraints, DenseField, DenseParams, Field, PouField, PouParams};
+use rbfskel_mesh::Normalization;
+use rbfskel_pipeline::{run, NoProgress, Params, Solver};
 use std::hint::black_box;
 use std::path::Path;
 
-fn quadruped() -> rbfskel::mesh::TriMesh {
+fn quadruped() -> rbfskel_mesh::TriMesh {
     let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("data/shapes/quadruped.off");
-    rbfskel::mesh::read(&path).expect("shipped shape").0
+    rbfskel_mesh::read(&path).expect("shipped shape").0
 }
 
 fn stages(c: &mut Criterion) {

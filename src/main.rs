@@ -3,9 +3,9 @@
 use anyhow::Context;
 use clap::{Args, Parser, Subcommand};
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
-use rbfskel::pipeline::{self, Params, Progress, Solver};
-use rbfskel::skeleton::shrink::ShrinkParams;
-use rbfskel::skeleton::snake::SnakeParams;
+use rbfskel_pipeline::{self as pipeline, Params, Progress, Solver};
+use rbfskel_skeleton::shrink::ShrinkParams;
+use rbfskel_skeleton::snake::SnakeParams;
 use std::path::PathBuf;
 use std::process::ExitCode;
 use std::sync::Mutex;
@@ -97,7 +97,7 @@ struct SliceArgs {
     #[arg(long, default_value_t = 800)]
     size: u32,
     /// Field construction.
-    #[arg(long, value_enum, default_value_t = Solver::Auto)]
+    #[arg(long, default_value_t = Solver::Auto, value_parser = solver_parser())]
     solver: Solver,
     /// RBF radius c in cube units; default as for `skeleton`.
     #[arg(long)]
@@ -112,7 +112,7 @@ struct SkeletonArgs {
     #[arg(short, long)]
     output: PathBuf,
     /// Field construction.
-    #[arg(long, value_enum, default_value_t = Solver::Auto)]
+    #[arg(long, default_value_t = Solver::Auto, value_parser = solver_parser())]
     solver: Solver,
     /// RBF radius c in cube units (the mesh scaled into 2×2×2); default:
     /// three mean edge lengths, clamped to 0.1–0.2.
@@ -180,7 +180,7 @@ struct SkeletonArgs {
     #[arg(long, default_value_t = 0.012)]
     pou_spacing: f64,
     /// Support of the Wendland kernel of `--solver csrbf`, cube units.
-    #[arg(long, default_value_t = rbfskel::field::CsrbfParams::default().support)]
+    #[arg(long, default_value_t = rbfskel_field::CsrbfParams::default().support)]
     csrbf_support: f64,
 }
 
@@ -202,6 +202,21 @@ struct EvalArgs {
     /// Print the report as JSON.
     #[arg(long)]
     json: bool,
+}
+
+/// The solvers by the names the library gives them (`sparse` is `pou`'s
+/// older name): one enum, so a new solver needs no second list here.
+fn solver_parser() -> impl clap::builder::TypedValueParser<Value = Solver> {
+    use clap::builder::{PossibleValue, PossibleValuesParser, TypedValueParser};
+    let values = Solver::ALL.map(|s| {
+        let v = PossibleValue::new(s.name());
+        if s == Solver::Pou {
+            v.alias("sparse")
+        } else {
+            v
+        }
+    });
+    PossibleValuesParser::new(values).map(|s| s.parse::<Solver>().expect("a listed solver name"))
 }
 
 /// Exit codes: 0 ok, 1 runtime failure, 2 bad input or usage.
@@ -297,8 +312,8 @@ fn parse_size(s: &str) -> Result<u64, String> {
     Ok(bytes as u64)
 }
 
-fn read_mesh(path: &std::path::Path) -> Result<rbfskel::mesh::TriMesh, Failure> {
-    let (mesh, warnings) = rbfskel::mesh::read(path).map_err(|e| Failure::BadInput(e.into()))?;
+fn read_mesh(path: &std::path::Path) -> Result<rbfskel_mesh::TriMesh, Failure> {
+    let (mesh, warnings) = rbfskel_mesh::read(path).map_err(|e| Failure::BadInput(e.into()))?;
     for w in warnings {
         eprintln!("rbfskel: warning: {}: {}", path.display(), w.0);
     }
@@ -334,7 +349,7 @@ fn skeleton(a: &SkeletonArgs, quiet: bool) -> Result<(), Failure> {
             }
         }
     }
-    if rbfskel::skeleton::io::Format::from_path(&a.output).is_none() {
+    if rbfskel_skeleton::io::Format::from_path(&a.output).is_none() {
         return Err(bad(format!("{}: unknown output extension; use .obj, .json, .ply or .swc", a.output.display())));
     }
     let mesh = read_mesh(&a.input)?;
@@ -343,7 +358,7 @@ fn skeleton(a: &SkeletonArgs, quiet: bool) -> Result<(), Failure> {
         rbf_radius: a.rbf_radius,
         lambda_surf: a.lambda_surf,
         lambda_ex: a.lambda_ex,
-        constraints: rbfskel::field::ConstraintParams { offset: a.offset, ..Default::default() },
+        constraints: rbfskel_field::ConstraintParams { offset: a.offset, ..Default::default() },
         shrink: ShrinkParams {
             step: a.step,
             max_steps: a.max_steps,
@@ -355,13 +370,13 @@ fn skeleton(a: &SkeletonArgs, quiet: bool) -> Result<(), Failure> {
         snake: SnakeParams { alpha: a.snake_alpha, beta: a.snake_beta, gamma: a.snake_gamma, ..Default::default() },
         max_memory_bytes: a.max_memory.unwrap_or_else(pipeline::default_max_memory_bytes),
         pou_spacing: a.pou_spacing,
-        csrbf: rbfskel::field::CsrbfParams { support: a.csrbf_support, ..Default::default() },
-        prune: rbfskel::skeleton::prune::PruneParams {
+        csrbf: rbfskel_field::CsrbfParams { support: a.csrbf_support, ..Default::default() },
+        prune: rbfskel_skeleton::prune::PruneParams {
             enabled: !a.no_prune,
             spur_factor: a.spur_factor,
             ..Default::default()
         },
-        centre: rbfskel::skeleton::centre::CentreParams {
+        centre: rbfskel_skeleton::centre::CentreParams {
             enabled: !a.no_centre,
             clusters: !a.no_centre_clusters,
             ..Default::default()
@@ -381,7 +396,7 @@ fn skeleton(a: &SkeletonArgs, quiet: bool) -> Result<(), Failure> {
         "stats": out.skeleton.stats(),
         "peak_rss_bytes": peak_rss_bytes(),
     });
-    rbfskel::skeleton::io::write(&out.skeleton, &meta, &a.output)
+    rbfskel_skeleton::io::write(&out.skeleton, &meta, &a.output)
         .with_context(|| format!("writing {}", a.output.display()))
         .map_err(Failure::Runtime)?;
     if !quiet {
@@ -416,16 +431,16 @@ fn skeleton(a: &SkeletonArgs, quiet: bool) -> Result<(), Failure> {
 
 fn eval(a: &EvalArgs) -> Result<(), Failure> {
     let mesh = read_mesh(&a.mesh)?;
-    let skel = rbfskel::skeleton::io::read(&a.skeleton).map_err(|e| Failure::BadInput(e.into()))?;
+    let skel = rbfskel_skeleton::io::read(&a.skeleton).map_err(|e| Failure::BadInput(e.into()))?;
     let truth = match &a.truth {
-        Some(p) => Some(rbfskel::eval::Truth::load(p).map_err(|e| Failure::BadInput(e.into()))?),
+        Some(p) => Some(rbfskel_eval::Truth::load(p).map_err(|e| Failure::BadInput(e.into()))?),
         None => None,
     };
     if a.samples == 0 {
         return Err(Failure::BadInput(anyhow::anyhow!("--samples must be at least 1")));
     }
-    let params = rbfskel::eval::EvalParams { n_samples: a.samples, seed: a.seed };
-    let report = rbfskel::eval::evaluate(&mesh, &skel, params, truth.as_ref());
+    let params = rbfskel_eval::EvalParams { n_samples: a.samples, seed: a.seed };
+    let report = rbfskel_eval::evaluate(&mesh, &skel, params, truth.as_ref());
     if a.json {
         println!("{}", serde_json::to_string_pretty(&report).map_err(|e| Failure::Runtime(e.into()))?);
     } else {
@@ -453,7 +468,7 @@ fn render(a: &RenderArgs) -> Result<(), Failure> {
     use rbfskel_render::View;
     check_picture_args(&a.output, a.size)?;
     let mesh = read_mesh(&a.mesh)?;
-    let skel = rbfskel::skeleton::io::read(&a.skeleton).map_err(|e| Failure::BadInput(e.into()))?;
+    let skel = rbfskel_skeleton::io::read(&a.skeleton).map_err(|e| Failure::BadInput(e.into()))?;
     // A skeleton from another mesh (or in cube coordinates) would be drawn
     // off the body, or off the picture: say so rather than leave a puzzle.
     let (lo, hi) = mesh.bounds();
@@ -501,7 +516,7 @@ fn slice(a: &SliceArgs, quiet: bool) -> Result<(), Failure> {
     // The cube is turned into the mesh's principal axes, so the input's
     // box corners say nothing about it; isolated vertices are no part of
     // the surface that is sliced.
-    let norm = rbfskel::mesh::Normalization::of(&mesh);
+    let norm = rbfskel_mesh::Normalization::of(&mesh);
     let (lo, hi) = mesh
         .triangles()
         .iter()

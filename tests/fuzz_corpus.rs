@@ -43,7 +43,7 @@ fn reader_seed_corpus_is_valid_and_replays_without_panic() {
             fuzz_checks::check_read(&data, ext);
             // Seeds are valid files on purpose: they show the fuzzer the
             // paths past the header checks.
-            if let Err(e) = rbfskel::mesh::read_bytes(&data, ext, &p) {
+            if let Err(e) = rbfskel_mesh::read_bytes(&data, ext, &p) {
                 panic!("seed {} does not read: {e}", p.display());
             }
         }
@@ -54,15 +54,15 @@ fn reader_seed_corpus_is_valid_and_replays_without_panic() {
 fn read_bytes_agrees_with_read_on_every_seed() {
     for ext in READERS {
         for p in inputs("corpus", &format!("read_{ext}")) {
-            let from_file = rbfskel::mesh::read(&p).expect("seed reads");
-            let from_bytes = rbfskel::mesh::read_bytes(&bytes(&p), ext, &p).expect("seed reads");
+            let from_file = rbfskel_mesh::read(&p).expect("seed reads");
+            let from_bytes = rbfskel_mesh::read_bytes(&bytes(&p), ext, &p).expect("seed reads");
             assert_eq!(from_file, from_bytes, "{}", p.display());
         }
     }
     // The extension may carry its dot and any case; none at all is an error.
     let off = bytes(&root().join("fuzz/corpus/read_off/tetra.off"));
-    assert!(rbfskel::mesh::read_bytes(&off, ".OFF", Path::new("t")).is_ok());
-    let e = rbfskel::mesh::read_bytes(&off, "", Path::new("t")).expect_err("no extension");
+    assert!(rbfskel_mesh::read_bytes(&off, ".OFF", Path::new("t")).is_ok());
+    let e = rbfskel_mesh::read_bytes(&off, "", Path::new("t")).expect_err("no extension");
     assert!(e.to_string().starts_with("t: no file extension"), "{e}");
 }
 
@@ -100,10 +100,10 @@ fn regression_ply_sliver_with_subnormal_area_is_dropped() {
     // so it was kept, yet its unit normal does not exist in f64 (the
     // squared length underflows). Found by CI's 60-second fuzzing.
     let p = root().join("fuzz/regressions/read_ply/sliver_with_subnormal_area.ply");
-    let (mesh, _) = rbfskel::mesh::read(&p).expect("the other faces make a mesh");
+    let (mesh, _) = rbfskel_mesh::read(&p).expect("the other faces make a mesh");
     for t in mesh.triangles() {
         let [a, b, c] = t.map(|i| mesh.positions()[i as usize]);
-        assert!(rbfskel::mesh::triangle_has_area([a, b, c]), "{t:?}");
+        assert!(rbfskel_mesh::triangle_has_area([a, b, c]), "{t:?}");
         let k = 1.0 / (b - a).abs().max((c - a).abs()).max_element();
         assert!(((b - a) * k).cross((c - a) * k).try_normalize().is_some(), "no unit normal for {t:?}");
     }
@@ -114,14 +114,14 @@ fn regression_ply_coordinates_whose_areas_overflow_are_refused() {
     // Binary PLY with doubles near 1e252: squared areas overflowed to NaN,
     // which slipped past the zero-area test into the mesh.
     let p = root().join("fuzz/regressions/read_ply/coordinates_1e252_overflow_area.ply");
-    let e = rbfskel::mesh::read(&p).expect_err("coordinates beyond 1e50 are refused");
+    let e = rbfskel_mesh::read(&p).expect_err("coordinates beyond 1e50 are refused");
     let msg = e.to_string();
     assert!(msg.contains("coordinate beyond") && msg.contains("vertex 2"), "{msg}");
     // The limit is far beyond real models and applies to every format.
-    let off = format!("OFF\n3 1 0\n0 0 0\n1 0 0\n0 {:e} 0\n3 0 1 2\n", 2.0 * rbfskel::mesh::MAX_COORDINATE);
-    assert!(rbfskel::mesh::read_bytes(off.as_bytes(), "off", Path::new("big.off")).is_err());
+    let off = format!("OFF\n3 1 0\n0 0 0\n1 0 0\n0 {:e} 0\n3 0 1 2\n", 2.0 * rbfskel_mesh::MAX_COORDINATE);
+    assert!(rbfskel_mesh::read_bytes(off.as_bytes(), "off", Path::new("big.off")).is_err());
     let off = "OFF\n3 1 0\n0 0 0\n1e40 0 0\n0 1e40 0\n3 0 1 2\n";
-    assert!(rbfskel::mesh::read_bytes(off.as_bytes(), "off", Path::new("ok.off")).is_ok());
+    assert!(rbfskel_mesh::read_bytes(off.as_bytes(), "off", Path::new("ok.off")).is_ok());
 }
 
 #[test]
@@ -133,7 +133,7 @@ fn regression_ascents_leaving_the_bounding_box_count_as_escaped() {
     let mesh = fuzz_checks::mesh_from_bytes(&bytes(&p)).expect("decodes");
     let (lo, hi) = mesh.bounds();
     let slack = 0.01 * (hi - lo).max_element();
-    for solver in [rbfskel::Solver::Pou, rbfskel::Solver::Dense] {
+    for solver in [rbfskel_pipeline::Solver::Pou, rbfskel_pipeline::Solver::Dense] {
         if let Ok(out) = support::run_solver(&mesh, solver) {
             for n in &out.skeleton.nodes {
                 assert!(
@@ -153,7 +153,7 @@ fn regression_ascii_ply_list_count_of_1e130_is_truncation_not_overflow() {
     // test` without `--release`); release builds wrapped and still ended in
     // an error, later.
     let p = root().join("fuzz/regressions/read_ply/ascii_list_count_1e130_overflows_fits.ply");
-    let e = rbfskel::mesh::read(&p).expect_err("a list longer than the file is refused");
+    let e = rbfskel_mesh::read(&p).expect_err("a list longer than the file is refused");
     assert!(e.to_string().contains("truncated"), "{e}");
 }
 
@@ -166,9 +166,9 @@ fn regression_mesh_without_normals_is_a_clear_error_not_a_dense_panic() {
     let mesh = fuzz_checks::mesh_from_bytes(&bytes(&p)).expect("decodes");
     assert_eq!(mesh.triangles().len(), 2);
     assert_eq!(mesh.triangles()[0], mesh.triangles()[1]);
-    for solver in [rbfskel::Solver::Pou, rbfskel::Solver::Dense, rbfskel::Solver::Auto] {
+    for solver in [rbfskel_pipeline::Solver::Pou, rbfskel_pipeline::Solver::Dense, rbfskel_pipeline::Solver::Auto] {
         let e = support::run_solver(&mesh, solver).expect_err("nothing to fit");
-        assert!(matches!(e, rbfskel::pipeline::PipelineError::NoNormals), "{solver:?}: {e}");
+        assert!(matches!(e, rbfskel_pipeline::PipelineError::NoNormals), "{solver:?}: {e}");
     }
 }
 
@@ -179,14 +179,14 @@ fn regression_isolated_vertices_next_to_a_node_do_not_make_its_radius_infinite()
     // isolated, and gave the node an infinite radius.
     let p = root().join("fuzz/regressions/pipeline/isolated_vertices_around_node_infinite_radius");
     let mesh = fuzz_checks::mesh_from_bytes(&bytes(&p)).expect("decodes");
-    let dist = rbfskel::mesh::spatial::SurfaceDistance::new(&mesh);
+    let dist = rbfskel_mesh::spatial::SurfaceDistance::new(&mesh);
     let tri = mesh.triangles()[0].map(|i| mesh.positions()[i as usize]);
     let centroid = (tri[0] + tri[1] + tri[2]) / 3.0;
     for p in mesh.positions().iter().chain([&centroid]) {
         assert!(dist.distance(*p).is_finite(), "distance from {p}");
     }
     assert!(dist.distance(centroid) < 1e-12);
-    if let Ok(out) = support::run_solver(&mesh, rbfskel::Solver::Pou) {
+    if let Ok(out) = support::run_solver(&mesh, rbfskel_pipeline::Solver::Pou) {
         assert!(out.skeleton.radius.iter().all(|r| r.is_finite()), "{:?}", out.skeleton.radius);
     }
 }
@@ -199,7 +199,7 @@ fn regression_a_straightened_attachment_never_becomes_a_loop_or_a_duplicate() {
     // onto itself: an edge [5, 5] in the skeleton. Found by CI's fuzzing.
     let p = root().join("fuzz/regressions/pipeline/straightened_link_onto_itself");
     let mesh = fuzz_checks::mesh_from_bytes(&bytes(&p)).expect("decodes");
-    let out = support::run_solver(&mesh, rbfskel::Solver::Pou).expect("skeletonizes");
+    let out = support::run_solver(&mesh, rbfskel_pipeline::Solver::Pou).expect("skeletonizes");
     let s = &out.skeleton;
     assert!(s.edges.iter().all(|e| e[0] < e[1]), "{:?}", s.edges);
     assert!(s.edges.windows(2).all(|w| w[0] < w[1]), "duplicate edges");
@@ -214,7 +214,7 @@ fn regression_snakes_stay_near_their_link_on_a_thin_open_sheet() {
     let p = root().join("fuzz/regressions/pipeline/thin_open_sheet_snake_climbs_outside");
     let mesh = fuzz_checks::mesh_from_bytes(&bytes(&p)).expect("decodes");
     fuzz_checks::check_pipeline(&bytes(&p));
-    if let Ok(out) = support::run_solver(&mesh, rbfskel::Solver::Dense) {
+    if let Ok(out) = support::run_solver(&mesh, rbfskel_pipeline::Solver::Dense) {
         fuzz_checks::check_skeleton(&mesh, &out.skeleton);
     }
 }
@@ -225,7 +225,7 @@ fn regression_obj_face_vertex_with_a_trailing_slash_is_refused() {
     // not OBJ; tobj read it as usize::MAX and overflowed on it. Found by
     // CI's 60-second fuzzing.
     let p = root().join("fuzz/regressions/read_obj/face_vertex_with_trailing_slash.obj");
-    let err = rbfskel::mesh::read(&p).expect_err("a malformed face vertex");
+    let err = rbfskel_mesh::read(&p).expect_err("a malformed face vertex");
     let msg = format!("{err:#}");
     assert!(msg.contains("malformed face vertex"), "{msg}");
     assert!(msg.contains("face_vertex_with_trailing_slash.obj"), "the file is named: {msg}");

@@ -10,9 +10,9 @@
 mod support;
 
 use glam::DVec3;
-use rbfskel::mesh::TriMesh;
-use rbfskel::pipeline::{PipelineError, Solver};
-use rbfskel::skeleton::Skeleton;
+use rbfskel_mesh::TriMesh;
+use rbfskel_pipeline::{PipelineError, Solver};
+use rbfskel_skeleton::Skeleton;
 use std::collections::HashMap;
 use support::*;
 
@@ -101,7 +101,7 @@ fn two_capsules_glued_along_an_edge() {
     let m = capsule();
     let p = m.positions();
     let dir = DVec3::new(1.0, 1.0, 0.0).normalize();
-    let et = rbfskel::mesh::EdgeTopology::of(&m);
+    let et = rbfskel_mesh::EdgeTopology::of(&m);
     let score = |e: &[u32; 2]| ((p[e[0] as usize] + p[e[1] as usize]) * 0.5 - CAPSULE_B).normalize().dot(dir);
     let e = *et.edges.iter().max_by(|a, b| score(a).total_cmp(&score(b))).expect("edges");
     let faces: Vec<[u32; 3]> =
@@ -201,7 +201,7 @@ fn zero_area_triangles_are_dropped_or_harmless() {
     let dir = TempDir::new("hostile");
     let path = dir.join("degenerate.off");
     std::fs::write(&path, off).expect("writes");
-    let (read, warnings) = rbfskel::mesh::read(&path).expect("reads");
+    let (read, warnings) = rbfskel_mesh::read(&path).expect("reads");
     assert!(warnings.iter().any(|w| w.0.contains("degenerate")), "{warnings:?}");
     assert_eq!(read.triangles().len(), nf);
     let s = sane_pou("degenerate faces via the reader", &read);
@@ -483,6 +483,6 @@ fn a_file_at_1e100_gives_an_error_naming_it() {
     let dir = TempDir::new("hostile");
     let path = dir.join("huge.off");
     std::fs::write(&path, rbfskel_shapes::off_string(&m)).expect("writes");
-    let msg = rbfskel::mesh::read(&path).expect_err("refused").to_string();
+    let msg = rbfskel_mesh::read(&path).expect_err("refused").to_string();
     assert!(msg.contains("huge.off") && msg.contains("coordinate beyond") && !msg.contains('\n'), "{msg}");
 }

@@ -5,8 +5,8 @@
 mod common;
 use common::*;
 use glam::DVec3;
-use rbfskel::eval::Truth;
-use rbfskel::pipeline::Solver;
+use rbfskel_eval::Truth;
+use rbfskel_pipeline::Solver;
 
 const SHAPES: [&str; 8] =
     ["capsule", "bent_tube", "torus", "octopus", "quadruped", "noisy_quadruped", "hand", "genus2"];
@@ -152,7 +152,7 @@ fn each_component_gets_its_own_skeleton() {
     let off = pos.len() as u64;
     pos.extend(torus.positions().iter().map(|p| *p + DVec3::new(3.0, 0.0, 0.0)));
     tris.extend(torus.triangles().iter().map(|t| t.map(|i| i as u64 + off)));
-    let (both, _) = rbfskel::mesh::TriMesh::new(pos, tris).unwrap();
+    let (both, _) = rbfskel_mesh::TriMesh::new(pos, tris).unwrap();
     let out = skeletonize(&both, Solver::Pou);
     let s = out.skeleton.stats();
     assert_eq!((s.components, s.loops), (2, 1), "{s:?}");
@@ -176,7 +176,7 @@ fn an_open_mesh_still_gives_its_skeleton() {
         .map(|t| t.map(u64::from))
         .collect();
     assert!(tris.len() < mesh.triangles().len());
-    let (open, _) = rbfskel::mesh::TriMesh::new(mesh.positions().to_vec(), tris).unwrap();
+    let (open, _) = rbfskel_mesh::TriMesh::new(mesh.positions().to_vec(), tris).unwrap();
     assert!(!open.topology().closed);
     let s = skeletonize(&open, Solver::Pou).skeleton;
     let st = s.stats();

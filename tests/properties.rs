@@ -17,8 +17,8 @@ mod support;
 use glam::{DQuat, DVec3};
 use proptest::prelude::*;
 use proptest::test_runner::{Config, RngSeed};
-use rbfskel::skeleton::io::{read, write, Format};
-use rbfskel::skeleton::Skeleton;
+use rbfskel_skeleton::io::{read, write, Format};
+use rbfskel_skeleton::Skeleton;
 use std::collections::HashMap;
 use std::sync::OnceLock;
 use support::*;
@@ -50,8 +50,8 @@ fn config() -> Config {
 
 /// A shape, its skeleton and the RBF radius derived for it (cube units),
 /// computed once per test binary.
-fn baseline(name: &'static str) -> &'static (rbfskel::mesh::TriMesh, Skeleton, f64) {
-    type Cell = OnceLock<(rbfskel::mesh::TriMesh, Skeleton, f64)>;
+fn baseline(name: &'static str) -> &'static (rbfskel_mesh::TriMesh, Skeleton, f64) {
+    type Cell = OnceLock<(rbfskel_mesh::TriMesh, Skeleton, f64)>;
     static GENUS2: Cell = OnceLock::new();
     static BENT_TUBE: Cell = OnceLock::new();
     let cell = match name {
@@ -236,7 +236,7 @@ fn skeleton(forest: bool) -> impl Strategy<Value = Skeleton> {
 /// The same surface with vertices renumbered, faces reordered and each
 /// face's corners rotated (which keeps its orientation), by a permutation
 /// drawn from `seed`.
-fn permuted(m: &rbfskel::mesh::TriMesh, seed: u64) -> rbfskel::mesh::TriMesh {
+fn permuted(m: &rbfskel_mesh::TriMesh, seed: u64) -> rbfskel_mesh::TriMesh {
     let mut state = seed | 1;
     let mut below = |n: usize| {
         state ^= state << 13;

@@ -6,9 +6,9 @@
 //! crate and the main crate's tests can name them.
 
 use glam::DVec3;
-use rbfskel::mesh::TriMesh;
-use rbfskel::pipeline::{self, NoProgress, Params, Solver};
-use rbfskel::skeleton::Skeleton;
+use rbfskel_mesh::TriMesh;
+use rbfskel_pipeline::{self as pipeline, NoProgress, Params, Solver};
+use rbfskel_skeleton::Skeleton;
 use std::path::Path;
 
 /// Largest mesh the pipeline target also runs through the dense solver:
@@ -20,7 +20,7 @@ pub const DENSE_MAX_VERTICES: usize = 60;
 /// single-line message naming the file on failure, single-line warnings.
 pub fn check_read(data: &[u8], ext: &str) {
     let name = format!("fuzz.{ext}");
-    match rbfskel::mesh::read_bytes(data, ext, Path::new(&name)) {
+    match rbfskel_mesh::read_bytes(data, ext, Path::new(&name)) {
         Ok((mesh, warnings)) => {
             check_mesh(&mesh);
             for w in &warnings {
@@ -46,7 +46,7 @@ pub fn check_mesh(mesh: &TriMesh) {
         // Judged at unit size, as TriMesh promises: an unscaled cross
         // product underflows for tiny but real triangles.
         let [a, b, c] = t.map(|i| p[i as usize]);
-        assert!(rbfskel::mesh::triangle_has_area([a, b, c]), "zero-area triangle {t:?}");
+        assert!(rbfskel_mesh::triangle_has_area([a, b, c]), "zero-area triangle {t:?}");
     }
 }
 

@@ -1,9 +1,9 @@
 //! Helpers shared by the end-to-end tests.
 #![allow(dead_code)]
 
-use rbfskel::eval::{evaluate, EvalParams, EvalReport, Truth};
-use rbfskel::mesh::TriMesh;
-use rbfskel::pipeline::{run, NoProgress, Output, Params, Solver};
+use rbfskel_eval::{evaluate, EvalParams, EvalReport, Truth};
+use rbfskel_mesh::TriMesh;
+use rbfskel_pipeline::{run, NoProgress, Output, Params, Solver};
 use std::path::{Path, PathBuf};
 
 /// The repository's `data/` folder.
@@ -13,7 +13,7 @@ pub fn data(rel: &str) -> PathBuf {
 
 /// A shipped shape and its truth.
 pub fn shape(name: &str) -> (TriMesh, Truth) {
-    let (mesh, _) = rbfskel::mesh::read(&data(&format!("shapes/{name}.off"))).expect("shipped shape reads");
+    let (mesh, _) = rbfskel_mesh::read(&data(&format!("shapes/{name}.off"))).expect("shipped shape reads");
     let truth = Truth::load(&data(&format!("shapes/{name}.truth.json"))).expect("shipped truth reads");
     (mesh, truth)
 }

@@ -3,9 +3,9 @@
 #![allow(dead_code)]
 
 use glam::DVec3;
-use rbfskel::mesh::TriMesh;
-use rbfskel::pipeline::{run, NoProgress, Output, Params, PipelineError, Solver};
-use rbfskel::skeleton::Skeleton;
+use rbfskel_mesh::TriMesh;
+use rbfskel_pipeline::{run, NoProgress, Output, Params, PipelineError, Solver};
+use rbfskel_skeleton::Skeleton;
 use std::path::{Path, PathBuf};
 
 /// The repository's root.
@@ -20,7 +20,7 @@ pub fn shape_path(name: &str) -> PathBuf {
 
 /// A shipped shape's mesh.
 pub fn shape(name: &str) -> TriMesh {
-    rbfskel::mesh::read(&shape_path(name)).expect("shipped shape reads").0
+    rbfskel_mesh::read(&shape_path(name)).expect("shipped shape reads").0
 }
 
 /// Runs the pipeline with `solver` and default everything else.

@@ -94,7 +94,7 @@ pub fn run(args: &[String]) -> anyhow::Result<()> {
         let (m, _) = rbfskel_mesh::read(&root.join("data/armadillo.off"))?;
         m.diagonal()
     };
-    let skel = |l: usize| rbfskel::skeleton::io::read(&dir.join(format!("armadillo-{l}.json")));
+    let skel = |l: usize| rbfskel_skeleton::io::read(&dir.join(format!("armadillo-{l}.json")));
     let base = skel(0)?;
     let mut inv = String::from("\n| vertices vs 26k | Hausdorff / diagonal | leaves |\n|---|---|---|\n");
     for level in 1..=levels {

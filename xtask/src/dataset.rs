@@ -17,7 +17,7 @@
 
 use anyhow::{bail, Context};
 use indicatif::{ProgressBar, ProgressStyle};
-use rbfskel::pipeline::{self, NoProgress, Params, Solver};
+use rbfskel_pipeline::{self as pipeline, NoProgress, Params, Solver};
 use serde::{Deserialize, Serialize};
 use std::collections::HashMap;
 use std::fmt::Write as _;
@@ -90,7 +90,7 @@ impl Record {
 }
 
 /// Stage times of the pipeline, seconds, as it reports them.
-pub use rbfskel::pipeline::Timings as StageTimes;
+pub use rbfskel_pipeline::Timings as StageTimes;
 
 /// The figures of one successful mesh. Non-finite values are stored as
 /// `None`: JSON has no NaN.
@@ -697,7 +697,7 @@ pub fn run_one(args: &[String]) -> anyhow::Result<()> {
 }
 
 fn one(mesh_path: &Path, out: &Path, stem: &str, solver: Solver, size: u32) -> anyhow::Result<MeshResult> {
-    let (mesh, read_warnings) = rbfskel::mesh::read(mesh_path)?;
+    let (mesh, read_warnings) = rbfskel_mesh::read(mesh_path)?;
     let mut warnings: Vec<String> = read_warnings.into_iter().map(|w| w.0).collect();
     let params = Params { solver, ..Default::default() };
     let run = pipeline::run(&mesh, &params, &NoProgress)?;
@@ -707,7 +707,7 @@ fn one(mesh_path: &Path, out: &Path, stem: &str, solver: Solver, size: u32) -> a
         mesh_path.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default()
     ));
     let truth = if truth_path.is_file() {
-        match rbfskel::eval::Truth::load(&truth_path) {
+        match rbfskel_eval::Truth::load(&truth_path) {
             Ok(t) => Some(t),
             Err(e) => {
                 warnings.push(format!("truth not used: {e}"));
@@ -718,9 +718,9 @@ fn one(mesh_path: &Path, out: &Path, stem: &str, solver: Solver, size: u32) -> a
         None
     };
     let skel = &run.skeleton;
-    let eval = rbfskel::eval::evaluate(&mesh, skel, rbfskel::eval::EvalParams::default(), truth.as_ref());
+    let eval = rbfskel_eval::evaluate(&mesh, skel, rbfskel_eval::EvalParams::default(), truth.as_ref());
     let [obj, json, png] = output_files(out, stem);
-    rbfskel::skeleton::io::write(skel, &serde_json::Value::Null, &obj)?;
+    rbfskel_skeleton::io::write(skel, &serde_json::Value::Null, &obj)?;
     let meta = serde_json::json!({
         "input": mesh_path.display().to_string(),
         "params": params,
@@ -728,7 +728,7 @@ fn one(mesh_path: &Path, out: &Path, stem: &str, solver: Solver, size: u32) -> a
         "stats": skel.stats(),
         "eval": eval,
     });
-    rbfskel::skeleton::io::write(skel, &meta, &json)?;
+    rbfskel_skeleton::io::write(skel, &meta, &json)?;
     let pic = rbfskel_render::render(
         &mesh,
         skel,

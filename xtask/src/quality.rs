@@ -8,9 +8,9 @@
 //! skeletons compared with the 26k one.
 
 use anyhow::Context;
-use rbfskel::eval::{evaluate, EvalParams, Truth};
-use rbfskel::field::CsrbfParams;
-use rbfskel::pipeline::{run as skeletonize, NoProgress, Params, Solver};
+use rbfskel_eval::{evaluate, EvalParams, Truth};
+use rbfskel_field::CsrbfParams;
+use rbfskel_pipeline::{run as skeletonize, NoProgress, Params, Solver};
 use std::time::Instant;
 
 /// Prints the quality table. Options: `--vertices 2500,40000,400000`

@@ -77,7 +77,7 @@ fn a_corrupt_mesh_gives_one_failure_row_and_exit_code_1() {
             assert!(out.join(format!("{ok}.{ext}")).is_file(), "{ok}.{ext}");
         }
         // The skeleton JSON carries the run's report and its evaluation.
-        let (_, meta) = rbfskel::skeleton::io::read_with_meta(&out.join(format!("{ok}.json"))).unwrap();
+        let (_, meta) = rbfskel_skeleton::io::read_with_meta(&out.join(format!("{ok}.json"))).unwrap();
         assert!(meta["report"]["timings"]["total"].is_number() && meta["eval"]["truth"].is_object());
     }
     assert!(!out.join("broken.obj").exists() && out.join("broken.done.json").is_file());

@@ -2,12 +2,12 @@
 //! pipeline (scalable solver, well under a second).
 
 use glam::DVec3;
-use rbfskel::pipeline::{self, NoProgress, Params, Solver};
+use rbfskel_pipeline::{self as pipeline, NoProgress, Params, Solver};
 use rbfskel_render::{projection_for, render, sample_slice, slice, Axis, Pixmap, RenderOptions, SliceOptions, View};
 
-fn capsule() -> rbfskel::mesh::TriMesh {
+fn capsule() -> rbfskel_mesh::TriMesh {
     let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../data/shapes/capsule.off");
-    rbfskel::mesh::read(&path).expect("shipped shape").0
+    rbfskel_mesh::read(&path).expect("shipped shape").0
 }
 
 fn params() -> Params {

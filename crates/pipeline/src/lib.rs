@@ -1,6 +1,7 @@
-//! The one place that knows the order of the stages: mesh → constraints →
-//! field → shrinking → clustering → connecting and snakes → skeleton in the
-//! input's coordinates.
+//! rbfskel's method as one call: the one place that knows the order of the
+//! stages: mesh → constraints → field → shrinking → clustering → connecting
+//! and snakes → skeleton in the input's coordinates. The CLI, the Python
+//! package and xtask all run the method through [`run`].
 
 use glam::DVec3;
 use rayon::prelude::*;
@@ -19,7 +20,7 @@ use serde::Serialize;
 use std::time::Instant;
 
 /// Which field construction to use.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, clap::ValueEnum)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
 #[serde(rename_all = "lowercase")]
 pub enum Solver {
     /// Dense where it is cheap, the scalable field above that.
@@ -27,12 +28,46 @@ pub enum Solver {
     /// The paper's dense solve: the reference, O(n³).
     Dense,
     /// Partition of unity of small dense fits on medial patches: O(n).
-    #[value(alias = "sparse")]
+    /// Also read from the name `sparse`.
     Pou,
     /// One global compactly supported (Wendland) system with calibrated
     /// depth constraints, solved by preconditioned conjugate gradients: the
     /// measured alternative to `pou`, never picked by `auto`.
     Csrbf,
+}
+
+impl Solver {
+    /// Every solver, in the order the CLI lists them.
+    pub const ALL: [Solver; 4] = [Solver::Auto, Solver::Dense, Solver::Pou, Solver::Csrbf];
+
+    /// The name the CLI, the JSON report and the Python package use.
+    pub fn name(self) -> &'static str {
+        match self {
+            Solver::Auto => "auto",
+            Solver::Dense => "dense",
+            Solver::Pou => "pou",
+            Solver::Csrbf => "csrbf",
+        }
+    }
+}
+
+impl std::str::FromStr for Solver {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, String> {
+        match s {
+            "sparse" => Ok(Solver::Pou),
+            _ => Solver::ALL.into_iter().find(|v| v.name() == s).ok_or_else(|| {
+                let names: Vec<_> = Solver::ALL.iter().map(|v| v.name()).collect();
+                format!("unknown solver {s:?}; use one of {}", names.join(", "))
+            }),
+        }
+    }
+}
+
+impl std::fmt::Display for Solver {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.name())
+    }
 }
 
 /// Above this many constraints `auto` leaves the dense solver: its O(n³)
