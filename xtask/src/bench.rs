@@ -6,30 +6,42 @@
 //! (`--solver csrbf`, support `--csrbf-support S`) its iterations, final
 //! relative residual and nonzeros per row.
 
+use crate::dataset::args::solver_name;
+use crate::quality::QualityArgs;
 use anyhow::Context;
+use rbfskel_pipeline::Solver;
 use std::path::{Path, PathBuf};
 use std::process::Command;
 use std::time::Instant;
+
+/// `cargo xtask bench` options.
+#[derive(Debug, clap::Args)]
+pub struct BenchArgs {
+    /// Subdivision levels of the armadillo beyond the 26k mesh
+    #[arg(long, value_name = "N", default_value_t = 3)]
+    pub levels: usize,
+    /// Solver, passed to `rbfskel skeleton --solver`
+    #[arg(long, value_name = "S", default_value = "auto")]
+    pub solver: String,
+    /// Support of `--solver csrbf`, passed through
+    #[arg(long, value_name = "S")]
+    pub csrbf_support: Option<f64>,
+    /// Skip the shapes' tables
+    #[arg(long)]
+    pub no_shapes: bool,
+}
 
 /// Runs the benchmark and prints a Markdown table (also written to
 /// `target/bench/bench.md`), then, unless `--no-shapes`, the shipped shapes'
 /// figures against their truth with the dense reference and with the
 /// scalable field, one table each (what `cargo xtask quality --solver S
 /// --vertices 2500 --shapes-only` prints).
-pub fn run(args: &[String]) -> anyhow::Result<()> {
+pub fn run(args: &BenchArgs) -> anyhow::Result<()> {
     let root = crate::workspace_root();
-    let levels: usize = match args.iter().position(|a| a == "--levels") {
-        Some(i) => args.get(i + 1).context("--levels needs a number")?.parse()?,
-        None => 3,
-    };
-    let solver = match args.iter().position(|a| a == "--solver") {
-        Some(i) => args.get(i + 1).context("--solver needs a value")?.clone(),
-        None => "auto".into(),
-    };
+    let (levels, solver) = (args.levels, &args.solver);
     // Passed through to the binary: the support of `--solver csrbf`.
-    let support = args.iter().position(|a| a == "--csrbf-support").map(|i| args.get(i + 1).cloned());
-    let support = match support {
-        Some(s) => vec!["--csrbf-support".to_string(), s.context("--csrbf-support needs a number")?],
+    let support = match args.csrbf_support {
+        Some(s) => vec!["--csrbf-support".to_string(), s.to_string()],
         None => Vec::new(),
     };
     let dir = root.join("target/bench");
@@ -49,7 +61,7 @@ pub fn run(args: &[String]) -> anyhow::Result<()> {
         let t = Instant::now();
         let status = Command::new(&bin)
             .args(["skeleton", input.to_str().context("utf-8 path")?, "-o", output.to_str().context("utf-8 path")?])
-            .args(["--quiet", "--solver", &solver])
+            .args(["--quiet", "--solver", solver])
             .args(&support)
             .status()?;
         let wall = t.elapsed().as_secs_f64();
@@ -110,12 +122,17 @@ pub fn run(args: &[String]) -> anyhow::Result<()> {
     let table = table + &inv;
     println!("{table}");
     std::fs::write(dir.join("bench.md"), &table)?;
-    if !args.iter().any(|a| a == "--no-shapes") {
-        for solver in ["dense", "pou"] {
-            println!("\nShapes at 2,500 vertices, --solver {solver}:\n");
-            let a: Vec<String> =
-                ["--vertices", "2500", "--solver", solver, "--shapes-only"].iter().map(|s| s.to_string()).collect();
-            crate::quality::run(&a)?;
+    if !args.no_shapes {
+        for solver in [Solver::Dense, Solver::Pou] {
+            println!("\nShapes at 2,500 vertices, --solver {}:\n", solver_name(solver));
+            crate::quality::run(&QualityArgs {
+                vertices: vec![2500],
+                solver,
+                csrbf_support: None,
+                no_depth: false,
+                levels: 0,
+                shapes_only: true,
+            })?;
         }
     }
     Ok(())

@@ -6,23 +6,41 @@
 //! and small figure changes make a hard gate too brittle for everyday use;
 //! pass `--fail-on-worse` for a CI gate that exits 1.
 
-use crate::dataset::{read_record, MeshResult, Record};
+use crate::dataset::record::{read_record, Record};
 use anyhow::Context;
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
-const USAGE: &str = "usage: cargo xtask compare OUT_A OUT_B [options]
+/// `cargo xtask compare OUT_A OUT_B [options]`.
+#[derive(Debug, clap::Args)]
+pub struct CompareArgs {
+    /// The first run's OUTDIR
+    #[arg(value_name = "OUT_A")]
+    pub a: PathBuf,
+    /// The second run's OUTDIR, judged against the first
+    #[arg(value_name = "OUT_B")]
+    pub b: PathBuf,
+    /// Worse if Appendix B deviation grows by more
+    #[arg(long, value_name = "X", default_value_t = Tolerances::default().deviation, value_parser = tolerance)]
+    pub tol_deviation: f64,
+    /// Worse if the inside fraction drops by more
+    #[arg(long, value_name = "X", default_value_t = Tolerances::default().inside, value_parser = tolerance)]
+    pub tol_inside: f64,
+    /// Worse if truth mean distance/radius grows by more
+    #[arg(long, value_name = "X", default_value_t = Tolerances::default().dist, value_parser = tolerance)]
+    pub tol_dist: f64,
+    /// Worse if truth coverage drops by more
+    #[arg(long, value_name = "X", default_value_t = Tolerances::default().coverage, value_parser = tolerance)]
+    pub tol_coverage: f64,
+    /// Exit 1 when some mesh got worse [default: exit 0]
+    #[arg(long)]
+    pub fail_on_worse: bool,
+}
 
-Compares the records of two `cargo xtask dataset` runs (B against A).
-
-  --tol-deviation X   worse if Appendix B deviation grows by more (default 0.02)
-  --tol-inside X      worse if the inside fraction drops by more (default 0.01)
-  --tol-dist X        worse if truth mean distance/radius grows by more (default 0.05)
-  --tol-coverage X    worse if truth coverage drops by more (default 0.02)
-  --fail-on-worse     exit 1 when some mesh got worse (default: exit 0)
-
-A mesh is also worse when it failed in B and not in A. Times are shown,
-never judged: they vary with the machine's load.";
+/// A tolerance: a number, zero or more.
+fn tolerance(s: &str) -> Result<f64, String> {
+    s.parse().ok().filter(|x: &f64| *x >= 0.0).ok_or_else(|| "not a tolerance (a number >= 0)".into())
+}
 
 /// How much change counts as worse.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -63,10 +81,10 @@ pub fn worse(a: &Record, b: &Record, tol: &Tolerances) -> Vec<String> {
     if a.ok() && !b.ok() {
         why.push("failed".to_string());
     }
-    let (Some(ra), Some(rb)) = (&a.result, &b.result) else {
+    if a.report.is_none() || b.report.is_none() {
         return why;
-    };
-    let mut check = |name: &str, x: Option<f64>, y: Option<f64>, higher_is_worse: bool, t: f64| match (x, y) {
+    }
+    let mut check = |name: &str, f: fn(&Record) -> Option<f64>, higher_is_worse: bool, t: f64| match (f(a), f(b)) {
         (Some(x), Some(y)) => {
             let d = if higher_is_worse { y - x } else { x - y };
             if d > t {
@@ -76,11 +94,10 @@ pub fn worse(a: &Record, b: &Record, tol: &Tolerances) -> Vec<String> {
         (Some(_), None) => why.push(format!("{name} lost")),
         _ => {}
     };
-    let tr = |r: &MeshResult| r.truth.clone().unwrap_or_default();
-    check("deviation", ra.deviation, rb.deviation, true, tol.deviation);
-    check("inside", ra.inside_fraction, rb.inside_fraction, false, tol.inside);
-    check("truth d/r", tr(ra).mean_dist_r, tr(rb).mean_dist_r, true, tol.dist);
-    check("coverage", tr(ra).coverage, tr(rb).coverage, false, tol.coverage);
+    check("deviation", Record::deviation, true, tol.deviation);
+    check("inside", Record::inside_fraction, false, tol.inside);
+    check("truth d/r", Record::truth_mean_dist_r, true, tol.dist);
+    check("coverage", Record::truth_coverage, false, tol.coverage);
     why
 }
 
@@ -107,12 +124,11 @@ pub fn compare(a: &BTreeMap<String, Record>, b: &BTreeMap<String, Record>, tol: 
             s.push_str(&format!("{m:<32} {:>14}\n", if ra.is_some() { "only in A" } else { "only in B" }));
             continue;
         };
-        let time = |r: &Record| r.result.as_ref().map(|x| x.timings.total);
-        let pct = match (time(ra), time(rb)) {
+        let pct = match (ra.total_seconds(), rb.total_seconds()) {
             (Some(x), Some(y)) if x > 0.0 => format!("{:+.0}", 100.0 * (y - x) / x),
             _ => "-".into(),
         };
-        let get = |r: &Record, f: fn(&MeshResult) -> Option<f64>| r.result.as_ref().and_then(f);
+        let d = |f: fn(&Record) -> Option<f64>, scale: f64| delta(f(ra), f(rb), scale);
         let why = worse(ra, rb, tol);
         let verdict = if why.is_empty() {
             if !ra.ok() && rb.ok() {
@@ -128,20 +144,12 @@ pub fn compare(a: &BTreeMap<String, Record>, b: &BTreeMap<String, Record>, tol: 
             "{:<32} {:>14} {:>9} {:>8} {:>10} {:>9} {:>10} {:>10}  {}\n",
             m,
             format!("{}->{}", ra.status, rb.status),
-            time(ra).map_or("-".into(), |t| format!("{t:.2}")),
+            ra.total_seconds().map_or("-".into(), |t| format!("{t:.2}")),
             pct,
-            delta(get(ra, |x| x.deviation), get(rb, |x| x.deviation), 1.0),
-            delta(get(ra, |x| x.inside_fraction), get(rb, |x| x.inside_fraction), 100.0),
-            delta(
-                get(ra, |x| x.truth.as_ref().and_then(|t| t.mean_dist_r)),
-                get(rb, |x| x.truth.as_ref().and_then(|t| t.mean_dist_r)),
-                1.0
-            ),
-            delta(
-                get(ra, |x| x.truth.as_ref().and_then(|t| t.coverage)),
-                get(rb, |x| x.truth.as_ref().and_then(|t| t.coverage)),
-                100.0
-            ),
+            d(Record::deviation, 1.0),
+            d(Record::inside_fraction, 100.0),
+            d(Record::truth_mean_dist_r, 1.0),
+            d(Record::truth_coverage, 100.0),
             verdict
         ));
     }
@@ -150,35 +158,15 @@ pub fn compare(a: &BTreeMap<String, Record>, b: &BTreeMap<String, Record>, tol: 
 
 /// Runs the `compare` command; `Ok(false)` when `--fail-on-worse` was
 /// given and some mesh got worse.
-pub fn run(args: &[String]) -> anyhow::Result<bool> {
-    let mut dirs: Vec<PathBuf> = Vec::new();
-    let mut tol = Tolerances::default();
-    let mut fail_on_worse = false;
-    let mut it = args.iter();
-    let usage = |m: String| -> ! {
-        eprintln!("error: {m}\n\n{USAGE}");
-        std::process::exit(2)
+pub fn run(args: &CompareArgs) -> anyhow::Result<bool> {
+    let tol = Tolerances {
+        deviation: args.tol_deviation,
+        inside: args.tol_inside,
+        dist: args.tol_dist,
+        coverage: args.tol_coverage,
     };
-    while let Some(arg) = it.next() {
-        let mut num = || -> f64 {
-            let v = it.next().unwrap_or_else(|| usage(format!("{arg} needs a value")));
-            v.parse().ok().filter(|x: &f64| *x >= 0.0).unwrap_or_else(|| usage(format!("{arg} {v}: not a tolerance")))
-        };
-        match arg.as_str() {
-            "--tol-deviation" => tol.deviation = num(),
-            "--tol-inside" => tol.inside = num(),
-            "--tol-dist" => tol.dist = num(),
-            "--tol-coverage" => tol.coverage = num(),
-            "--fail-on-worse" => fail_on_worse = true,
-            "-h" | "--help" => {
-                println!("{USAGE}");
-                return Ok(true);
-            }
-            a if a.starts_with('-') => usage(format!("unknown option `{a}`")),
-            a => dirs.push(PathBuf::from(a)),
-        }
-    }
-    let [da, db] = &dirs[..] else { usage("expected OUT_A and OUT_B".into()) };
+    let fail_on_worse = args.fail_on_worse;
+    let (da, db) = (&args.a, &args.b);
     let (a, b) = (load(da)?, load(db)?);
     let (table, bad) = compare(&a, &b, &tol);
     print!("{table}");
@@ -193,25 +181,19 @@ pub fn run(args: &[String]) -> anyhow::Result<bool> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::dataset::TruthFigures;
+    use serde_json::json;
 
     fn rec(mesh: &str, ok: bool, dev: f64, cov: f64) -> Record {
-        Record {
-            version: 1,
-            mesh: mesh.into(),
-            stem: mesh.into(),
-            status: if ok { "ok" } else { "failed" }.into(),
-            error: None,
-            mesh_bytes: 0,
-            mesh_mtime_ns: None,
-            wall_seconds: 1.0,
-            result: ok.then(|| MeshResult {
-                deviation: Some(dev),
-                inside_fraction: Some(1.0),
-                truth: Some(TruthFigures { coverage: Some(cov), mean_dist_r: Some(0.1), ..Default::default() }),
-                ..Default::default()
-            }),
+        let mut r = crate::dataset::record::tests::record(mesh, ok);
+        r.mesh = mesh.into();
+        if ok {
+            r.eval = Some(json!({
+                "appendix_b": {"deviation": dev},
+                "inside": {"fraction": 1.0},
+                "truth": {"coverage": cov, "mean_dist_r": 0.1},
+            }));
         }
+        r
     }
 
     #[test]

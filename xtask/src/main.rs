@@ -1,9 +1,8 @@
 //! `cargo xtask`: project automation (generating the test shapes, dataset
-//! runs and comparing them; benchmark reports are to come).
+//! runs and comparing them, the scale benchmark and the quality table).
 //!
-//! Arguments are parsed by hand with `std::env::args` to keep this crate's
-//! dependencies few; each subcommand lives in its own module with a
-//! `run(args)` entry point.
+//! Arguments are parsed with clap; each subcommand lives in its own module
+//! with an arguments struct and a `run(&args)` entry point.
 
 mod bench;
 mod compare;
@@ -12,61 +11,72 @@ mod quality;
 mod shapes;
 mod subdivide;
 
+use clap::{Parser, Subcommand};
 use std::path::PathBuf;
 
-const USAGE: &str = "usage: cargo xtask <command> [options]
+/// Project automation for rbfskel.
+#[derive(Parser)]
+#[command(name = "cargo xtask", bin_name = "cargo xtask", arg_required_else_help = true)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
 
-commands:
-  shapes    write the test meshes and their ground-truth skeletons
-            (run `cargo xtask shapes --help` for options)
-  dataset   skeletonize, evaluate and draw every mesh of a folder:
-            cargo xtask dataset DIR -o OUTDIR [--resume] [--shard I/N] [--jobs N]
-  compare   compare two dataset runs: cargo xtask compare OUT_A OUT_B
-  bench     the scale benchmark: the armadillo Loop-subdivided to 1.66M
-            vertices, end to end [--levels 3] [--solver auto]
-            [--csrbf-support S] [--no-shapes]; then the shapes, dense and pou
-  quality   issue 6's figures, one table with a verdict per row: every
-            test shape against its truth (the extra ones, such as the thin
-            ear, on topology only), the real meshes' topology, the
-            armadillo at 26k..1.66M vertices against the 26k skeleton:
-            [--vertices 2500,40000,400000] [--solver auto|dense|pou|csrbf]
-            [--csrbf-support S] [--no-depth] [--levels N] [--shapes-only]
-  subdivide Loop-subdivide a mesh: cargo xtask subdivide IN OUT [--levels N]";
+#[derive(Subcommand)]
+enum Command {
+    /// Write the test meshes and their ground-truth skeletons
+    Shapes(shapes::ShapesArgs),
+    /// Skeletonize, evaluate and draw every mesh of a folder
+    ///
+    /// Skeletonizes every mesh under DIR (.obj .ply .off .stl, recursively,
+    /// in sorted order) with the default parameters, evaluates it (against
+    /// <name>.truth.json beside it when there is one) and writes into OUTDIR:
+    /// <stem>.obj, <stem>.json (skeleton + params, report, eval), <stem>.png,
+    /// <stem>.done.json (the record, written last), summary.csv, summary.md
+    /// and report.html.
+    #[command(after_help = "Exit code: 0 when every mesh of this run succeeded, 1 when some failed, \
+                            2 for bad arguments.")]
+    Dataset(dataset::DatasetArgs),
+    /// Internal: one mesh of `dataset`, in its own process
+    #[command(hide = true)]
+    DatasetOne(dataset::OneArgs),
+    /// Compare two dataset runs, mesh by mesh
+    ///
+    /// Compares the records of two `cargo xtask dataset` runs (B against A).
+    #[command(after_help = "A mesh is also worse when it failed in B and not in A. Times are shown, \
+                            never judged: they vary with the machine's load.")]
+    Compare(compare::CompareArgs),
+    /// The scale benchmark: the armadillo Loop-subdivided to 1.66M vertices,
+    /// end to end, then the shapes with the dense and pou solvers
+    Bench(bench::BenchArgs),
+    /// Issue 6's figures, one table with a verdict per row
+    ///
+    /// Every test shape against its truth (the extra ones, such as the thin
+    /// ear, on topology only), the real meshes' topology, the armadillo at
+    /// 26k..1.66M vertices against the 26k skeleton.
+    Quality(quality::QualityArgs),
+    /// Loop-subdivide a mesh
+    Subdivide(subdivide::SubdivideArgs),
+}
 
 fn main() -> anyhow::Result<()> {
-    let args: Vec<String> = std::env::args().skip(1).collect();
-    let Some((command, rest)) = args.split_first() else {
-        eprintln!("{USAGE}");
-        std::process::exit(2);
-    };
-    match command.as_str() {
-        "shapes" => shapes::run(rest),
-        "bench" => bench::run(rest),
-        "quality" => quality::run(rest),
-        "subdivide" => subdivide::run(rest),
-        "dataset" => {
-            if !dataset::run(rest)? {
-                std::process::exit(1);
-            }
-            Ok(())
-        }
-        // Internal: one mesh of `dataset`, in its own process.
-        "dataset-one" => dataset::run_one(rest),
-        "compare" => {
-            if !compare::run(rest)? {
-                std::process::exit(1);
-            }
-            Ok(())
-        }
-        "help" | "--help" | "-h" => {
-            println!("{USAGE}");
-            Ok(())
-        }
-        other => {
-            eprintln!("unknown command `{other}`\n\n{USAGE}");
-            std::process::exit(2);
-        }
+    match Cli::parse().command {
+        Command::Shapes(a) => shapes::run(&a),
+        Command::Dataset(a) => exit_1_unless(dataset::run(&a)?),
+        Command::DatasetOne(a) => dataset::run_one(&a),
+        Command::Compare(a) => exit_1_unless(compare::run(&a)?),
+        Command::Bench(a) => bench::run(&a),
+        Command::Quality(a) => quality::run(&a),
+        Command::Subdivide(a) => subdivide::run(&a),
     }
+}
+
+/// Exits with code 1 unless the command succeeded.
+fn exit_1_unless(ok: bool) -> anyhow::Result<()> {
+    if !ok {
+        std::process::exit(1);
+    }
+    Ok(())
 }
 
 /// The workspace root, so default output paths do not depend on the

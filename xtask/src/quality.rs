@@ -7,31 +7,43 @@
 //! mesh's; and the armadillo Loop-subdivided up to 1.66M vertices, its
 //! skeletons compared with the 26k one.
 
+use crate::dataset::args::solver_arg;
 use anyhow::Context;
 use rbfskel_eval::{evaluate, EvalParams, Truth};
 use rbfskel_field::CsrbfParams;
 use rbfskel_pipeline::{run as skeletonize, NoProgress, Params, Solver};
 use std::time::Instant;
 
-/// Prints the quality table. Options: `--vertices 2500,40000,400000`
-/// (the default), `--solver auto|dense|pou|csrbf`, for csrbf
-/// `--csrbf-support S` and `--no-depth` (the paper's constraints alone, to
-/// show the shell trap), `--levels N` (armadillo subdivision levels,
-/// default 3; 0 keeps the 26k mesh only), `--shapes-only`.
-pub fn run(args: &[String]) -> anyhow::Result<()> {
-    let opt = |name: &str| args.iter().position(|a| a == name).and_then(|i| args.get(i + 1)).cloned();
-    let sizes: Vec<usize> = opt("--vertices")
-        .unwrap_or_else(|| "2500,40000,400000".into())
-        .split(',')
-        .map(|s| s.trim().parse().context("--vertices takes numbers"))
-        .collect::<anyhow::Result<_>>()?;
-    let solver = match opt("--solver") {
-        None => Solver::Auto,
-        Some(s) => crate::dataset::parse_solver(&s).with_context(|| format!("unknown solver {s}"))?,
-    };
-    let mut csrbf = CsrbfParams { depth: !args.iter().any(|a| a == "--no-depth"), ..Default::default() };
-    if let Some(s) = opt("--csrbf-support") {
-        csrbf.support = s.parse().context("--csrbf-support takes a number")?;
+/// `cargo xtask quality` options.
+#[derive(Debug, clap::Args)]
+pub struct QualityArgs {
+    /// Shape resolutions, vertices, comma-separated
+    #[arg(long, value_name = "N,N,...", value_delimiter = ',', default_value = "2500,40000,400000")]
+    pub vertices: Vec<usize>,
+    /// Solver: auto, dense, pou (alias sparse) or csrbf
+    #[arg(long, value_name = "S", value_parser = solver_arg, default_value = "auto")]
+    pub solver: Solver,
+    /// Support of the csrbf solver [default: the field's own]
+    #[arg(long, value_name = "S")]
+    pub csrbf_support: Option<f64>,
+    /// For csrbf, the paper's constraints alone, without the depth ones
+    /// (to show the shell trap)
+    #[arg(long)]
+    pub no_depth: bool,
+    /// Armadillo subdivision levels (0 keeps the 26k mesh only)
+    #[arg(long, value_name = "N", default_value_t = 3)]
+    pub levels: usize,
+    /// Only the test shapes, not the real meshes
+    #[arg(long)]
+    pub shapes_only: bool,
+}
+
+/// Prints the quality table.
+pub fn run(args: &QualityArgs) -> anyhow::Result<()> {
+    let (sizes, solver) = (&args.vertices, args.solver);
+    let mut csrbf = CsrbfParams { depth: !args.no_depth, ..Default::default() };
+    if let Some(s) = args.csrbf_support {
+        csrbf.support = s;
     }
     let iter_cols = solver == Solver::Csrbf;
     if iter_cols {
@@ -56,7 +68,7 @@ pub fn run(args: &[String]) -> anyhow::Result<()> {
     for (shape, sheet) in shapes.chain(rbfskel_shapes::extra().into_iter().map(|s| (s, true))) {
         let st = shape.truth();
         let truth = Truth::from_json(&st.to_json()).map_err(|e| anyhow::anyhow!("{}: {}", shape.name, e.0))?;
-        for &n in &sizes {
+        for &n in sizes {
             let mesh = shape.mesh(n);
             let t = Instant::now();
             let out = skeletonize(&mesh, &Params { solver, csrbf, ..Default::default() }, &NoProgress)?;
@@ -113,11 +125,11 @@ pub fn run(args: &[String]) -> anyhow::Result<()> {
             );
         }
     }
-    if args.iter().any(|a| a == "--shapes-only") {
+    if args.shapes_only {
         summary(failed, extra_failed);
         return Ok(());
     }
-    let levels: usize = opt("--levels").map_or(Ok(3), |s| s.parse().context("--levels takes a number"))?;
+    let levels = args.levels;
     let root = crate::workspace_root();
     failed += real_meshes(&root, solver, levels)?;
     summary(failed, extra_failed);

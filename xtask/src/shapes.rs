@@ -5,34 +5,24 @@ use anyhow::{bail, Context};
 use rbfskel_shapes as shapes;
 use std::path::PathBuf;
 
-const USAGE: &str = "usage: cargo xtask shapes [--vertices N] [--out DIR] [--only NAME]...
+/// `cargo xtask shapes` options.
+#[derive(Debug, clap::Args)]
+pub struct ShapesArgs {
+    /// Target vertex count per mesh
+    #[arg(long, value_name = "N", default_value_t = shapes::DEFAULT_VERTICES)]
+    pub vertices: usize,
+    /// Output directory [default: <workspace>/data/shapes]
+    #[arg(long, value_name = "DIR")]
+    pub out: Option<PathBuf>,
+    /// Only this shape (also one of the extra shapes: eared); repeatable
+    #[arg(long, value_name = "NAME")]
+    pub only: Vec<String>,
+}
 
-  --vertices N   target vertex count per mesh (default 2500)
-  --out DIR      output directory (default <workspace>/data/shapes)
-  --only NAME    only this shape (also one of the extra shapes: eared); repeatable";
-
-/// Runs the `shapes` command with the arguments after its name.
-pub fn run(args: &[String]) -> anyhow::Result<()> {
-    let mut vertices = shapes::DEFAULT_VERTICES;
-    let mut out = super::workspace_root().join("data").join("shapes");
-    let mut only: Vec<String> = Vec::new();
-    let mut it = args.iter();
-    while let Some(arg) = it.next() {
-        let mut value = || it.next().with_context(|| format!("{arg} needs a value\n\n{USAGE}"));
-        match arg.as_str() {
-            "--vertices" => {
-                let v = value()?;
-                vertices = v.parse().with_context(|| format!("--vertices: `{v}` is not a count"))?;
-            }
-            "--out" => out = PathBuf::from(value()?),
-            "--only" => only.push(value()?.clone()),
-            "-h" | "--help" => {
-                println!("{USAGE}");
-                return Ok(());
-            }
-            other => bail!("unknown option `{other}`\n\n{USAGE}"),
-        }
-    }
+/// Runs the `shapes` command.
+pub fn run(args: &ShapesArgs) -> anyhow::Result<()> {
+    let (vertices, only) = (args.vertices, &args.only);
+    let out = args.out.clone().unwrap_or_else(|| super::workspace_root().join("data").join("shapes"));
     let selected: Vec<shapes::Shape> = if only.is_empty() {
         shapes::all()
     } else {

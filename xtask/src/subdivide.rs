@@ -5,7 +5,7 @@
 use anyhow::Context;
 use rbfskel_mesh::{EdgeTopology, TriMesh};
 use std::f64::consts::PI;
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
 /// One step of Loop subdivision: every triangle into four, new edge points
 /// 3/8·(a + b) + 1/8·(c + d) (midpoints on the boundary), old vertices moved
@@ -66,15 +66,22 @@ pub fn loop_once(mesh: &TriMesh) -> TriMesh {
 }
 
 /// `cargo xtask subdivide IN OUT [--levels N]`.
-pub fn run(args: &[String]) -> anyhow::Result<()> {
-    let (input, output) = match args {
-        [i, o, ..] => (Path::new(i), Path::new(o)),
-        _ => anyhow::bail!("usage: cargo xtask subdivide IN OUT [--levels N]"),
-    };
-    let levels: usize = match args.iter().position(|a| a == "--levels") {
-        Some(i) => args.get(i + 1).context("--levels needs a number")?.parse()?,
-        None => 1,
-    };
+#[derive(Debug, clap::Args)]
+pub struct SubdivideArgs {
+    /// The mesh to subdivide
+    #[arg(value_name = "IN")]
+    pub input: PathBuf,
+    /// Where to write it, in the format its extension names
+    #[arg(value_name = "OUT")]
+    pub output: PathBuf,
+    /// Subdivision steps
+    #[arg(long, value_name = "N", default_value_t = 1)]
+    pub levels: usize,
+}
+
+/// Runs the `subdivide` command.
+pub fn run(args: &SubdivideArgs) -> anyhow::Result<()> {
+    let (input, output, levels) = (&args.input, &args.output, args.levels);
     let (mut mesh, _) = rbfskel_mesh::read(input)?;
     for _ in 0..levels {
         mesh = loop_once(&mesh);
