@@ -46,8 +46,11 @@ enum Command {
     #[command(after_help = "A mesh is also worse when it failed in B and not in A. Times are shown, \
                             never judged: they vary with the machine's load.")]
     Compare(compare::CompareArgs),
-    /// The scale benchmark: the armadillo Loop-subdivided to 1.66M vertices,
-    /// end to end, then the shapes with the dense and pou solvers
+    /// The scale benchmark: the armadillo at 26k..1.66M vertices, end to end
+    ///
+    /// The armadillo Loop-subdivided up to 1.66M vertices, each run end to end
+    /// by the release `rbfskel` binary, then the shapes with the dense and pou
+    /// solvers (what `cargo xtask quality --shapes-only --vertices 2500` prints).
     Bench(bench::BenchArgs),
     /// Issue 6's figures, one table with a verdict per row
     ///
