@@ -45,7 +45,7 @@ fn stages(c: &mut Criterion) {
         b.iter(|| pts.iter().map(|&p| dense.value_gradient(p).0).sum::<f64>())
     });
     g.bench_function("pipeline pou", |b| {
-        b.iter(|| run(black_box(&mesh), &Params { solver: Solver::Pou, ..Default::default() }, &NoProgress).unwrap())
+        b.iter(|| run(black_box(&mesh), &Params::with_solver(Solver::Pou), &NoProgress).unwrap())
     });
     g.finish();
 }

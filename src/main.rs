@@ -4,8 +4,7 @@ use anyhow::Context;
 use clap::{Args, Parser, Subcommand};
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use rbfskel_pipeline::{self as pipeline, Params, Progress, Solver};
-use rbfskel_skeleton::shrink::ShrinkParams;
-use rbfskel_skeleton::snake::SnakeParams;
+use rbfskel_pipeline::{Advice, PipelineError};
 use std::path::PathBuf;
 use std::process::ExitCode;
 use std::sync::Mutex;
@@ -97,10 +96,10 @@ struct SliceArgs {
     #[arg(long, default_value_t = 800)]
     size: u32,
     /// Field construction.
-    #[arg(long, default_value_t = Solver::Auto, value_parser = solver_parser())]
+    #[arg(long, default_value_t = defaults().fit.solver, value_parser = solver_parser())]
     solver: Solver,
     /// RBF radius c in cube units; default as for `skeleton`.
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     rbf_radius: Option<f64>,
 }
 
@@ -112,47 +111,47 @@ struct SkeletonArgs {
     #[arg(short, long)]
     output: PathBuf,
     /// Field construction.
-    #[arg(long, default_value_t = Solver::Auto, value_parser = solver_parser())]
+    #[arg(long, default_value_t = defaults().fit.solver, value_parser = solver_parser())]
     solver: Solver,
     /// RBF radius c in cube units (the mesh scaled into 2×2×2); default:
     /// three mean edge lengths, clamped to 0.1–0.2.
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     rbf_radius: Option<f64>,
     /// λ on the diagonal for surface constraints (must be > 0).
-    #[arg(long, default_value_t = 0.1)]
+    #[arg(long, default_value_t = defaults().fit.lambda.surf, allow_negative_numbers = true)]
     lambda_surf: f64,
     /// λ on the diagonal for normal constraints (must be > 0).
-    #[arg(long, default_value_t = 0.1)]
+    #[arg(long, default_value_t = defaults().fit.lambda.ex, allow_negative_numbers = true)]
     lambda_ex: f64,
     /// Inward offset k of the normal constraints, cube units.
-    #[arg(long, default_value_t = 0.01)]
+    #[arg(long, default_value_t = defaults().fit.constraints.offset, allow_negative_numbers = true)]
     offset: f64,
     /// Ascent step, cube units; halved up to --refinements times when f stops
     /// rising (the final resolution is step / 2^refinements).
-    #[arg(long, default_value_t = 0.02)]
+    #[arg(long, default_value_t = defaults().shrink.step, allow_negative_numbers = true)]
     step: f64,
     /// Step halvings after the first non-increasing step.
-    #[arg(long, default_value_t = 3)]
+    #[arg(long, default_value_t = defaults().shrink.refinements)]
     refinements: u32,
     /// Ascent iteration cap.
-    #[arg(long, default_value_t = 2000)]
+    #[arg(long, default_value_t = defaults().shrink.max_steps)]
     max_steps: usize,
     /// An ascent stops when its direction turns more than this many degrees
     /// from the way it came (it has reached the ridge and would only drift
     /// along it); 180 never stops on a turn.
-    #[arg(long, default_value_t = 60.0)]
+    #[arg(long, default_value_t = defaults().shrink.max_turn, allow_negative_numbers = true)]
     max_turn: f64,
     /// Cluster range, cube units; default from the mesh spacing.
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     cluster_range: Option<f64>,
     /// Snake stretch weight α.
-    #[arg(long, default_value_t = 1.0)]
+    #[arg(long, default_value_t = defaults().snake.alpha, allow_negative_numbers = true)]
     snake_alpha: f64,
     /// Snake bending weight β.
-    #[arg(long, default_value_t = 1.0)]
+    #[arg(long, default_value_t = defaults().snake.beta, allow_negative_numbers = true)]
     snake_beta: f64,
     /// Snake field weight γ.
-    #[arg(long, default_value_t = 10.0)]
+    #[arg(long, default_value_t = defaults().snake.gamma, allow_negative_numbers = true)]
     snake_gamma: f64,
     /// Most memory the run may use: bytes or a size like 16GiB, 512MiB,
     /// 2G (K, M, G, T and KiB… are powers of 1024; KB, MB, GB, TB of 1000).
@@ -174,13 +173,13 @@ struct SkeletonArgs {
     #[arg(long)]
     no_centre_clusters: bool,
     /// Spurs shorter than this many junction radii are removed.
-    #[arg(long, default_value_t = 1.5)]
+    #[arg(long, default_value_t = defaults().prune.spur_factor, allow_negative_numbers = true)]
     spur_factor: f64,
     /// Smallest constraint spacing of the scalable field, cube units.
-    #[arg(long, default_value_t = 0.012)]
+    #[arg(long, default_value_t = defaults().fit.sample_spacing, allow_negative_numbers = true)]
     pou_spacing: f64,
     /// Support of the Wendland kernel of `--solver csrbf`, cube units.
-    #[arg(long, default_value_t = rbfskel_field::CsrbfParams::default().support)]
+    #[arg(long, default_value_t = defaults().fit.csrbf.support, allow_negative_numbers = true)]
     csrbf_support: f64,
 }
 
@@ -217,6 +216,86 @@ fn solver_parser() -> impl clap::builder::TypedValueParser<Value = Solver> {
         }
     });
     PossibleValuesParser::new(values).map(|s| s.parse::<Solver>().expect("a listed solver name"))
+}
+
+/// The library's defaults, which every flag's default is read from, so
+/// the help cannot disagree with what a run without the flag does.
+fn defaults() -> &'static Params {
+    static DEFAULTS: std::sync::OnceLock<Params> = std::sync::OnceLock::new();
+    DEFAULTS.get_or_init(Params::default)
+}
+
+/// Each parameter's flag, for messages: the library names parameters by
+/// their path in `Params`.
+const FLAGS: &[(&str, &str)] = &[
+    ("fit.lambda.surf", "--lambda-surf"),
+    ("fit.lambda.ex", "--lambda-ex"),
+    ("fit.constraints.offset", "--offset"),
+    ("fit.rbf_radius", "--rbf-radius"),
+    ("fit.sample_spacing", "--pou-spacing"),
+    ("fit.csrbf.support", "--csrbf-support"),
+    ("shrink.step", "--step"),
+    ("shrink.max_steps", "--max-steps"),
+    ("shrink.refinements", "--refinements"),
+    ("shrink.max_turn", "--max-turn"),
+    ("cluster_range", "--cluster-range"),
+    ("snake.alpha", "--snake-alpha"),
+    ("snake.beta", "--snake-beta"),
+    ("snake.gamma", "--snake-gamma"),
+    ("prune.spur_factor", "--spur-factor"),
+    ("max_memory_bytes", "--max-memory"),
+];
+
+/// A parameter error in the CLI's terms: the flag instead of the path.
+fn param_message(e: &pipeline::ParamError) -> String {
+    let name = FLAGS.iter().find(|(p, _)| *p == e.param).map_or(e.param, |(_, f)| f);
+    format!("{name} must be {}, got {}", e.rule, e.value)
+}
+
+/// A failed run: the input's name, the library's message, and the advice
+/// in flags. Bad parameters are bad input (exit 2); the rest runtime
+/// failures (exit 1).
+fn pipeline_failure(input: &std::path::Path, e: PipelineError) -> Failure {
+    if let PipelineError::Param(p) = &e {
+        return Failure::BadInput(anyhow::anyhow!("{}: {}", input.display(), param_message(p)));
+    }
+    let advice = match e.advice() {
+        Advice::UseSolver(s) => format!("; use --solver {s} (or raise --max-memory)"),
+        Advice::MoreMemory => "; raise --max-memory or decimate the mesh".into(),
+        Advice::LargerLambda => "; increase --lambda-surf/--lambda-ex".into(),
+        Advice::WiderField => "; try a larger --rbf-radius or --lambda-surf/--lambda-ex".into(),
+        Advice::SmallerSupport => "; use a smaller --csrbf-support or --solver pou".into(),
+        Advice::FixParam | Advice::None => String::new(),
+    };
+    Failure::Runtime(anyhow::anyhow!("{}: {e}{advice}", input.display()))
+}
+
+impl SkeletonArgs {
+    /// The library's parameters these flags ask for.
+    fn params(&self) -> Params {
+        let mut p = Params::default();
+        p.fit.solver = self.solver;
+        p.fit.rbf_radius = self.rbf_radius;
+        p.fit.lambda.surf = self.lambda_surf;
+        p.fit.lambda.ex = self.lambda_ex;
+        p.fit.constraints.offset = self.offset;
+        p.fit.sample_spacing = self.pou_spacing;
+        p.fit.csrbf.support = self.csrbf_support;
+        p.shrink.step = self.step;
+        p.shrink.max_steps = self.max_steps;
+        p.shrink.refinements = self.refinements;
+        p.shrink.max_turn = self.max_turn;
+        p.cluster_range = self.cluster_range;
+        p.snake.alpha = self.snake_alpha;
+        p.snake.beta = self.snake_beta;
+        p.snake.gamma = self.snake_gamma;
+        p.max_memory_bytes = self.max_memory;
+        p.prune.enabled = !self.no_prune;
+        p.prune.spur_factor = self.spur_factor;
+        p.centre.enabled = !self.no_centre;
+        p.centre.clusters = !self.no_centre_clusters;
+        p
+    }
 }
 
 /// Exit codes: 0 ok, 1 runtime failure, 2 bad input or usage.
@@ -322,70 +401,14 @@ fn read_mesh(path: &std::path::Path) -> Result<rbfskel_mesh::TriMesh, Failure> {
 
 fn skeleton(a: &SkeletonArgs, quiet: bool) -> Result<(), Failure> {
     let bad = |m: String| Failure::BadInput(anyhow::anyhow!(m));
-    for (name, v) in [("--lambda-surf", a.lambda_surf), ("--lambda-ex", a.lambda_ex)] {
-        if !(v > 0.0 && v.is_finite()) {
-            return Err(bad(format!(
-                "{name} must be a positive number (λ = 0 makes the system nearly singular), got {v}"
-            )));
-        }
-    }
-    if !(0.0..=180.0).contains(&a.max_turn) {
-        return Err(bad(format!("--max-turn must be an angle from 0 to 180 degrees, got {}", a.max_turn)));
-    }
-    for (name, v) in [
-        ("--offset", a.offset),
-        ("--step", a.step),
-        ("--pou-spacing", a.pou_spacing),
-        ("--csrbf-support", a.csrbf_support),
-    ] {
-        if !(v > 0.0 && v.is_finite()) {
-            return Err(bad(format!("{name} must be a positive number, got {v}")));
-        }
-    }
-    for (name, v) in [("--rbf-radius", a.rbf_radius), ("--cluster-range", a.cluster_range)] {
-        if let Some(v) = v {
-            if !(v > 0.0 && v.is_finite()) {
-                return Err(bad(format!("{name} must be a positive number, got {v}")));
-            }
-        }
-    }
     if rbfskel_skeleton::io::Format::from_path(&a.output).is_none() {
         return Err(bad(format!("{}: unknown output extension; use .obj, .json, .ply or .swc", a.output.display())));
     }
+    let params = a.params();
+    params.validate().map_err(|e| bad(param_message(&e)))?;
     let mesh = read_mesh(&a.input)?;
-    let params = Params {
-        solver: a.solver,
-        rbf_radius: a.rbf_radius,
-        lambda_surf: a.lambda_surf,
-        lambda_ex: a.lambda_ex,
-        constraints: rbfskel_field::ConstraintParams { offset: a.offset, ..Default::default() },
-        shrink: ShrinkParams {
-            step: a.step,
-            max_steps: a.max_steps,
-            refinements: a.refinements,
-            max_turn_cos: a.max_turn.to_radians().cos(),
-            ..Default::default()
-        },
-        cluster_range: a.cluster_range,
-        snake: SnakeParams { alpha: a.snake_alpha, beta: a.snake_beta, gamma: a.snake_gamma, ..Default::default() },
-        max_memory_bytes: a.max_memory.unwrap_or_else(pipeline::default_max_memory_bytes),
-        pou_spacing: a.pou_spacing,
-        csrbf: rbfskel_field::CsrbfParams { support: a.csrbf_support, ..Default::default() },
-        prune: rbfskel_skeleton::prune::PruneParams {
-            enabled: !a.no_prune,
-            spur_factor: a.spur_factor,
-            ..Default::default()
-        },
-        centre: rbfskel_skeleton::centre::CentreParams {
-            enabled: !a.no_centre,
-            clusters: !a.no_centre_clusters,
-            ..Default::default()
-        },
-    };
     let bars = Bars { bar: Mutex::new(None), quiet };
-    let out = pipeline::run(&mesh, &params, &bars)
-        .with_context(|| format!("{}", a.input.display()))
-        .map_err(Failure::Runtime)?;
+    let out = pipeline::run(&mesh, &params, &bars).map_err(|e| pipeline_failure(&a.input, e))?;
     for w in &out.report.warnings {
         eprintln!("rbfskel: warning: {}: {w}", a.input.display());
     }
@@ -394,7 +417,7 @@ fn skeleton(a: &SkeletonArgs, quiet: bool) -> Result<(), Failure> {
         "params": params,
         "report": out.report,
         "stats": out.skeleton.stats(),
-        "peak_rss_bytes": peak_rss_bytes(),
+        "peak_rss_bytes": pipeline::system::peak_rss_bytes(),
     });
     rbfskel_skeleton::io::write(&out.skeleton, &meta, &a.output)
         .with_context(|| format!("writing {}", a.output.display()))
@@ -419,11 +442,17 @@ fn skeleton(a: &SkeletonArgs, quiet: bool) -> Result<(), Failure> {
         );
         eprintln!(
             "{:>12} {:>10} {:>14} {:>10} {:>10} {:>10} {:>8}",
-            "constraints", "RBF radius", "construction", "shrinking", "skeleton", "total", ""
+            "constraints", "RBF radius", "construction", "shrinking", "skeleton", "total", "solver"
         );
         eprintln!(
             "{:>12} {:>10.4} {:>13.3}s {:>9.3}s {:>9.3}s {:>9.3}s {:>8}",
-            r.n_constraints, r.rbf_radius, t.construction, t.shrinking, t.skeleton_construction, t.total, r.solver
+            r.fit.n_constraints,
+            r.fit.rbf_radius,
+            t.prepare + t.fit,
+            t.shrinking,
+            t.skeleton,
+            t.total,
+            r.fit.solver
         );
     }
     Ok(())
@@ -500,11 +529,10 @@ fn slice(a: &SliceArgs, quiet: bool) -> Result<(), Failure> {
     if !a.at.is_finite() {
         return Err(Failure::BadInput(anyhow::anyhow!("--at must be a number, got {}", a.at)));
     }
-    if let Some(c) = a.rbf_radius {
-        if !(c > 0.0 && c.is_finite()) {
-            return Err(Failure::BadInput(anyhow::anyhow!("--rbf-radius must be a positive number, got {c}")));
-        }
-    }
+    let mut params = Params::default();
+    params.fit.solver = a.solver;
+    params.fit.rbf_radius = a.rbf_radius;
+    params.validate().map_err(|e| Failure::BadInput(anyhow::anyhow!(param_message(&e))))?;
     let axis = match a.axis {
         AxisArg::X => Axis::X,
         AxisArg::Y => Axis::Y,
@@ -530,15 +558,12 @@ fn slice(a: &SliceArgs, quiet: bool) -> Result<(), Failure> {
             axis
         )));
     }
-    let params = Params { solver: a.solver, rbf_radius: a.rbf_radius, ..Default::default() };
-    let fitted = pipeline::fit_field(&mesh, &params)
-        .with_context(|| format!("{}", a.mesh.display()))
-        .map_err(Failure::Runtime)?;
+    let fitted = pipeline::fit_field(&mesh, &params).map_err(|e| pipeline_failure(&a.mesh, e))?;
     for w in &fitted.warnings {
         eprintln!("rbfskel: warning: {}: {w}", a.mesh.display());
     }
-    let field = fitted.field.field.as_ref();
-    let pic = rbfskel_render::slice(field, &fitted.cube, axis, a.at, a.size);
+    let field = fitted.fitted.field.as_ref();
+    let pic = rbfskel_render::slice(field, &fitted.prepared.cube, axis, a.at, a.size);
     rbfskel_render::save_png(&a.output, &pic)
         .with_context(|| format!("writing {}", a.output.display()))
         .map_err(Failure::Runtime)?;
@@ -548,20 +573,11 @@ fn slice(a: &SliceArgs, quiet: bool) -> Result<(), Failure> {
             a.mesh.display(),
             axis,
             a.at,
-            fitted.field.solver,
-            fitted.field.n_constraints,
-            fitted.rbf_radius,
+            fitted.fitted.info.solver,
+            fitted.fitted.info.n_constraints,
+            fitted.fitted.info.rbf_radius,
             a.output.display()
         );
     }
     Ok(())
-}
-
-/// Peak resident memory of this process so far (Linux `VmHWM`), for the
-/// report and the benchmarks; `None` where /proc is not available.
-fn peak_rss_bytes() -> Option<u64> {
-    let status = std::fs::read_to_string("/proc/self/status").ok()?;
-    let line = status.lines().find(|l| l.starts_with("VmHWM:"))?;
-    let kib: u64 = line.split_whitespace().nth(1)?.parse().ok()?;
-    Some(kib * 1024)
 }

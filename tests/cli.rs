@@ -105,7 +105,7 @@ fn cli_max_memory_lets_auto_fall_back_to_the_scalable_solver() {
     assert_eq!(out.status.code(), Some(0), "stderr: {}", String::from_utf8_lossy(&out.stderr));
     let v: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(dir.join("s.json")).expect("written")).expect("json");
-    assert_eq!(v["meta"]["report"]["solver"], "pou");
+    assert_eq!(v["meta"]["report"]["fit"]["solver"], "pou");
     assert_eq!(v["meta"]["params"]["max_memory_bytes"], 64 << 20);
 }
 
@@ -128,4 +128,66 @@ fn cli_failed_run_leaves_no_output_and_no_temp_file() {
     let out = skeleton(&shape_path("capsule"), &dir.join("missing/s.obj"), &["--solver", "pou"]);
     assert_fails(&out, 1, &["missing/s.obj"]);
     assert_eq!(dir.files(), ["torus.swc"]);
+}
+
+/// The `[default: X]` of each flag in `--help` output.
+fn help_defaults(help: &str) -> std::collections::HashMap<String, String> {
+    let mut out = std::collections::HashMap::new();
+    for line in help.lines() {
+        let Some(flag) = line.split_whitespace().find(|w| w.starts_with("--")) else { continue };
+        if let Some(i) = line.find("[default: ") {
+            let rest = &line[i + 10..];
+            out.insert(flag.trim_end_matches(',').to_string(), rest[..rest.find(']').unwrap()].to_string());
+        }
+    }
+    out
+}
+
+#[test]
+fn cli_help_defaults_are_the_library_defaults() {
+    let out = rbfskel(&["skeleton".as_ref(), "--help".as_ref()]);
+    assert_eq!(out.status.code(), Some(0));
+    let d = help_defaults(&String::from_utf8_lossy(&out.stdout));
+    let p = rbfskel_pipeline::Params::default();
+    let num = |flag: &str| -> f64 {
+        d.get(flag).unwrap_or_else(|| panic!("{flag} has no default in {d:?}")).parse().unwrap()
+    };
+    assert_eq!(d["--solver"], p.fit.solver.name());
+    assert_eq!(num("--lambda-surf"), p.fit.lambda.surf);
+    assert_eq!(num("--lambda-ex"), p.fit.lambda.ex);
+    assert_eq!(num("--offset"), p.fit.constraints.offset);
+    assert_eq!(num("--step"), p.shrink.step);
+    assert_eq!(num("--refinements"), f64::from(p.shrink.refinements));
+    assert_eq!(num("--max-steps"), p.shrink.max_steps as f64);
+    assert_eq!(num("--max-turn"), p.shrink.max_turn);
+    assert_eq!(num("--snake-alpha"), p.snake.alpha);
+    assert_eq!(num("--snake-beta"), p.snake.beta);
+    assert_eq!(num("--snake-gamma"), p.snake.gamma);
+    assert_eq!(num("--spur-factor"), p.prune.spur_factor);
+    assert_eq!(num("--pou-spacing"), p.fit.sample_spacing);
+    assert_eq!(num("--csrbf-support"), p.fit.csrbf.support);
+    // The switches are off by default, so the library's stages are on.
+    assert!(p.prune.enabled && p.centre.enabled && p.centre.clusters);
+    assert_eq!((p.fit.rbf_radius, p.cluster_range, p.max_memory_bytes), (None, None, None));
+}
+
+#[test]
+fn cli_refuses_bad_numbers_by_flag_before_reading() {
+    let dir = TempDir::new("cli");
+    for (flag, value) in [
+        ("--snake-gamma", "nan"),
+        ("--snake-beta", "inf"),
+        ("--snake-alpha", "-5"),
+        ("--spur-factor", "-3"),
+        ("--step", "-0.02"),
+        ("--max-turn", "200"),
+    ] {
+        let arg = format!("{flag}={value}");
+        let out = skeleton(Path::new("no-such-mesh.off"), &dir.join("s.obj"), &[&arg]);
+        // Refused by the check, not by the argument parser and not by
+        // reading the (missing) mesh.
+        let err = assert_fails(&out, 2, &[flag]);
+        assert!(!err.contains("no-such-mesh"), "{err}");
+    }
+    assert!(dir.files().is_empty());
 }

@@ -168,7 +168,10 @@ fn regression_mesh_without_normals_is_a_clear_error_not_a_dense_panic() {
     assert_eq!(mesh.triangles()[0], mesh.triangles()[1]);
     for solver in [rbfskel_pipeline::Solver::Pou, rbfskel_pipeline::Solver::Dense, rbfskel_pipeline::Solver::Auto] {
         let e = support::run_solver(&mesh, solver).expect_err("nothing to fit");
-        assert!(matches!(e, rbfskel_pipeline::PipelineError::NoNormals), "{solver:?}: {e}");
+        assert!(
+            matches!(e, rbfskel_pipeline::PipelineError::Field(rbfskel_field::FieldError::NoNormals)),
+            "{solver:?}: {e}"
+        );
     }
 }
 

@@ -381,11 +381,12 @@ fn nearly_flat_sheet_gives_a_flat_skeleton_or_a_clear_error() {
     }
 }
 
-/// A clear error: one line that says what to try.
+/// A clear error: one line, with advice on what to try (the CLI words it
+/// as flags).
 fn assert_clear(e: &PipelineError) {
     let msg = e.to_string();
     assert!(!msg.contains('\n'), "{msg}");
-    assert!(msg.contains("--"), "no advice in {msg:?}");
+    assert_ne!(e.advice(), rbfskel_pipeline::Advice::None, "no advice for {msg:?}");
 }
 
 #[test]

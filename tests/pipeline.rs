@@ -28,7 +28,7 @@ fn dense_reference_meets_the_bars_on_every_shape() {
     for name in SHAPES {
         let (mesh, truth) = shape(name);
         let out = skeletonize(&mesh, Solver::Dense);
-        assert_eq!(out.report.solver, "dense");
+        assert_eq!(out.report.fit.solver, Solver::Dense);
         assert_meets_bars(name, &eval(&mesh, &out, &truth), 0.08, 0.99);
     }
 }

@@ -62,7 +62,7 @@ fn baseline(name: &'static str) -> &'static (rbfskel_mesh::TriMesh, Skeleton, f6
     cell.get_or_init(|| {
         let m = shape(name);
         let out = pou(&m);
-        (m, out.skeleton, out.report.rbf_radius)
+        (m, out.skeleton, out.report.resolved.rbf_radius)
     })
 }
 
@@ -89,7 +89,7 @@ proptest! {
             let out = pou(&moved(m, f));
             assert_sane(name, &moved(m, f), &out.skeleton);
             // The cube-unit parameters are the shape's, not the pose's.
-            let r = out.report.rbf_radius;
+            let r = out.report.resolved.rbf_radius;
             prop_assert!((r / rbf_radius - 1.0).abs() < 1e-9, "{name}: RBF radius {r} vs {rbf_radius} unmoved");
             let want = moved_skeleton(base, f);
             let d = m.diagonal() * s;

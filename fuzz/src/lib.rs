@@ -62,7 +62,7 @@ pub fn check_pipeline(data: &[u8]) {
         if solver == Solver::Dense && !dense {
             continue;
         }
-        let params = Params { solver, ..Default::default() };
+        let params = Params::with_solver(solver);
         if let Ok(out) = pipeline::run(&mesh, &params, &NoProgress) {
             check_skeleton(&mesh, &out.skeleton);
         }

@@ -20,7 +20,7 @@ pub fn shape(name: &str) -> (TriMesh, Truth) {
 
 /// Runs the pipeline with the given solver and default everything else.
 pub fn skeletonize(mesh: &TriMesh, solver: Solver) -> Output {
-    run(mesh, &Params { solver, ..Default::default() }, &NoProgress).expect("pipeline runs")
+    run(mesh, &Params::with_solver(solver), &NoProgress).expect("pipeline runs")
 }
 
 /// Evaluates with a smaller sample count than the CLI's default to keep

@@ -25,7 +25,7 @@ pub fn shape(name: &str) -> TriMesh {
 
 /// Runs the pipeline with `solver` and default everything else.
 pub fn run_solver(mesh: &TriMesh, solver: Solver) -> Result<Output, PipelineError> {
-    run(mesh, &Params { solver, ..Default::default() }, &NoProgress)
+    run(mesh, &Params::with_solver(solver), &NoProgress)
 }
 
 /// Runs the scalable pipeline, which must succeed.

@@ -11,7 +11,7 @@ use crate::dataset::args::solver_arg;
 use anyhow::Context;
 use rbfskel_eval::{evaluate, EvalParams, Truth};
 use rbfskel_field::CsrbfParams;
-use rbfskel_pipeline::{run as skeletonize, NoProgress, Params, Solver};
+use rbfskel_pipeline::{run as skeletonize, NoProgress, Params, Solver, SolverInfo};
 use std::time::Instant;
 
 /// `cargo xtask quality` options.
@@ -71,7 +71,15 @@ pub fn run(args: &QualityArgs) -> anyhow::Result<()> {
         for &n in sizes {
             let mesh = shape.mesh(n);
             let t = Instant::now();
-            let out = skeletonize(&mesh, &Params { solver, csrbf, ..Default::default() }, &NoProgress)?;
+            let out = skeletonize(
+                &mesh,
+                &{
+                    let mut p = Params::with_solver(solver);
+                    p.fit.csrbf = csrbf;
+                    p
+                },
+                &NoProgress,
+            )?;
             let secs = t.elapsed().as_secs_f64();
             let rep = evaluate(&mesh, &out.skeleton, EvalParams::default(), Some(&truth));
             let tr = rep.truth.as_ref().context("truth report")?;
@@ -99,8 +107,10 @@ pub fn run(args: &QualityArgs) -> anyhow::Result<()> {
             } else {
                 failed += !bars.is_empty() as usize;
             }
-            let extra = match &out.report.csrbf {
-                Some(c) if iter_cols => format!(" {} | {:.1e} | {:.0} |", c.iterations, c.rel_residual, c.nnz_per_row),
+            let extra = match &out.report.fit.details {
+                SolverInfo::Csrbf(c) if iter_cols => {
+                    format!(" {} | {:.1e} | {:.0} |", c.iterations, c.rel_residual, c.nnz_per_row)
+                }
                 _ => String::new(),
             };
             let of = |v: usize, t: Option<usize>| format!("{v}/{}", t.map_or("?".into(), |t| t.to_string()));
@@ -108,7 +118,7 @@ pub fn run(args: &QualityArgs) -> anyhow::Result<()> {
                 "| {} | {} | {} | {:.3} | {:.3} | {:.1}% | {:.1}% | {} | {} | {} | {} | – | {:.3} | {} | {:.2} | {} |{}",
                 shape.name,
                 mesh.n_vertices(),
-                out.report.solver,
+                out.report.fit.solver,
                 tr.mean_dist_r,
                 tr.max_dist_r,
                 100.0 * tr.coverage,
@@ -175,7 +185,7 @@ fn real_meshes(root: &std::path::Path, solver: Solver, levels: usize) -> anyhow:
         };
         let diag = mesh.diagonal();
         let t = Instant::now();
-        let out = skeletonize(&mesh, &Params { solver, ..Default::default() }, &NoProgress)?;
+        let out = skeletonize(&mesh, &Params::with_solver(solver), &NoProgress)?;
         let secs = t.elapsed().as_secs_f64();
         let rep = evaluate(&mesh, &out.skeleton, EvalParams::default(), None);
         let topo = &rep.topology;
@@ -213,7 +223,7 @@ fn real_meshes(root: &std::path::Path, solver: Solver, levels: usize) -> anyhow:
             "| {} | {} | {} | – | – | – | {:.1}% | {} ({}) | {} (genus {}) | {} | {} | {} | {:.3} | {} | {:.2} | {} |",
             name,
             mesh.n_vertices(),
-            out.report.solver,
+            out.report.fit.solver,
             100.0 * inside,
             s.components,
             topo.mesh_components,

@@ -18,6 +18,35 @@ impl Default for ConstraintParams {
     }
 }
 
+/// The regularisation λ added to the diagonal of the RBF system, one value
+/// per kind of constraint (§3.1). It must be positive: with λ = 0 the
+/// kernel's width beside the 0.01 spacing of each surface/normal pair makes
+/// the system nearly singular, and the field blows up between them.
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize)]
+pub struct Lambda {
+    /// λ for surface (h = 0) constraints.
+    pub surf: f64,
+    /// λ for normal (h = 1) and depth constraints.
+    pub ex: f64,
+}
+
+impl Default for Lambda {
+    fn default() -> Self {
+        Self { surf: 0.1, ex: 0.1 }
+    }
+}
+
+impl Lambda {
+    /// λ for a constraint of this kind.
+    pub fn of(&self, on_surface: bool) -> f64 {
+        if on_surface {
+            self.surf
+        } else {
+            self.ex
+        }
+    }
+}
+
 /// A set of points with target values, and the kind of each (surface or
 /// exterior/normal) so that λ can differ between them.
 #[derive(Clone, Debug, Default)]

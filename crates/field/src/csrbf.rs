@@ -26,11 +26,11 @@
 //!
 //! No dense n×n object is ever made: rows come from kd-tree radius queries
 //! and go straight into CSR storage, and an estimate of the matrix's size
-//! is checked against [`CsrbfParams::max_matrix_bytes`] first.
+//! is checked against the `max_matrix_bytes` given to [`CsrbfField::fit`] first.
 
 use crate::kernel::WendlandC2;
 use crate::pou::medial_radii;
-use crate::{ConstraintParams, Constraints, Field, FieldError};
+use crate::{ConstraintParams, Constraints, Field, FieldError, Lambda};
 use glam::DVec3;
 use rayon::prelude::*;
 use rbfskel_mesh::spatial::{grid_groups, PointIndex};
@@ -56,10 +56,6 @@ pub struct CsrbfParams {
     /// quadruples the nonzeros per row and doubles the iterations for no
     /// gain in coverage.
     pub support: f64,
-    /// λ on the diagonal for surface (h = 0) constraints.
-    pub lambda_surf: f64,
-    /// λ on the diagonal for normal and depth constraints.
-    pub lambda_ex: f64,
     /// Whether to add the calibrated depth constraints. Off reproduces the
     /// paper's constraints alone, and with them the maxima on the shell.
     pub depth: bool,
@@ -74,23 +70,11 @@ pub struct CsrbfParams {
     pub tolerance: f64,
     /// CG iteration cap; reaching it is [`FieldError::NoConvergence`].
     pub max_iterations: usize,
-    /// Largest matrix the fit may allocate, bytes.
-    pub max_matrix_bytes: u64,
 }
 
 impl Default for CsrbfParams {
     fn default() -> Self {
-        Self {
-            support: 0.2,
-            lambda_surf: 0.1,
-            lambda_ex: 0.1,
-            depth: true,
-            depth_spacing: 0.4,
-            max_ball: 1.0,
-            tolerance: 1e-6,
-            max_iterations: 2000,
-            max_matrix_bytes: 8 << 30,
-        }
+        Self { support: 0.2, depth: true, depth_spacing: 0.4, max_ball: 1.0, tolerance: 1e-6, max_iterations: 2000 }
     }
 }
 
@@ -134,12 +118,15 @@ pub struct CsrbfField {
 }
 
 impl CsrbfField {
-    /// Fits the field to surface points with outward normals (cube units).
+    /// Fits the field to surface points with outward normals (cube units),
+    /// refusing a sparse matrix above `max_matrix_bytes`.
     pub fn fit(
         points: &[DVec3],
         normals: &[DVec3],
         constraint_params: &ConstraintParams,
+        lambda: Lambda,
         params: &CsrbfParams,
+        max_matrix_bytes: u64,
     ) -> Result<Self, FieldError> {
         let t0 = Instant::now();
         let mut cons = Constraints::from_vertices(points, normals, constraint_params);
@@ -161,17 +148,16 @@ impl CsrbfField {
         let counted: usize = sample.par_iter().map(|&i| index.within(cons.points[i], params.support).len()).sum();
         let per_row = counted as f64 / sample.len().max(1) as f64;
         let needed = per_row * n as f64 * 12.0 * 2.0 + n as f64 * 8.0 * 5.0;
-        if needed > params.max_matrix_bytes as f64 {
+        if needed > max_matrix_bytes as f64 {
             return Err(FieldError::SparseTooLarge {
                 n_constraints: n,
                 nnz_per_row: per_row,
                 support: params.support,
                 needed_gib: needed / (1u64 << 30) as f64,
-                limit_gib: params.max_matrix_bytes as f64 / (1u64 << 30) as f64,
+                limit_gib: max_matrix_bytes as f64 / (1u64 << 30) as f64,
             });
         }
-        let lambda: Vec<f64> =
-            cons.on_surface.iter().map(|&s| if s { params.lambda_surf } else { params.lambda_ex }).collect();
+        let lambda: Vec<f64> = cons.on_surface.iter().map(|&s| lambda.of(s)).collect();
         let a = assemble(&cons.points, &lambda, kernel, &index);
         let assembly_seconds = t0.elapsed().as_secs_f64();
 
@@ -479,7 +465,7 @@ mod tests {
         let (p, n) = sphere(400, 0.6);
         let params = CsrbfParams { max_iterations: 1, ..Default::default() };
         assert!(matches!(
-            CsrbfField::fit(&p, &n, &Default::default(), &params),
+            CsrbfField::fit(&p, &n, &Default::default(), Lambda::default(), &params, 8 << 30),
             Err(FieldError::NoConvergence { iterations: 1, .. })
         ));
     }
@@ -487,7 +473,7 @@ mod tests {
     #[test]
     fn gradient_matches_finite_differences() {
         let (p, n) = sphere(600, 0.6);
-        let f = CsrbfField::fit(&p, &n, &Default::default(), &Default::default()).unwrap();
+        let f = CsrbfField::fit(&p, &n, &Default::default(), Lambda::default(), &Default::default(), 8 << 30).unwrap();
         for q in [DVec3::new(0.1, -0.2, 0.3), DVec3::new(0.45, 0.1, -0.2), DVec3::new(0.0, 0.0, 0.58)] {
             let (v, g) = f.value_gradient(q);
             assert!((v - f.value(q)).abs() < 1e-12 * (1.0 + v.abs()));
@@ -514,7 +500,7 @@ mod tests {
     #[test]
     fn sphere_field_peaks_at_the_centre_with_depth_constraints() {
         let (p, n) = sphere(2000, 0.8);
-        let f = CsrbfField::fit(&p, &n, &Default::default(), &Default::default()).unwrap();
+        let f = CsrbfField::fit(&p, &n, &Default::default(), Lambda::default(), &Default::default(), 8 << 30).unwrap();
         assert!(f.info.rel_residual <= 1e-6 && f.info.iterations > 0, "{:?}", f.info);
         assert!(f.info.n_depth_constraints > 0);
         for t in radial_argmax(&f) {
@@ -529,7 +515,7 @@ mod tests {
         // reason for the depth constraints stays true.
         let (p, n) = sphere(2000, 0.8);
         let params = CsrbfParams { depth: false, ..Default::default() };
-        let f = CsrbfField::fit(&p, &n, &Default::default(), &params).unwrap();
+        let f = CsrbfField::fit(&p, &n, &Default::default(), Lambda::default(), &params, 8 << 30).unwrap();
         for t in radial_argmax(&f) {
             assert!(t > 0.65, "radial maximum at {t}: expected it near the shell at 0.8");
         }
@@ -539,11 +525,9 @@ mod tests {
     fn same_weights_for_any_thread_count() {
         let (p, n) = sphere(1500, 0.7);
         let fit = |threads| {
-            rayon::ThreadPoolBuilder::new()
-                .num_threads(threads)
-                .build()
-                .unwrap()
-                .install(|| CsrbfField::fit(&p, &n, &Default::default(), &Default::default()).unwrap())
+            rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap().install(|| {
+                CsrbfField::fit(&p, &n, &Default::default(), Lambda::default(), &Default::default(), 8 << 30).unwrap()
+            })
         };
         let (a, b) = (fit(1), fit(3));
         assert_eq!(a.info.iterations, b.info.iterations);
@@ -553,8 +537,9 @@ mod tests {
     #[test]
     fn refuses_a_matrix_above_its_memory_limit() {
         let (p, n) = sphere(400, 0.6);
-        let params = CsrbfParams { max_matrix_bytes: 1000, ..Default::default() };
-        let err = CsrbfField::fit(&p, &n, &Default::default(), &params).err().expect("refused");
+        let err = CsrbfField::fit(&p, &n, &Default::default(), Lambda::default(), &Default::default(), 1000)
+            .err()
+            .expect("refused");
         assert!(matches!(err, FieldError::SparseTooLarge { .. }) && err.to_string().contains("--solver pou"), "{err}");
     }
 }

@@ -15,7 +15,7 @@
 
 use crate::kernel::InverseMultiquadric;
 use crate::linalg::Cholesky;
-use crate::{Constraints, Field, FieldError};
+use crate::{Constraints, Field, FieldError, Lambda};
 use glam::DVec3;
 use rayon::prelude::*;
 
@@ -24,17 +24,15 @@ use rayon::prelude::*;
 pub struct DenseParams {
     /// The RBF radius c of the kernel.
     pub rbf_radius: f64,
-    /// λ on the diagonal for surface (h = 0) constraints.
-    pub lambda_surf: f64,
-    /// λ on the diagonal for normal (h = 1) constraints.
-    pub lambda_ex: f64,
+    /// λ on the diagonal.
+    pub lambda: Lambda,
     /// Largest matrix the solver may allocate, in bytes.
     pub max_matrix_bytes: u64,
 }
 
 impl Default for DenseParams {
     fn default() -> Self {
-        Self { rbf_radius: 0.1, lambda_surf: 0.1, lambda_ex: 0.1, max_matrix_bytes: 8 << 30 }
+        Self { rbf_radius: 0.1, lambda: Lambda::default(), max_matrix_bytes: 8 << 30 }
     }
 }
 
@@ -76,7 +74,7 @@ impl DenseField {
             for (j, aij) in row.iter_mut().enumerate().take(i + 1) {
                 *aij = kernel.value(pts[i] - pts[j]);
             }
-            row[i] += if constraints.on_surface[i] { params.lambda_surf } else { params.lambda_ex };
+            row[i] += params.lambda.of(constraints.on_surface[i]);
         });
         let ch = Cholesky::factor(a, n).map_err(|pivot| FieldError::Singular { pivot })?;
         // Y = A⁻¹C (four columns), z = A⁻¹H.
@@ -210,7 +208,8 @@ mod tests {
     #[test]
     fn interpolates_its_constraints_when_lambda_is_small() {
         let c = sphere_constraints(300);
-        let f = DenseField::fit(&c, &DenseParams { lambda_surf: 1e-9, lambda_ex: 1e-9, ..Default::default() }).unwrap();
+        let f = DenseField::fit(&c, &DenseParams { lambda: Lambda { surf: 1e-9, ex: 1e-9 }, ..Default::default() })
+            .unwrap();
         for (p, h) in c.points.iter().zip(&c.values) {
             assert!((f.value(*p) - h).abs() < 1e-4, "f = {} at a constraint with h = {h}", f.value(*p));
         }

@@ -7,14 +7,18 @@
 pub mod constraints;
 pub mod csrbf;
 pub mod dense;
+pub mod fit;
 pub mod kernel;
 mod linalg;
 pub mod pou;
+pub mod sample;
 
-pub use constraints::{ConstraintParams, Constraints};
+pub use constraints::{ConstraintParams, Constraints, Lambda};
 pub use csrbf::{CsrbfField, CsrbfInfo, CsrbfParams};
 pub use dense::{DenseField, DenseParams};
+pub use fit::{default_rbf_radius, fit, FitInfo, FitParams, Fitted, MemoryBudget, Solver, SolverInfo};
 pub use pou::{PouField, PouInfo, PouParams};
+pub use sample::SurfaceSample;
 
 use glam::DVec3;
 
@@ -39,12 +43,31 @@ pub trait Field: Sync {
     }
 }
 
-/// Errors while fitting a field.
+/// Errors while fitting a field. They carry the figures; advice that names
+/// a command-line flag is the caller's to add.
 #[derive(Debug, thiserror::Error)]
 pub enum FieldError {
+    /// No sample point has a normal, so there is nothing to fit.
+    #[error("no vertex has a surface normal (the faces have no area or cancel against reversed copies of themselves); there is no surface to fit the field to")]
+    NoNormals,
+    /// The estimated memory of the fit, beside what the rest of the run
+    /// holds, exceeds the limit.
+    #[error("the {solver} solver needs {} for {count} {}, beside {} for the rest of the run, more than the limit of {}", human_bytes(*needed), if *solver == Solver::Dense { "constraints" } else { "samples" }, human_bytes(*other), human_bytes(*limit))]
+    MemoryLimit {
+        /// The construction.
+        solver: Solver,
+        /// Estimated bytes of the fit.
+        needed: u64,
+        /// Estimated bytes of the rest of the run.
+        other: u64,
+        /// The limit, bytes.
+        limit: u64,
+        /// Constraints (dense) or sample points the estimate is for.
+        count: usize,
+    },
     /// The dense system would not fit in memory.
     #[error(
-        "the dense RBF system for {n_constraints} constraints needs {needed_gib:.1} GiB, more than the {limit_gib:.1} GiB allowed; use --solver sparse (or auto) for meshes this large"
+        "the dense RBF system for {n_constraints} constraints needs {needed_gib:.1} GiB, more than the {limit_gib:.1} GiB allowed"
     )]
     TooLarge {
         /// Number of constraints.
@@ -55,14 +78,14 @@ pub enum FieldError {
         limit_gib: f64,
     },
     /// The factorisation failed (matrix not positive definite).
-    #[error("the RBF system is singular or indefinite at pivot {pivot}; increase --lambda-surf/--lambda-ex")]
+    #[error("the RBF system is singular or indefinite at pivot {pivot}")]
     Singular {
         /// Index of the failing pivot.
         pivot: usize,
     },
     /// The conjugate-gradient solve of the compactly supported system
     /// ([`csrbf`]) hit its iteration cap before reaching its tolerance.
-    #[error("the compactly supported RBF system did not converge: relative residual {rel_residual:.2e} after {iterations} iterations (tolerance {tolerance:.1e}); use --solver pou, the default scalable field, or a larger --lambda-surf/--lambda-ex")]
+    #[error("the compactly supported RBF system did not converge: relative residual {rel_residual:.2e} after {iterations} iterations (tolerance {tolerance:.1e})")]
     NoConvergence {
         /// Residual norm over right-hand-side norm when it stopped.
         rel_residual: f64,
@@ -73,7 +96,7 @@ pub enum FieldError {
     },
     /// The sparse matrix of the compactly supported fit would not fit in
     /// memory: the support is too wide for the mesh.
-    #[error("the compactly supported RBF system ({n_constraints} constraints, about {nnz_per_row:.0} nonzeros a row at support {support}) needs {needed_gib:.1} GiB, more than the {limit_gib:.1} GiB allowed; use a smaller --csrbf-support or --solver pou")]
+    #[error("the compactly supported RBF system ({n_constraints} constraints, about {nnz_per_row:.0} nonzeros a row at support {support}) needs {needed_gib:.1} GiB, more than the {limit_gib:.1} GiB allowed")]
     SparseTooLarge {
         /// Number of constraints.
         n_constraints: usize,
@@ -86,6 +109,17 @@ pub enum FieldError {
         /// Memory allowed.
         limit_gib: f64,
     },
+}
+
+/// A byte count for messages: `37.2 GiB`, `512.0 MiB`, `1000 B`.
+pub fn human_bytes(b: u64) -> String {
+    const UNITS: [(&str, u64); 3] = [("GiB", 1 << 30), ("MiB", 1 << 20), ("KiB", 1 << 10)];
+    for (unit, size) in UNITS {
+        if b >= size {
+            return format!("{:.1} {unit}", b as f64 / size as f64);
+        }
+    }
+    format!("{b} B")
 }
 
 /// The gradient of `f` at `p` by central differences (step 1e-6): what the

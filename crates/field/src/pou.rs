@@ -24,7 +24,7 @@
 //! having left the shape, instead of trusting a made-up value.
 
 use crate::dense::{DenseField, DenseParams};
-use crate::{ConstraintParams, Constraints, Field, FieldError};
+use crate::{ConstraintParams, Constraints, Field, FieldError, Lambda};
 use glam::DVec3;
 use rayon::prelude::*;
 use rbfskel_mesh::spatial::PointIndex;
@@ -35,10 +35,8 @@ use std::collections::HashMap;
 pub struct PouParams {
     /// RBF radius c of every local fit.
     pub rbf_radius: f64,
-    /// λ for surface constraints.
-    pub lambda_surf: f64,
-    /// λ for normal constraints.
-    pub lambda_ex: f64,
+    /// λ on the diagonal of every local fit.
+    pub lambda: Lambda,
     /// Patch radius over medial-ball radius.
     pub reach: f64,
     /// Patch centres are at least this many ball radii apart.
@@ -56,8 +54,7 @@ impl Default for PouParams {
     fn default() -> Self {
         Self {
             rbf_radius: 0.1,
-            lambda_surf: 0.1,
-            lambda_ex: 0.1,
+            lambda: Lambda::default(),
             reach: 1.7,
             spacing: 1.0,
             max_patch_vertices: 160,
@@ -252,12 +249,7 @@ impl PouField {
         }
         let uncovered = order.iter().filter(|&&i| !covered(points[i], &centres, &cindex, max_r)).count();
 
-        let dense = DenseParams {
-            rbf_radius: params.rbf_radius,
-            lambda_surf: params.lambda_surf,
-            lambda_ex: params.lambda_ex,
-            max_matrix_bytes: u64::MAX,
-        };
+        let dense = DenseParams { rbf_radius: params.rbf_radius, lambda: params.lambda, max_matrix_bytes: u64::MAX };
         let fits: Vec<Result<(Patch, usize), FieldError>> = centres
             .par_iter()
             .map(|&(c, r)| {

@@ -17,8 +17,8 @@ pub use io::{
     read, read_bytes, write_atomic, write_obj, write_off, write_ply, write_stl, MeshError, MeshErrorKind, Warning,
     MAX_COORDINATE,
 };
-pub use normalization::Normalization;
-pub use topology::{Components, EdgeTopology, TopologyReport};
+pub use normalization::{CubeMesh, Normalization};
+pub use topology::{ComponentEuler, Components, EdgeTopology, TopologyReport};
 
 use glam::DVec3;
 

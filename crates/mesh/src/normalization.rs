@@ -178,3 +178,33 @@ fn symmetric_eigen(m: DMat3) -> ([f64; 3], DMat3) {
     }
     ([a[0][0], a[1][1], a[2][2]], DMat3::from_cols_array_2d(&v))
 }
+
+/// A mesh made ready for the method: its faces oriented consistently and
+/// outward, and mapped into the cube, where every later stage works.
+#[derive(Clone, Debug)]
+pub struct CubeMesh {
+    /// The input, oriented (input coordinates).
+    pub mesh: TriMesh,
+    /// The same mesh in cube coordinates.
+    pub cube: TriMesh,
+    /// Input ↔ cube coordinates.
+    pub normalization: Normalization,
+    /// Faces reversed because their winding disagreed with their
+    /// neighbours'.
+    pub n_reoriented: usize,
+    /// Closed components turned to face outward.
+    pub n_flipped: usize,
+}
+
+impl CubeMesh {
+    /// Orients `input` (see [`TriMesh::orient_consistently`] and
+    /// [`TriMesh::orient_outward`]) and maps it into the cube.
+    pub fn of(input: &TriMesh) -> Self {
+        let mut mesh = input.clone();
+        let n_reoriented = mesh.orient_consistently();
+        let n_flipped = mesh.orient_outward();
+        let normalization = Normalization::of(&mesh);
+        let cube = mesh.map_positions(|p| normalization.to_cube(p));
+        Self { mesh, cube, normalization, n_reoriented, n_flipped }
+    }
+}

@@ -97,6 +97,53 @@ impl Components {
     }
 }
 
+/// One component's Euler characteristic and whether it is closed.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct ComponentEuler {
+    /// χ = V − E + F.
+    pub chi: i64,
+    /// Whether every edge of the component is on exactly two triangles.
+    pub closed: bool,
+}
+
+impl ComponentEuler {
+    /// The genus (2 − χ)/2, at least 0: that of the surface when it is
+    /// closed.
+    pub fn genus(&self) -> i64 {
+        ((2 - self.chi) / 2).max(0)
+    }
+}
+
+impl Components {
+    /// Each component's Euler characteristic and closedness, from the
+    /// mesh's edges (`edges` = [`EdgeTopology::of`] the same mesh).
+    pub fn euler(&self, edges: &EdgeTopology) -> Vec<ComponentEuler> {
+        let n = self.count;
+        let mut chi = vec![0i64; n];
+        let mut closed = vec![true; n];
+        for &l in &self.vertex_label {
+            if l != u32::MAX {
+                chi[l as usize] += 1;
+            }
+        }
+        for (edge, &c) in edges.edges.iter().zip(&edges.face_count) {
+            let l = self.vertex_label[edge[0] as usize] as usize;
+            chi[l] -= 1;
+            closed[l] &= c == 2;
+        }
+        for &l in &self.triangle_label {
+            chi[l as usize] += 1;
+        }
+        chi.into_iter().zip(closed).map(|(chi, closed)| ComponentEuler { chi, closed }).collect()
+    }
+
+    /// The genus of each closed component, `None` for an open one (whose
+    /// Euler characteristic alone does not give a genus).
+    pub fn closed_genus(&self, edges: &EdgeTopology) -> Vec<Option<usize>> {
+        self.euler(edges).iter().map(|c| c.closed.then(|| c.genus() as usize)).collect()
+    }
+}
+
 /// Summary of a mesh's topology, per component and in total.
 #[derive(Clone, Debug, PartialEq)]
 pub struct TopologyReport {
@@ -119,21 +166,7 @@ impl TriMesh {
     pub fn topology(&self) -> TopologyReport {
         let et = EdgeTopology::of(self);
         let comps = Components::of(self);
-        let mut v = vec![0i64; comps.count];
-        let mut e = vec![0i64; comps.count];
-        let mut f = vec![0i64; comps.count];
-        for &l in &comps.vertex_label {
-            if l != u32::MAX {
-                v[l as usize] += 1;
-            }
-        }
-        for edge in &et.edges {
-            e[comps.vertex_label[edge[0] as usize] as usize] += 1;
-        }
-        for &l in &comps.triangle_label {
-            f[l as usize] += 1;
-        }
-        let genus = (0..comps.count).map(|c| ((2 - (v[c] - e[c] + f[c])) / 2).max(0)).sum();
+        let genus = comps.euler(&et).iter().map(ComponentEuler::genus).sum();
         TopologyReport {
             components: comps.count,
             closed: et.n_boundary() == 0 && et.n_nonmanifold() == 0,

@@ -11,7 +11,7 @@ fn capsule() -> rbfskel_mesh::TriMesh {
 }
 
 fn params() -> Params {
-    Params { solver: Solver::Pou, ..Default::default() }
+    Params::with_solver(Solver::Pou)
 }
 
 fn alpha_mask(pm: &Pixmap, min_alpha: u8) -> Vec<bool> {
@@ -74,8 +74,8 @@ fn capsule_skeleton_lies_inside_its_silhouette() {
 fn capsule_slice_is_higher_inside_than_outside() {
     let mesh = capsule();
     let fitted = pipeline::fit_field(&mesh, &params()).unwrap();
-    let field = fitted.field.field.as_ref();
-    let cube = &fitted.cube;
+    let field = fitted.fitted.field.as_ref();
+    let cube = &fitted.prepared.cube;
     let (lo, hi) = cube.bounds();
     let opts = SliceOptions { size: 120, ..Default::default() };
     let grid = sample_slice(field, cube, Axis::Z, 0.0, &opts);

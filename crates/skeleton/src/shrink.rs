@@ -27,18 +27,18 @@ pub struct ShrinkParams {
     /// the point within h/2ᵐ of the ridge across it without the long drift
     /// along the ridge that a full ascent produces.
     pub refinements: u32,
-    /// Cosine of the largest turn of the ascent direction away from the
-    /// direction travelled so far. A point climbing from the surface heads across the
+    /// Largest turn of the ascent direction away from the direction
+    /// travelled so far, degrees (0–180). A point climbing from the surface heads across the
     /// shape; when it reaches the ridge the gradient turns along the ridge,
     /// and following it there only drifts the point toward the ridge's
     /// highest spot, where points of a whole body clump and the branches
-    /// attached along it lose their place. −1 never stops on a turn.
-    pub max_turn_cos: f64,
+    /// attached along it lose their place. 180 never stops on a turn.
+    pub max_turn: f64,
 }
 
 impl Default for ShrinkParams {
     fn default() -> Self {
-        Self { step: 0.02, max_steps: 2000, min_value: 1.0, refinements: 3, max_turn_cos: 0.5 }
+        Self { step: 0.02, max_steps: 2000, min_value: 1.0, refinements: 3, max_turn: 60.0 }
     }
 }
 
@@ -107,6 +107,7 @@ pub fn ascend(field: &dyn Field, start: DVec3, params: &ShrinkParams) -> (DVec3,
     let (mut fx, mut g) = field.value_gradient(x);
     let mut h = params.step;
     let mut halvings = 0;
+    let max_turn_cos = params.max_turn.to_radians().cos();
     let judge = |fx: f64| if fx >= params.min_value { Outcome::Converged } else { Outcome::Escaped };
     for _ in 0..params.max_steps {
         let gl = g.length();
@@ -122,7 +123,7 @@ pub fn ascend(field: &dyn Field, start: DVec3, params: &ShrinkParams) -> (DVec3,
         // has a direction.
         let travelled = x - start;
         if travelled.length_squared() > 4.0 * params.step * params.step
-            && g.dot(travelled) < params.max_turn_cos * gl * travelled.length()
+            && g.dot(travelled) < max_turn_cos * gl * travelled.length()
         {
             return (x, fx, judge(fx));
         }
@@ -174,6 +175,84 @@ pub fn shrink(
         positions: results.iter().map(|r| r.0).collect(),
         values: results.iter().map(|r| r.1).collect(),
         outcome: results.iter().map(|r| r.2).collect(),
+    }
+}
+
+/// Cells of shared ascents, in spacings of the field's sample (see
+/// [`shrink_vertices`]): the field resolves nothing finer than its
+/// constraint spacing.
+pub const SHARED_ASCENT_CELLS: f64 = 2.5;
+
+/// Shrinks the vertices of a mesh: `points` with their `normals` (a vertex
+/// without one is skipped) and the mesh component of each.
+///
+/// With `shared_cell`, vertices closer than it and the ascent step (same
+/// component and normal octant) share one ascent, which bounds the cost by
+/// the surface area rather than the vertex count; without, every vertex
+/// climbs on its own.
+///
+/// A solid's skeleton lies inside its bounding box, and each component is
+/// a solid of its own: an ascent that ends outside its component's box
+/// (padded by a step) followed a spurious rise (an open or flat mesh, or a
+/// part below the field's resolution, has no interior to stop in), so it
+/// counts as escaped.
+pub fn shrink_vertices(
+    field: &dyn Field,
+    points: &[DVec3],
+    normals: &[DVec3],
+    component: &[u32],
+    shared_cell: Option<f64>,
+    params: &ShrinkParams,
+    progress: &(dyn Fn(usize) + Sync),
+) -> Shrunk {
+    let active: Vec<bool> = normals.iter().map(|n| *n != DVec3::ZERO).collect();
+    let mut shrunk = match shared_cell {
+        None => shrink(field, points, &active, params, progress),
+        Some(cell) => {
+            let octant = |n: DVec3| (n.x > 0.0) as u32 | ((n.y > 0.0) as u32) << 1 | ((n.z > 0.0) as u32) << 2;
+            // The octant keeps the two sides of a thin sheet apart.
+            let (group, reps) = rbfskel_mesh::spatial::grid_groups(
+                points,
+                |i| component[i].wrapping_mul(8) | octant(normals[i]),
+                params.step.max(cell),
+            );
+            let starts: Vec<DVec3> = reps.iter().map(|&i| points[i]).collect();
+            let act: Vec<bool> = reps.iter().map(|&i| active[i]).collect();
+            let s = shrink(field, &starts, &act, params, progress);
+            let mut out = Shrunk {
+                positions: group.iter().map(|&g| s.positions[g as usize]).collect(),
+                values: group.iter().map(|&g| s.values[g as usize]).collect(),
+                outcome: group.iter().map(|&g| s.outcome[g as usize]).collect(),
+            };
+            for (o, a) in out.outcome.iter_mut().zip(&active) {
+                if !a {
+                    *o = Outcome::Skipped;
+                }
+            }
+            out
+        }
+    };
+    escape_beyond_boxes(&mut shrunk, points, component, params.step);
+    shrunk
+}
+
+/// Marks converged ascents that ended outside their component's bounding
+/// box, padded by `slack`, as escaped.
+fn escape_beyond_boxes(shrunk: &mut Shrunk, points: &[DVec3], component: &[u32], slack: f64) {
+    let n_components = component.iter().filter(|&&c| c != u32::MAX).map(|&c| c as usize + 1).max().unwrap_or(0);
+    let mut boxes = vec![(DVec3::INFINITY, DVec3::NEG_INFINITY); n_components];
+    for (p, &c) in points.iter().zip(component) {
+        if let Some(b) = boxes.get_mut(c as usize) {
+            *b = (b.0.min(*p), b.1.max(*p));
+        }
+    }
+    let slack = DVec3::splat(slack);
+    for ((o, p), &c) in shrunk.outcome.iter_mut().zip(&shrunk.positions).zip(component) {
+        let inside =
+            boxes.get(c as usize).is_some_and(|&(lo, hi)| p.cmpge(lo - slack).all() && p.cmple(hi + slack).all());
+        if *o == Outcome::Converged && !inside {
+            *o = Outcome::Escaped;
+        }
     }
 }
 

@@ -63,17 +63,11 @@ fn is_done(out: &Path, e: &Entry) -> bool {
         && e.outputs(out).iter().all(|p| p.is_file())
 }
 
-fn available_memory() -> Option<u64> {
-    let text = std::fs::read_to_string("/proc/meminfo").ok()?;
-    let line = text.lines().find(|l| l.starts_with("MemAvailable:"))?;
-    let kib: u64 = line.split_whitespace().nth(1)?.parse().ok()?;
-    Some(kib * 1024)
-}
-
 /// `--jobs`, or 2 (fewer if memory is short); never more than `todo`.
 fn job_count(jobs: Option<usize>, todo: usize) -> usize {
     let jobs = jobs.unwrap_or_else(|| {
-        let by_memory = available_memory().map_or(2, |m| (m / MEMORY_PER_JOB).max(1) as usize);
+        let by_memory =
+            rbfskel_pipeline::system::available_memory_bytes().map_or(2, |m| (m / MEMORY_PER_JOB).max(1) as usize);
         if by_memory < 2 {
             eprintln!(
                 "note: running one mesh at a time: less than {} GiB of memory is free",

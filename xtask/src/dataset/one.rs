@@ -58,7 +58,7 @@ pub fn run_one(a: &OneArgs) -> anyhow::Result<()> {
 fn one(mesh_path: &Path, out: &Path, stem: &str, solver: Solver, size: u32) -> anyhow::Result<ChildResult> {
     let (mesh, read_warnings) = rbfskel_mesh::read(mesh_path)?;
     let mut warnings: Vec<String> = read_warnings.into_iter().map(|w| w.0).collect();
-    let params = Params { solver, ..Default::default() };
+    let params = Params::with_solver(solver);
     let run = pipeline::run(&mesh, &params, &NoProgress)?;
     warnings.extend(run.report.warnings.iter().cloned());
     let truth_path = mesh_path.with_file_name(format!(
@@ -95,12 +95,10 @@ fn one(mesh_path: &Path, out: &Path, stem: &str, solver: Solver, size: u32) -> a
         &rbfskel_render::RenderOptions { width: size, height: size, ..Default::default() },
     );
     rbfskel_render::save_png(&png, &pic).with_context(|| format!("writing {}", png.display()))?;
-    Ok(ChildResult { report, eval, peak_rss_kib: peak_rss_kib(), warnings })
-}
-
-/// Peak resident memory of this process, KiB, from `/proc/self/status`.
-fn peak_rss_kib() -> Option<u64> {
-    let text = std::fs::read_to_string("/proc/self/status").ok()?;
-    let line = text.lines().find(|l| l.starts_with("VmHWM:"))?;
-    line.split_whitespace().nth(1)?.parse().ok()
+    Ok(ChildResult {
+        report,
+        eval,
+        peak_rss_kib: rbfskel_pipeline::system::peak_rss_bytes().map(|b| b / 1024),
+        warnings,
+    })
 }

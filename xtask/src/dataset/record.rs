@@ -168,7 +168,7 @@ pub(crate) mod tests {
         let mut r = Record::new(&entry, (1, Some(2)), (!ok).then(|| "bad, \"broken\" <file>".into()));
         r.wall_seconds = 1.5;
         if ok {
-            r.report = Some(json!({"n_vertices": 10, "solver": "pou", "timings": {"total": 2.0}}));
+            r.report = Some(json!({"n_vertices": 10, "fit": {"solver": "pou"}, "timings": {"total": 2.0}}));
             r.eval = Some(json!({
                 "mesh": {"diagonal": 2.0, "triangles": 16},
                 "appendix_b": {"deviation": 0.25, "mean_rho": 0.5, "rms_e": null},
@@ -183,7 +183,7 @@ pub(crate) mod tests {
     fn figures_are_read_by_pointer() {
         let r = record("a.off", true);
         assert_eq!(r.vertices(), Some(10));
-        assert_eq!(r.str_at("/report/solver"), Some("pou"));
+        assert_eq!(r.str_at("/report/fit/solver"), Some("pou"));
         assert_eq!(r.total_seconds(), Some(2.0));
         assert_eq!(r.deviation(), Some(0.25));
         assert_eq!(r.mean_rho_rel(), Some(0.25));

@@ -1,0 +1,251 @@
+//! One way to fit a field: [`fit`] takes the surface sample and the fit
+//! parameters, chooses the construction (`auto`), checks its memory, and
+//! returns the field with a [`FitInfo`].
+//!
+//! Adding a construction is one module with its `fit` and its memory
+//! estimate, one [`Solver`] variant, and one arm in [`fit`] and in
+//! [`SolverInfo`].
+
+use crate::{
+    ConstraintParams, Constraints, CsrbfField, CsrbfInfo, CsrbfParams, DenseField, DenseParams, Field, FieldError,
+    Lambda, PouField, PouInfo, PouParams, SurfaceSample,
+};
+use serde::Serialize;
+
+/// Which field construction to use.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Solver {
+    /// Dense where it is cheap, the scalable field above that.
+    Auto,
+    /// The paper's dense solve: the reference, O(n³).
+    Dense,
+    /// Partition of unity of small dense fits on medial patches: O(n).
+    /// Also read from the name `sparse`.
+    Pou,
+    /// One global compactly supported (Wendland) system with calibrated
+    /// depth constraints, solved by preconditioned conjugate gradients: the
+    /// measured alternative to `pou`, never picked by `auto`.
+    Csrbf,
+}
+
+impl Solver {
+    /// Every solver, in the order the CLI lists them.
+    pub const ALL: [Solver; 4] = [Solver::Auto, Solver::Dense, Solver::Pou, Solver::Csrbf];
+
+    /// The name the CLI, the JSON report and the Python package use.
+    pub fn name(self) -> &'static str {
+        match self {
+            Solver::Auto => "auto",
+            Solver::Dense => "dense",
+            Solver::Pou => "pou",
+            Solver::Csrbf => "csrbf",
+        }
+    }
+}
+
+impl std::str::FromStr for Solver {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, String> {
+        match s {
+            "sparse" => Ok(Solver::Pou),
+            _ => Solver::ALL.into_iter().find(|v| v.name() == s).ok_or_else(|| {
+                let names: Vec<_> = Solver::ALL.iter().map(|v| v.name()).collect();
+                format!("unknown solver {s:?}; use one of {}", names.join(", "))
+            }),
+        }
+    }
+}
+
+impl std::fmt::Display for Solver {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+/// Above this many constraints `auto` leaves the dense solver: its O(n³)
+/// factorisation passes about ten seconds there on two cores.
+pub const DENSE_AUTO_MAX_CONSTRAINTS: usize = 6000;
+
+/// How to fit the field. Lengths in cube units.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+pub struct FitParams {
+    /// Field construction.
+    pub solver: Solver,
+    /// RBF radius c of the kernel; `None`: [`default_rbf_radius`] of the
+    /// sample's spacing.
+    pub rbf_radius: Option<f64>,
+    /// λ on the diagonal.
+    pub lambda: Lambda,
+    /// Offset and value of the normal constraints.
+    pub constraints: ConstraintParams,
+    /// Smallest spacing of the scalable fields' sample: finer meshes are
+    /// thinned to it, so the field, and the skeleton, do not change with
+    /// the scan's resolution.
+    pub sample_spacing: f64,
+    /// The compactly supported field's own parameters (`Solver::Csrbf`).
+    pub csrbf: CsrbfParams,
+}
+
+impl Default for FitParams {
+    fn default() -> Self {
+        Self {
+            solver: Solver::Auto,
+            rbf_radius: None,
+            lambda: Lambda::default(),
+            constraints: ConstraintParams::default(),
+            sample_spacing: 0.012,
+            csrbf: CsrbfParams::default(),
+        }
+    }
+}
+
+/// RBF radius from the spacing: a few edge lengths, so the kernel spans
+/// several constraints, clamped to 0.1–0.2, inside the 0.05–0.2 range in
+/// which the paper's method keeps its maxima on the axis.
+///
+/// The floor is 0.1, not 0.05: a kernel that kept narrowing with the
+/// spacing made the field depend on the resolution, and passed scan noise
+/// through to the interior (measurements in docs/TUNING.md).
+pub fn default_rbf_radius(mean_edge_cube: f64) -> f64 {
+    (3.0 * mean_edge_cube).clamp(0.1, 0.2)
+}
+
+/// A construction's own statistics.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+#[serde(rename_all = "lowercase", tag = "kind")]
+pub enum SolverInfo {
+    /// The dense solve is direct: nothing beyond the residual.
+    Dense,
+    /// The partition of unity's patches.
+    Pou(PouInfo),
+    /// The compactly supported system and its conjugate-gradient solve.
+    Csrbf(CsrbfInfo),
+}
+
+/// What a fit did, for the report.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+pub struct FitInfo {
+    /// The construction used (never `Auto`).
+    pub solver: Solver,
+    /// The RBF radius used, cube units.
+    pub rbf_radius: f64,
+    /// Constraints fitted (for `pou`, summed over the patches).
+    pub n_constraints: usize,
+    /// Largest |f − h| at the constraints; `None` where the construction
+    /// does not compute it.
+    pub max_residual: Option<f64>,
+    /// The construction's own statistics.
+    pub details: SolverInfo,
+}
+
+/// A fitted field and how it was fitted.
+pub struct Fitted {
+    /// The field, in cube coordinates.
+    pub field: Box<dyn Field>,
+    /// How it was fitted.
+    pub info: FitInfo,
+}
+
+/// Memory the fit may use: what the caller allows, and what the caller
+/// itself holds beside the field, bytes.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct MemoryBudget {
+    /// The limit for the whole run.
+    pub limit: u64,
+    /// What the rest of the run needs beside the fit.
+    pub other: u64,
+    /// Worker threads (each `pou` worker fits one patch at a time).
+    pub threads: usize,
+}
+
+impl MemoryBudget {
+    fn left(&self) -> u64 {
+        self.limit.saturating_sub(self.other)
+    }
+}
+
+/// Estimated peak memory of the dense solve of `n_constraints`: the n × n
+/// matrix, factorised in place, with 10% slack for the allocator.
+pub fn dense_memory_bytes(n_constraints: usize) -> u64 {
+    let matrix = (n_constraints as f64).powi(2) * 8.0 * 1.1;
+    matrix.min(u64::MAX as f64) as u64
+}
+
+/// Estimated peak memory of the partition of unity's fits: each worker
+/// thread fits one patch's dense system at a time (at most twice
+/// [`PouParams::max_patch_vertices`] constraints).
+pub fn pou_memory_bytes(threads: usize) -> u64 {
+    let k = 2 * PouParams::default().max_patch_vertices as u64;
+    let per_fit = k * k * 8 * 11 / 10;
+    per_fit.saturating_mul(threads.max(1) as u64)
+}
+
+/// The construction `params.solver` names, `Auto` resolved: dense up to
+/// [`DENSE_AUTO_MAX_CONSTRAINTS`] constraints where its matrix fits the
+/// budget, the partition of unity otherwise.
+pub fn choose_solver(sample: &SurfaceSample, params: &FitParams, budget: &MemoryBudget) -> Solver {
+    let n_dense = 2 * sample.n_oriented();
+    match params.solver {
+        Solver::Auto if n_dense <= DENSE_AUTO_MAX_CONSTRAINTS && dense_memory_bytes(n_dense) <= budget.left() => {
+            Solver::Dense
+        }
+        Solver::Auto => Solver::Pou,
+        s => s,
+    }
+}
+
+/// Fits the field `params` asks for to the surface sample (every vertex of
+/// the cube mesh, see [`SurfaceSample::of_mesh`]): the dense solve to all
+/// of it, the scalable fields to it thinned to
+/// `max(sample.mean_edge, params.sample_spacing)`.
+pub fn fit(sample: &SurfaceSample, params: &FitParams, budget: &MemoryBudget) -> Result<Fitted, FieldError> {
+    if sample.n_oriented() == 0 {
+        return Err(FieldError::NoNormals);
+    }
+    let solver = choose_solver(sample, params, budget);
+    let rbf_radius = params.rbf_radius.unwrap_or_else(|| default_rbf_radius(sample.mean_edge));
+    let needed = match solver {
+        Solver::Dense => dense_memory_bytes(2 * sample.n_oriented()),
+        Solver::Pou => pou_memory_bytes(budget.threads),
+        // The sparse matrix's own size is checked by the fit, against what
+        // the budget leaves.
+        _ => 0,
+    };
+    if needed > budget.left() || budget.other > budget.limit {
+        let count = if solver == Solver::Dense { 2 * sample.n_oriented() } else { sample.len() };
+        return Err(FieldError::MemoryLimit { solver, needed, other: budget.other, limit: budget.limit, count });
+    }
+    let thin = || sample.thinned(sample.mean_edge.max(params.sample_spacing));
+    let (field, n_constraints, max_residual, details): (Box<dyn Field>, _, _, _) = match solver {
+        Solver::Dense => {
+            let constraints = Constraints::from_vertices(&sample.points, &sample.normals, &params.constraints);
+            let dense_params = DenseParams { rbf_radius, lambda: params.lambda, max_matrix_bytes: budget.left() };
+            let dense = DenseField::fit(&constraints, &dense_params)?;
+            let r = dense.max_residual;
+            (Box::new(dense), constraints.len(), Some(r), SolverInfo::Dense)
+        }
+        Solver::Csrbf => {
+            let s = thin();
+            let csrbf = CsrbfField::fit(
+                &s.points,
+                &s.normals,
+                &params.constraints,
+                params.lambda,
+                &params.csrbf,
+                budget.left(),
+            )?;
+            let info = csrbf.info;
+            (Box::new(csrbf), info.n_constraints, Some(info.max_residual), SolverInfo::Csrbf(info))
+        }
+        Solver::Pou | Solver::Auto => {
+            let s = thin();
+            let pou_params = PouParams { rbf_radius, lambda: params.lambda, ..Default::default() };
+            let pou = PouField::fit(&s.points, &s.normals, &params.constraints, &pou_params)?;
+            let info = pou.info;
+            let n = (info.mean_patch_constraints * info.n_patches as f64) as usize;
+            (Box::new(pou), n, None, SolverInfo::Pou(info))
+        }
+    };
+    Ok(Fitted { field, info: FitInfo { solver, rbf_radius, n_constraints, max_residual, details } })
+}
