@@ -107,6 +107,10 @@ struct SliceArgs {
 struct SkeletonArgs {
     /// Input mesh.
     input: PathBuf,
+    /// Treat every warning (a repaired mesh, a fallback, a body with no
+    /// skeleton) as a failure: exit 1 and write nothing.
+    #[arg(long)]
+    strict: bool,
     /// Output skeleton.
     #[arg(short, long)]
     output: PathBuf,
@@ -312,12 +316,20 @@ struct Bars {
 impl Progress for Bars {
     fn start(&self, stage: &str, total: u64) {
         let target = if self.quiet { ProgressDrawTarget::hidden() } else { ProgressDrawTarget::stderr() };
-        let bar = ProgressBar::with_draw_target(Some(total), target);
-        bar.set_style(
-            ProgressStyle::with_template("{msg:24} [{bar:40}] {pos}/{len} {elapsed_precise} eta {eta}")
-                .expect("static template")
-                .progress_chars("=> "),
-        );
+        // One item is a stage that cannot count its progress (the dense
+        // factorisation): a spinner with the time it has taken. Both fit
+        // in 80 columns.
+        let (bar, template) = if total <= 1 {
+            let bar = ProgressBar::with_draw_target(None, target);
+            bar.enable_steady_tick(std::time::Duration::from_millis(200));
+            (bar, "{spinner} {msg} {elapsed}")
+        } else {
+            (
+                ProgressBar::with_draw_target(Some(total), target),
+                "{msg:20} [{bar:25}] {human_pos}/{human_len} {elapsed} eta {eta}",
+            )
+        };
+        bar.set_style(ProgressStyle::with_template(template).expect("static template").progress_chars("=> "));
         bar.set_message(stage.to_string());
         *self.bar.lock().expect("not poisoned") = Some(bar);
     }
@@ -333,6 +345,9 @@ impl Progress for Bars {
     }
 }
 
+/// `--threads` is capped at this many per core.
+const MAX_THREADS_PER_CORE: usize = 4;
+
 fn main() -> ExitCode {
     let cli = match Cli::try_parse() {
         Ok(c) => c,
@@ -341,8 +356,17 @@ fn main() -> ExitCode {
             return if e.use_stderr() { ExitCode::from(2) } else { ExitCode::SUCCESS };
         }
     };
-    if let Some(n) = cli.threads {
-        if let Err(e) = rayon::ThreadPoolBuilder::new().num_threads(n.max(1)).build_global() {
+    if let Some(asked) = cli.threads {
+        // More threads than cores only contend: the work is compute-bound,
+        // and a thousand threads ran a hundred times slower than two.
+        let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
+        let n = asked.clamp(1, MAX_THREADS_PER_CORE * cores);
+        if n != asked {
+            eprintln!(
+                "rbfskel: warning: --threads {asked}: using {n} ({MAX_THREADS_PER_CORE} per core at most, at least 1)"
+            );
+        }
+        if let Err(e) = rayon::ThreadPoolBuilder::new().num_threads(n).build_global() {
             eprintln!("rbfskel: cannot set up {n} threads: {e}");
             return ExitCode::from(1);
         }
@@ -385,18 +409,28 @@ fn parse_size(s: &str) -> Result<u64, String> {
         u => return Err(format!("unknown size unit {u:?}; use B, KiB, MiB, GiB, TiB, KB, MB, GB or TB")),
     };
     let bytes = value * mult;
-    if !(bytes >= 1.0 && bytes < u64::MAX as f64) {
+    if !(bytes >= 1.0) {
         return Err(format!("{s:?} must be at least 1 byte"));
+    }
+    if bytes >= u64::MAX as f64 {
+        return Err(format!("{s:?} is more than any machine has (the most is 16 EiB)"));
     }
     Ok(bytes as u64)
 }
 
-fn read_mesh(path: &std::path::Path) -> Result<rbfskel_mesh::TriMesh, Failure> {
+/// Reads a mesh, printing the reader's warnings (whatever `--quiet`
+/// says: they are about the result) and returning them.
+fn read_mesh_warned(path: &std::path::Path) -> Result<(rbfskel_mesh::TriMesh, Vec<String>), Failure> {
     let (mesh, warnings) = rbfskel_mesh::read(path).map_err(|e| Failure::BadInput(e.into()))?;
-    for w in warnings {
-        eprintln!("rbfskel: warning: {}: {}", path.display(), w.0);
+    let warnings: Vec<String> = warnings.into_iter().map(|w| w.0).collect();
+    for w in &warnings {
+        eprintln!("rbfskel: warning: {}: {w}", path.display());
     }
-    Ok(mesh)
+    Ok((mesh, warnings))
+}
+
+fn read_mesh(path: &std::path::Path) -> Result<rbfskel_mesh::TriMesh, Failure> {
+    read_mesh_warned(path).map(|(mesh, _)| mesh)
 }
 
 fn skeleton(a: &SkeletonArgs, quiet: bool) -> Result<(), Failure> {
@@ -406,16 +440,27 @@ fn skeleton(a: &SkeletonArgs, quiet: bool) -> Result<(), Failure> {
     }
     let params = a.params();
     params.validate().map_err(|e| bad(param_message(&e)))?;
-    let mesh = read_mesh(&a.input)?;
+    rbfskel_mesh::check_output(&a.output, &[&a.input]).map_err(bad)?;
+    let (mesh, mut warnings) = read_mesh_warned(&a.input)?;
     let bars = Bars { bar: Mutex::new(None), quiet };
     let out = pipeline::run(&mesh, &params, &bars).map_err(|e| pipeline_failure(&a.input, e))?;
     for w in &out.report.warnings {
         eprintln!("rbfskel: warning: {}: {w}", a.input.display());
     }
+    warnings.extend(out.report.warnings.iter().cloned());
+    if a.strict && !warnings.is_empty() {
+        return Err(Failure::Runtime(anyhow::anyhow!(
+            "{}: {} warning(s) and --strict: nothing written to {}",
+            a.input.display(),
+            warnings.len(),
+            a.output.display()
+        )));
+    }
     let meta = serde_json::json!({
         "input": a.input.display().to_string(),
         "params": params,
         "report": out.report,
+        "warnings": warnings,
         "stats": out.skeleton.stats(),
         "peak_rss_bytes": pipeline::system::peak_rss_bytes(),
     });
@@ -496,6 +541,8 @@ fn check_picture_args(output: &std::path::Path, size: u32) -> Result<(), Failure
 fn render(a: &RenderArgs) -> Result<(), Failure> {
     use rbfskel_render::View;
     check_picture_args(&a.output, a.size)?;
+    rbfskel_mesh::check_output(&a.output, &[&a.mesh, &a.skeleton])
+        .map_err(|m| Failure::BadInput(anyhow::anyhow!(m)))?;
     let mesh = read_mesh(&a.mesh)?;
     let skel = rbfskel_skeleton::io::read(&a.skeleton).map_err(|e| Failure::BadInput(e.into()))?;
     // A skeleton from another mesh (or in cube coordinates) would be drawn
@@ -526,6 +573,7 @@ fn render(a: &RenderArgs) -> Result<(), Failure> {
 fn slice(a: &SliceArgs, quiet: bool) -> Result<(), Failure> {
     use rbfskel_render::Axis;
     check_picture_args(&a.output, a.size)?;
+    rbfskel_mesh::check_output(&a.output, &[&a.mesh]).map_err(|m| Failure::BadInput(anyhow::anyhow!(m)))?;
     if !a.at.is_finite() {
         return Err(Failure::BadInput(anyhow::anyhow!("--at must be a number, got {}", a.at)));
     }

@@ -107,6 +107,17 @@ fn cli_max_memory_lets_auto_fall_back_to_the_scalable_solver() {
         serde_json::from_str(&std::fs::read_to_string(dir.join("s.json")).expect("written")).expect("json");
     assert_eq!(v["meta"]["report"]["fit"]["solver"], "pou");
     assert_eq!(v["meta"]["params"]["max_memory_bytes"], 64 << 20);
+    // Not silently: a warning on stderr despite --quiet, in the JSON, and
+    // a failure under --strict, which then writes nothing.
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("warning") && err.contains("memory limit"), "{err}");
+    let warnings = v["meta"]["warnings"].as_array().expect("warnings listed");
+    assert!(warnings.iter().any(|w| w.as_str().is_some_and(|w| w.contains("memory limit"))), "{warnings:?}");
+    let strict = dir.join("strict.json");
+    let out = skeleton(&shape_path("capsule"), &strict, &["--max-memory", "64MiB", "--strict"]);
+    assert_eq!(out.status.code(), Some(1));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("--strict"));
+    assert!(!strict.exists());
 }
 
 #[test]
@@ -124,10 +135,31 @@ fn cli_failed_run_leaves_no_output_and_no_temp_file() {
     assert_fails(&out, 1, &["torus.swc", "loop"]);
     assert_eq!(dir.files(), ["torus.swc"], "no temporary file is left");
     assert_eq!(std::fs::read_to_string(&swc).expect("reads"), "old");
-    // Writing into a directory that does not exist.
-    let out = skeleton(&shape_path("capsule"), &dir.join("missing/s.obj"), &["--solver", "pou"]);
-    assert_fails(&out, 1, &["missing/s.obj"]);
-    assert_eq!(dir.files(), ["torus.swc"]);
+}
+
+#[test]
+fn cli_refuses_an_unusable_output_before_any_work() {
+    let dir = TempDir::new("cli");
+    // The output is the input: the mesh would be replaced by its skeleton.
+    let mesh = dir.join("in.obj");
+    let (capsule, _) = rbfskel_mesh::read(&shape_path("capsule")).expect("reads");
+    rbfskel_mesh::write_obj(&capsule, &mesh).expect("writes");
+    let before = std::fs::read(&mesh).expect("reads");
+    for output in [mesh.clone(), dir.join(".").join("in.obj")] {
+        let out = skeleton(&mesh, &output, &["--solver", "pou"]);
+        assert_fails(&out, 2, &["in.obj", "input"]);
+        assert_eq!(std::fs::read(&mesh).expect("reads"), before, "the input is untouched");
+    }
+    // A folder that does not exist, and a folder as the output. The input
+    // does not exist either: the output is judged first, before reading.
+    let out = skeleton(Path::new("no-such.off"), &dir.join("missing/s.obj"), &[]);
+    assert_fails(&out, 2, &["missing/s.obj"]);
+    std::fs::create_dir(dir.join("sub.obj")).expect("mkdir");
+    let out = skeleton(&mesh, &dir.join("sub.obj"), &[]);
+    assert_fails(&out, 2, &["sub.obj", "folder"]);
+    let mut files = dir.files();
+    files.sort();
+    assert_eq!(files, ["in.obj", "sub.obj"], "nothing written");
 }
 
 /// The `[default: X]` of each flag in `--help` output.

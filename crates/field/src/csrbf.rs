@@ -48,13 +48,10 @@ const CHUNK: usize = 1024;
 /// Parameters of the compactly supported fit, cube units.
 #[derive(Clone, Copy, Debug, PartialEq, serde::Serialize)]
 pub struct CsrbfParams {
-    /// Support s of the Wendland kernel. 0.2 by measurement on the test
-    /// shapes (`cargo xtask quality --solver csrbf --csrbf-support S`): at
-    /// 0.1, below half the capsule's radius, the ramp of depth constraints
-    /// no longer joins into one ridge on thick parts (capsule 0.10 r mean
-    /// distance and 87% coverage, against 0.006 r and 100% at 0.2); 0.4
-    /// quadruples the nonzeros per row and doubles the iterations for no
-    /// gain in coverage.
+    /// Support s of the Wendland kernel. It must exceed about twice the
+    /// thickest part's radius for the ramps of depth constraints from
+    /// opposite sides to join into one ridge; wider only adds nonzeros and
+    /// iterations (measurements in docs/TUNING.md).
     pub support: f64,
     /// Whether to add the calibrated depth constraints. Off reproduces the
     /// paper's constraints alone, and with them the maxima on the shell.

@@ -200,6 +200,17 @@ pub fn fit_field(input: &TriMesh, params: &Params) -> Result<FittedField, Pipeli
         warnings
             .push(format!("reversed {} faces whose winding disagreed with their neighbours'", prepared.n_reoriented));
     }
+    let n_dense = 2 * sample.n_oriented();
+    if params.fit.solver == Solver::Auto
+        && fitted.info.solver != Solver::Dense
+        && n_dense <= rbfskel_field::fit::DENSE_AUTO_MAX_CONSTRAINTS
+    {
+        warnings.push(format!(
+            "the dense field for {n_dense} constraints would not fit the memory limit of {}: using {} instead",
+            rbfskel_field::human_bytes(budget.limit),
+            fitted.info.solver
+        ));
+    }
     if let SolverInfo::Pou(info) = &fitted.info.details {
         if info.uncovered_vertices > 0 {
             warnings.push(format!("{} vertices are outside every field patch", info.uncovered_vertices));
@@ -238,7 +249,6 @@ pub fn run(input: &TriMesh, params: &Params, progress: &dyn Progress) -> Result<
     let cube = &prepared.cube;
     let shared_cell =
         (fitted.info.solver != Solver::Dense).then_some(shrink::SHARED_ASCENT_CELLS * params.fit.sample_spacing);
-    progress.start("shrinking", cube.n_vertices() as u64);
     let normals = cube.vertex_normals();
     let shrunk = shrink::shrink_vertices(
         fitted.field.as_ref(),
@@ -247,7 +257,7 @@ pub fn run(input: &TriMesh, params: &Params, progress: &dyn Progress) -> Result<
         &comps.vertex_label,
         shared_cell,
         &params.shrink,
-        &|n| progress.advance(n as u64),
+        (&|n| progress.start("shrinking (ascents)", n as u64), &|n| progress.advance(n as u64)),
     );
     progress.finish();
     let stats = shrunk.stats();
@@ -270,6 +280,7 @@ pub fn run(input: &TriMesh, params: &Params, progress: &dyn Progress) -> Result<
     let built = skeleton_stage::build(fitted.field.as_ref(), &prepared, &comps, &shrunk, params, &resolved);
     progress.finish();
     timings.skeleton = t.elapsed().as_secs_f64();
+    warnings.extend(bodies_without_skeleton(&comps, &built.skeleton));
     timings.total = t_all.elapsed().as_secs_f64();
 
     let report = Report {
@@ -289,4 +300,24 @@ pub fn run(input: &TriMesh, params: &Params, progress: &dyn Progress) -> Result<
         warnings,
     };
     Ok(Output { skeleton: built.skeleton, report })
+}
+
+/// A warning when some mesh components (bodies) got no skeleton node: no
+/// vertex of theirs maps to one.
+fn bodies_without_skeleton(comps: &Components, skeleton: &Skeleton) -> Option<String> {
+    let mut mapped = vec![false; comps.count];
+    let mut size = vec![0usize; comps.count];
+    for (c, node) in comps.vertex_label.iter().zip(&skeleton.correspondence) {
+        if let Some(c) = (*c != u32::MAX).then_some(*c as usize) {
+            size[c] += 1;
+            mapped[c] |= node.is_some();
+        }
+    }
+    let missing: Vec<usize> = (0..comps.count).filter(|&c| !mapped[c]).collect();
+    let largest = missing.iter().map(|&c| size[c]).max()?;
+    Some(format!(
+        "{} of {} bodies got no skeleton (the largest of them has {largest} vertices): parts below the field's resolution",
+        missing.len(),
+        comps.count
+    ))
 }

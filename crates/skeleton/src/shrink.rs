@@ -189,7 +189,8 @@ pub const SHARED_ASCENT_CELLS: f64 = 2.5;
 /// With `shared_cell`, vertices closer than it and the ascent step (same
 /// component and normal octant) share one ascent, which bounds the cost by
 /// the surface area rather than the vertex count; without, every vertex
-/// climbs on its own.
+/// climbs on its own. `progress` is told the number of ascents when they
+/// start, then how many finished, chunk by chunk.
 ///
 /// A solid's skeleton lies inside its bounding box, and each component is
 /// a solid of its own: an ascent that ends outside its component's box
@@ -203,11 +204,15 @@ pub fn shrink_vertices(
     component: &[u32],
     shared_cell: Option<f64>,
     params: &ShrinkParams,
-    progress: &(dyn Fn(usize) + Sync),
+    progress: (&dyn Fn(usize), &(dyn Fn(usize) + Sync)),
 ) -> Shrunk {
+    let (start, progress) = progress;
     let active: Vec<bool> = normals.iter().map(|n| *n != DVec3::ZERO).collect();
     let mut shrunk = match shared_cell {
-        None => shrink(field, points, &active, params, progress),
+        None => {
+            start(points.len());
+            shrink(field, points, &active, params, progress)
+        }
         Some(cell) => {
             let octant = |n: DVec3| (n.x > 0.0) as u32 | ((n.y > 0.0) as u32) << 1 | ((n.z > 0.0) as u32) << 2;
             // The octant keeps the two sides of a thin sheet apart.
@@ -218,6 +223,7 @@ pub fn shrink_vertices(
             );
             let starts: Vec<DVec3> = reps.iter().map(|&i| points[i]).collect();
             let act: Vec<bool> = reps.iter().map(|&i| active[i]).collect();
+            start(starts.len());
             let s = shrink(field, &starts, &act, params, progress);
             let mut out = Shrunk {
                 positions: group.iter().map(|&g| s.positions[g as usize]).collect(),

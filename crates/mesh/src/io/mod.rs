@@ -519,6 +519,46 @@ pub fn write_atomic(path: &Path, f: impl FnOnce(&mut BufWriter<File>) -> io::Res
     result
 }
 
+/// Checks, before any work starts, that [`write_atomic`] can put a file at
+/// `path`: it is not one of `inputs` (which it would replace), it is not a
+/// folder, and its folder exists and takes a new file. The message names
+/// the path and what is wrong.
+pub fn check_output(path: &Path, inputs: &[&Path]) -> Result<(), String> {
+    let shown = path.display();
+    if path.is_dir() {
+        return Err(format!("{shown}: is a folder, not a file name"));
+    }
+    let name = path.file_name().ok_or_else(|| format!("{shown}: no file name"))?;
+    let dir = match path.parent() {
+        Some(d) if !d.as_os_str().is_empty() => d,
+        _ => Path::new("."),
+    };
+    let canonical_dir =
+        dir.canonicalize().map_err(|e| format!("{shown}: the folder {} cannot be used: {e}", dir.display()))?;
+    if !canonical_dir.is_dir() {
+        return Err(format!("{shown}: {} is not a folder", dir.display()));
+    }
+    let target = canonical_dir.join(name);
+    for input in inputs {
+        if input.canonicalize().is_ok_and(|i| i == target) {
+            return Err(format!("{shown}: is the input {}; writing it would destroy the input", input.display()));
+        }
+    }
+    // A probe file, as write_atomic's temporary would be: the only sure
+    // test that the folder takes a new file (permissions, read-only mounts).
+    let mut probe_name = std::ffi::OsString::from(".");
+    probe_name.push(name);
+    probe_name.push(format!(".probe-{}", std::process::id()));
+    let probe = canonical_dir.join(probe_name);
+    match File::create(&probe) {
+        Ok(_) => {
+            let _ = std::fs::remove_file(&probe);
+            Ok(())
+        }
+        Err(e) => Err(format!("{shown}: cannot write in {}: {e}", dir.display())),
+    }
+}
+
 /// Writes Wavefront OBJ: `v x y z` with shortest round-trip precision and
 /// 1-based `f a b c`. Atomic (see [`write_atomic`]).
 pub fn write_obj(mesh: &TriMesh, path: &Path) -> io::Result<()> {
