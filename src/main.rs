@@ -409,7 +409,7 @@ fn parse_size(s: &str) -> Result<u64, String> {
         u => return Err(format!("unknown size unit {u:?}; use B, KiB, MiB, GiB, TiB, KB, MB, GB or TB")),
     };
     let bytes = value * mult;
-    if !(bytes >= 1.0) {
+    if bytes.is_nan() || bytes < 1.0 {
         return Err(format!("{s:?} must be at least 1 byte"));
     }
     if bytes >= u64::MAX as f64 {
