@@ -261,3 +261,25 @@ fn a_noisy_scan_at_40k_vertices_meets_every_bar() {
     // catches that being lost.
     assert_meets_bars("noisy_quadruped at 40k", &rep, 0.05, 0.99);
 }
+
+#[test]
+fn eval_counts_the_same_skeleton_alike_from_obj_and_json() {
+    // OBJ keeps no radii; the junction regions are judged by them, so the
+    // evaluation takes them from the mesh, as the pipeline does.
+    let (mesh, _) = shape("hand");
+    let out = skeletonize(&mesh, Solver::Pou);
+    let dir = std::env::temp_dir().join(format!("rbfskel-eval-formats-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let stats = |ext: &str| {
+        let path = dir.join(format!("s.{ext}"));
+        rbfskel_skeleton::io::write(&out.skeleton, &serde_json::Value::Null, &path).unwrap();
+        let read = rbfskel_skeleton::io::read(&path).unwrap();
+        let rep = rbfskel_eval::evaluate(&mesh, &read, rbfskel_eval::EvalParams { n_samples: 2000, seed: 1 }, None);
+        let s = rep.topology.skeleton;
+        (s.junctions, s.leaves, s.loops, s.components)
+    };
+    let (obj, json) = (stats("obj"), stats("json"));
+    let _ = std::fs::remove_dir_all(&dir);
+    assert_eq!(obj, json);
+    assert_eq!(json.0, out.skeleton.stats().junctions);
+}

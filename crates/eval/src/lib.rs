@@ -129,6 +129,18 @@ pub struct EvalReport {
 /// Measures `skel` (in `mesh`'s coordinates) against `mesh`, and against
 /// `truth` when given. Deterministic for given inputs and `params`.
 pub fn evaluate(mesh: &TriMesh, skel: &Skeleton, params: EvalParams, truth: Option<&Truth>) -> EvalReport {
+    // A skeleton read from a format without radii (OBJ) gets them from the
+    // mesh, as the pipeline computes them: the junction regions are judged
+    // by the radii, so the same skeleton must count the same whatever file
+    // it came from.
+    let with_radii;
+    let skel = if skel.radius.len() == skel.nodes.len() {
+        skel
+    } else {
+        let dist = rbfskel_mesh::spatial::SurfaceDistance::new(mesh);
+        with_radii = Skeleton { radius: skel.nodes.iter().map(|&p| dist.distance(p)).collect(), ..skel.clone() };
+        &with_radii
+    };
     let diagonal = mesh.diagonal();
     let samples = sample_surface(mesh, params.n_samples, params.seed);
     let appendix_b = appendix_b(skel, &samples, diagonal);

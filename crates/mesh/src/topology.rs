@@ -97,20 +97,24 @@ impl Components {
     }
 }
 
-/// One component's Euler characteristic and whether it is closed.
+/// One component's Euler characteristic, boundary loops, and whether it
+/// is closed.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct ComponentEuler {
     /// χ = V − E + F.
     pub chi: i64,
+    /// Loops of boundary edges (edges on one triangle): chains of boundary
+    /// edges joined at their vertices.
+    pub boundary_loops: i64,
     /// Whether every edge of the component is on exactly two triangles.
     pub closed: bool,
 }
 
 impl ComponentEuler {
-    /// The genus (2 − χ)/2, at least 0: that of the surface when it is
-    /// closed.
+    /// The genus (2 − χ − b)/2 of an orientable surface with b boundary
+    /// loops, at least 0: the genus of the surface with its holes capped.
     pub fn genus(&self) -> i64 {
-        ((2 - self.chi) / 2).max(0)
+        ((2 - self.chi - self.boundary_loops) / 2).max(0)
     }
 }
 
@@ -126,15 +130,30 @@ impl Components {
                 chi[l as usize] += 1;
             }
         }
+        // Boundary loops: the vertices of boundary edges, joined along them.
+        let mut parent: Vec<u32> = (0..self.vertex_label.len() as u32).collect();
+        let mut on_boundary = vec![false; self.vertex_label.len()];
         for (edge, &c) in edges.edges.iter().zip(&edges.face_count) {
             let l = self.vertex_label[edge[0] as usize] as usize;
             chi[l] -= 1;
             closed[l] &= c == 2;
+            if c == 1 {
+                let (a, b) = (find(&mut parent, edge[0]), find(&mut parent, edge[1]));
+                parent[a.max(b) as usize] = a.min(b);
+                on_boundary[edge[0] as usize] = true;
+                on_boundary[edge[1] as usize] = true;
+            }
+        }
+        let mut loops = vec![0i64; n];
+        for v in 0..parent.len() {
+            if on_boundary[v] && find(&mut parent, v as u32) == v as u32 {
+                loops[self.vertex_label[v] as usize] += 1;
+            }
         }
         for &l in &self.triangle_label {
             chi[l as usize] += 1;
         }
-        chi.into_iter().zip(closed).map(|(chi, closed)| ComponentEuler { chi, closed }).collect()
+        (0..n).map(|c| ComponentEuler { chi: chi[c], boundary_loops: loops[c], closed: closed[c] }).collect()
     }
 
     /// The genus of each closed component, `None` for an open one (whose
@@ -151,9 +170,9 @@ pub struct TopologyReport {
     pub components: usize,
     /// Whether every edge is on exactly two triangles.
     pub closed: bool,
-    /// Sum of the components' genera, from the Euler characteristic of each
-    /// closed component (open components count as genus from `2 - χ - b`
-    /// with `b` boundary loops approximated by 0; meaningful for closed meshes).
+    /// Sum of the components' genera, `(2 − χ − b)/2` with `b` boundary
+    /// loops: for an open component, the genus of the surface with its holes
+    /// capped.
     pub genus: i64,
     /// Boundary edge count.
     pub boundary_edges: usize,

@@ -36,3 +36,28 @@ fn genus_of_sphere_and_torus() {
     assert_eq!(t.boundary_edges, 0);
     assert_eq!(t.nonmanifold_edges, 0);
 }
+
+/// `m` without the triangles `drop` picks (vertices kept).
+fn punched(m: &rbfskel_mesh::TriMesh, drop: impl Fn(usize) -> bool) -> rbfskel_mesh::TriMesh {
+    let tris: Vec<[u64; 3]> =
+        m.triangles().iter().enumerate().filter(|(i, _)| !drop(*i)).map(|(_, t)| t.map(u64::from)).collect();
+    rbfskel_mesh::TriMesh::new(m.positions().to_vec(), tris).expect("valid").0
+}
+
+#[test]
+fn genus_of_an_open_surface_counts_its_boundary_loops() {
+    // Holes punched far apart (one triangle each) leave the genus of the
+    // capped surface: χ drops by one per hole and b rises by one.
+    let t = torus(24, 12);
+    let n = t.triangles().len();
+    for holes in [1usize, 3, 7] {
+        let step = n / holes;
+        let open = punched(&t, |i| i % step == 0 && i / step < holes);
+        let top = open.topology();
+        assert!(!top.closed);
+        assert_eq!(top.genus, 1, "torus with {holes} holes: {top:?}");
+    }
+    let s = icosphere(2);
+    let open = punched(&s, |i| i % 40 == 0);
+    assert_eq!(open.topology().genus, 0, "sphere with holes");
+}
