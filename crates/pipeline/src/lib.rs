@@ -828,7 +828,7 @@ pub fn run(input: &TriMesh, params: &Params, progress: &dyn Progress) -> Result<
     // prune::sheet_reach): a sheet's clusters are judged by it. Traced at
     // most the cube's size, beyond any leaf branch it is compared with.
     let reach: Vec<f64> = if params.prune.enabled {
-        clusters.centres.par_iter().map(|&c| prune::sheet_reach(c, &|p| cube_dist.closest(p), 2.0)).collect()
+        clusters.centres.par_iter().map(|&c| prune::sheet_reach(c, &|p| cube_dist.closest(p), &params.prune.reach)).collect()
     } else {
         crad.clone()
     };

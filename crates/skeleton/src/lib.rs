@@ -8,9 +8,10 @@
 pub mod centre;
 pub mod cluster;
 pub mod connect;
-mod graph;
+pub mod graph;
 pub mod io;
 pub mod prune;
+pub mod reach;
 pub mod shrink;
 pub mod snake;
 

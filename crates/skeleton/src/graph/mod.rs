@@ -1,6 +1,9 @@
 //! The skeleton as a graph: nodes in space, edges between them.
 
+pub mod paths;
+
 use glam::DVec3;
+use paths::{union, Adjacency};
 use rbfskel_mesh::union_find::find;
 
 /// A curve skeleton: a graph embedded in space.
@@ -52,12 +55,7 @@ pub struct GraphStats {
 
 /// Each node's neighbours along `edges`, in edge order.
 pub fn neighbours(n: usize, edges: &[[u32; 2]]) -> Vec<Vec<u32>> {
-    let mut adj: Vec<Vec<u32>> = vec![Vec::new(); n];
-    for &[a, b] in edges {
-        adj[a as usize].push(b);
-        adj[b as usize].push(a);
-    }
-    adj
+    Adjacency::new(n, edges, None).nodes
 }
 
 impl Skeleton {
@@ -76,10 +74,7 @@ impl Skeleton {
         let n = self.nodes.len();
         let mut parent: Vec<u32> = (0..n as u32).collect();
         for e in &self.edges {
-            let (a, b) = (find(&mut parent, e[0]), find(&mut parent, e[1]));
-            if a != b {
-                parent[a.max(b) as usize] = a.min(b);
-            }
+            union(&mut parent, e[0], e[1]);
         }
         let mut label = vec![u32::MAX; n];
         let mut out = vec![0u32; n];
@@ -119,14 +114,7 @@ impl Skeleton {
         // junctions met on the way within its ball join its region. The
         // larger ball's walk reaches the smaller, so the test is symmetric,
         // and union-find keeps it order-free.
-        let mut parent: Vec<usize> = (0..n).collect();
-        fn find(p: &mut [usize], mut x: usize) -> usize {
-            while p[x] != x {
-                p[x] = p[p[x]];
-                x = p[x];
-            }
-            x
-        }
+        let mut parent: Vec<u32> = (0..n as u32).collect();
         for j in (0..n).filter(|&v| deg[v] >= 3) {
             let limit = 2.0 * self.radius[j];
             let mut dist = std::collections::HashMap::from([(j, 0.0f64)]);
@@ -140,14 +128,13 @@ impl Skeleton {
                         dist.insert(u, du);
                         stack.push(u);
                         if deg[u] >= 3 && self.nodes[u].distance(self.nodes[j]) <= self.radius[j] {
-                            let (a, b) = (find(&mut parent, j), find(&mut parent, u));
-                            parent[a.max(b)] = a.min(b);
+                            union(&mut parent, j as u32, u as u32);
                         }
                     }
                 }
             }
         }
-        (0..n).filter(|&v| deg[v] >= 3 && find(&mut parent, v) == v).count()
+        (0..n).filter(|&v| deg[v] >= 3 && find(&mut parent, v as u32) == v as u32).count()
     }
 
     /// Total edge length.
