@@ -828,7 +828,11 @@ pub fn run(input: &TriMesh, params: &Params, progress: &dyn Progress) -> Result<
     // prune::sheet_reach): a sheet's clusters are judged by it. Traced at
     // most the cube's size, beyond any leaf branch it is compared with.
     let reach: Vec<f64> = if params.prune.enabled {
-        clusters.centres.par_iter().map(|&c| prune::sheet_reach(c, &|p| cube_dist.closest(p), &params.prune.reach)).collect()
+        clusters
+            .centres
+            .par_iter()
+            .map(|&c| prune::sheet_reach(c, &|p| cube_dist.closest(p), &params.prune.reach))
+            .collect()
     } else {
         crad.clone()
     };
@@ -888,8 +892,13 @@ pub fn run(input: &TriMesh, params: &Params, progress: &dyn Progress) -> Result<
     // Limbs join the body where their axis, continued, meets it (see
     // straighten_attachments).
     let (links, straight) = if params.prune.enabled {
-        let (moved_links, was) =
-            connect::straighten_attachments(&kept, &kept_radius, &links, 3.0 * cluster_range, 0.05);
+        let (moved_links, was) = connect::straighten_attachments(
+            &kept,
+            &kept_radius,
+            &links,
+            3.0 * cluster_range,
+            &connect::StraightenParams::default(),
+        );
         keep_straight_links_inside(inside_test.as_ref(), &kept, moved_links, was, params.shrink.step)
     } else {
         let n = links.links.len();
@@ -900,8 +909,14 @@ pub fn run(input: &TriMesh, params: &Params, progress: &dyn Progress) -> Result<
     // opening of an open one nothing would, and a leaf whose new place
     // turns out outside (never seen: a safeguard) stays where it was.
     let kept = if let (true, Some(test)) = (params.prune.enabled, &inside_test) {
-        let ext =
-            connect::extend_leaves(&kept, &links, 3.0 * cluster_range, 0.25 * cluster_range, &|p| cube_dist.closest(p));
+        let ext = connect::extend_leaves(
+            &kept,
+            &links,
+            3.0 * cluster_range,
+            0.25 * cluster_range,
+            &|p| cube_dist.closest(p),
+            &connect::ExtendParams::default(),
+        );
         let moved: Vec<usize> = (0..kept.len()).filter(|&i| ext[i] != kept[i]).collect();
         let inside = test.flags(&moved.iter().map(|&i| ext[i]).collect::<Vec<_>>());
         let mut out = kept;

@@ -43,6 +43,7 @@
 
 use glam::DVec3;
 use rayon::prelude::*;
+use crate::graph::paths::Chain;
 use rbfskel_mesh::spatial::PointIndex;
 
 /// How far and how finely the points climb.
@@ -111,12 +112,6 @@ impl SurfaceSamples {
     }
 }
 
-/// The next point along a chain: `cur`'s neighbour other than `prev`
-/// (`cur` has two).
-fn along_chain(adj: &[Vec<u32>], prev: usize, cur: usize) -> usize {
-    (if adj[cur][0] as usize == prev { adj[cur][1] } else { adj[cur][0] }) as usize
-}
-
 /// Whether each point is on a leaf branch (a chain with a leaf at one end)
 /// within `hold` times a junction's radius of that junction.
 pub fn leaf_branch_near_junction(
@@ -129,11 +124,13 @@ pub fn leaf_branch_near_junction(
         (0..nodes.len()).filter(|&i| adj[i].len() >= 3).map(|i| (nodes[i], distance(nodes[i]))).collect();
     let mut on_leaf_branch = vec![false; nodes.len()];
     for leaf in (0..nodes.len()).filter(|&i| adj[i].len() == 1) {
-        let (mut prev, mut cur) = (leaf, adj[leaf][0] as usize);
         on_leaf_branch[leaf] = true;
-        while adj[cur].len() == 2 && !on_leaf_branch[cur] {
-            on_leaf_branch[cur] = true;
-            (prev, cur) = (cur, along_chain(adj, prev, cur));
+        for v in Chain::new(adj, leaf as u32, adj[leaf][0]) {
+            let v = v as usize;
+            if adj[v].len() != 2 || on_leaf_branch[v] {
+                break;
+            }
+            on_leaf_branch[v] = true;
         }
     }
     (0..nodes.len())
@@ -226,12 +223,15 @@ pub fn centre(
         let mut ends = [0usize; 2];
         let mut sides: [Vec<usize>; 2] = [Vec::new(), Vec::new()];
         for (side, &first) in adj[start].iter().enumerate() {
-            let (mut prev, mut cur) = (start, first as usize);
-            while held[cur] && adj[cur].len() == 2 && cur != start {
-                sides[side].push(cur);
-                (prev, cur) = (cur, along_chain(&adj, prev, cur));
+            ends[side] = start;
+            for v in Chain::new(&adj, start as u32, first) {
+                let v = v as usize;
+                if !held[v] || adj[v].len() != 2 || v == start {
+                    ends[side] = v;
+                    break;
+                }
+                sides[side].push(v);
             }
-            ends[side] = cur;
         }
         if ends[0] == start || ends[1] == start {
             continue; // a closed loop of held points: nothing to follow

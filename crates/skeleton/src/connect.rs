@@ -1,12 +1,12 @@
 //! Connecting the clusters (paper §4.3): two clusters are linked when the
 //! source vertices of their members share a mesh edge.
 
+use crate::graph::paths::{chain_back, union, Adjacency};
 use crate::snake::{self, SnakeParams};
 use crate::Skeleton;
 use glam::DVec3;
 use rayon::prelude::*;
 use rbfskel_field::Field;
-use rbfskel_mesh::union_find::find;
 
 /// The cluster graph: links between clusters, each pair once, with the
 /// number of mesh edges that support it.
@@ -184,23 +184,47 @@ pub fn remove_exiting_links(n_clusters: usize, g: &ClusterGraph, depth: &[f64], 
     for (k, l) in g.links.iter().enumerate() {
         if low[k] >= min_value {
             keep[k] = true;
-            let (a, b) = (find(&mut parent, l[0]), find(&mut parent, l[1]));
-            if a != b {
-                parent[a.max(b) as usize] = a.min(b);
-            }
+            union(&mut parent, l[0], l[1]);
         }
     }
     let mut exiting: Vec<usize> = (0..g.links.len()).filter(|&k| !keep[k]).collect();
     exiting.sort_by(|&a, &b| low[b].total_cmp(&low[a]).then(a.cmp(&b)));
     for k in exiting {
         let l = g.links[k];
-        let (a, b) = (find(&mut parent, l[0]), find(&mut parent, l[1]));
-        if a != b {
-            parent[a.max(b) as usize] = a.min(b);
+        if union(&mut parent, l[0], l[1]) {
             keep[k] = true;
         }
     }
     g.retain(&keep)
+}
+
+/// The thresholds of [`straighten_attachments`].
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize)]
+pub struct StraightenParams {
+    /// The cosine gain that counts as a clear margin (dimensionless): a
+    /// candidate must be this much more in line with the branch than the
+    /// junction it replaces, so noise in the branch's direction never moves
+    /// an attachment that is already fine.
+    pub min_gain: f64,
+    /// ... or the share of the off-axis part 1 − cos that the candidate may
+    /// keep at most (dimensionless): near straight ahead no cosine gain of
+    /// `min_gain` can be had, yet a junction off the axis is still worth
+    /// moving.
+    pub off_axis_share: f64,
+    /// Candidates lie within this many times the link's length of the
+    /// branch's end (dimensionless): a limb entering a body obliquely meets
+    /// the body's axis several clusters from the junction its climbs made.
+    pub search_range: f64,
+    /// Clusters examined around one junction at the most (a count): bounds
+    /// the search, far above the clusters within `search_range` of a
+    /// limb's end on any mesh seen.
+    pub max_candidates: usize,
+}
+
+impl Default for StraightenParams {
+    fn default() -> Self {
+        Self { min_gain: 0.05, off_axis_share: 0.5, search_range: 1.5, max_candidates: 256 }
+    }
 }
 
 /// Moves the attachment of a branch to where the branch, continued
@@ -213,108 +237,48 @@ pub fn remove_exiting_links(n_clusters: usize, g: &ClusterGraph, depth: &[f64], 
 /// branch to a junction `j`, the branch's direction `d` is taken over its
 /// last `max(radius[j], reach_floor)` of length: the part of the limb just
 /// outside the body, whatever the resolution. The clusters reached from
-/// `j` on its other branches within 1.5 × |j − t| of `t` are candidates (a
-/// thumb entering a palm obliquely meets the palm's axis several clusters
-/// below the junction its climbs made), and the link moves to the one most
-/// in line with `d` when that is more in line than `j` by a clear margin:
-/// a cosine gain of `min_gain`, or the off-axis part 1 − cos at least
-/// halved, whichever is easier. The second is easier for a junction within
-/// about 26° of straight ahead, and within about 18° it is the only one
-/// possible (a gain of 0.05 on a cosine above 0.95 cannot be had). The
-/// hand's thumb at 400k vertices needed the second: its junction lay at
-/// cosine 0.960 and the palm-axis cluster on the thumb's axis continued at
-/// 0.984. A candidate thinner than `t` is never taken: a limb joins a body
-/// at least as thick as itself. Links are judged in order on the
-/// graph as it stands, so the result is deterministic; the number of links
-/// and the connectivity do not change (a candidate is reached from `j`
-/// without the moved link), so neither do components or loops. Also
-/// returns, for each returned link, the link it replaced if it was moved.
+/// `j` on its other branches within `search_range` × |j − t| of `t` are
+/// candidates, and the link moves to the one most in line with `d` when
+/// that is more in line than `j` by a clear margin: a cosine gain of
+/// `min_gain`, or the off-axis part 1 − cos cut to `off_axis_share` of
+/// it, whichever is easier. With the defaults the second is easier for a
+/// junction within about 26° of straight ahead, and within about 18° it is
+/// the only one possible (a gain of 0.05 on a cosine above 0.95 cannot be
+/// had). A candidate thinner than `t` is never taken: a limb joins a body
+/// at least as thick as itself. Links are judged in order on the graph as
+/// it stands, so the result is deterministic; the number of links and the
+/// connectivity do not change (a candidate is reached from `j` without the
+/// moved link), so neither do components or loops. Also returns, for each
+/// returned link, the link it replaced if it was moved.
 pub fn straighten_attachments(
     centres: &[DVec3],
     radius: &[f64],
     g: &ClusterGraph,
     reach_floor: f64,
-    min_gain: f64,
+    params: &StraightenParams,
 ) -> (ClusterGraph, Vec<Option<[u32; 2]>>) {
     let reach: Vec<f64> = radius.iter().map(|r| r.max(reach_floor)).collect();
-    // Bounds the search around one junction: far more clusters than lie
-    // within 1.5 × |j − t| of a limb's end on any mesh seen.
-    const MAX_CANDIDATES: usize = 256;
-    let n = centres.len();
     let mut links = g.links.clone();
     let mut moved: Vec<Option<[u32; 2]>> = vec![None; links.len()];
     // Kept up to date as links move, so the pass is linear in the links.
-    let mut adj: Vec<Vec<(u32, usize)>> = vec![Vec::new(); n];
-    for (k, l) in links.iter().enumerate() {
-        adj[l[0] as usize].push((l[1], k));
-        adj[l[1] as usize].push((l[0], k));
-    }
-    // By index: the loop rewrites links[k] while adj borrows nothing of it.
-    #[allow(clippy::needless_range_loop)]
+    let mut adj = Adjacency::new(centres.len(), &links, None);
     for k in 0..links.len() {
+        let ku = k as u32;
         for (t, j) in [(links[k][0], links[k][1]), (links[k][1], links[k][0])] {
-            if adj[j as usize].len() < 3 || adj[t as usize].len() != 2 {
+            if adj.degree(j) < 3 || adj.degree(t) != 2 {
                 continue;
             }
             // Walk back along t's branch for its direction.
-            let (mut prev, mut cur) = (t, adj[t as usize].iter().find(|&&(_, kk)| kk != k).expect("degree 2").0);
-            let mut walked = centres[t as usize].distance(centres[cur as usize]);
-            while walked < reach[j as usize] && adj[cur as usize].len() == 2 && cur != t {
-                let next = adj[cur as usize].iter().find(|&&(v, _)| v != prev).expect("degree 2").0;
-                walked += centres[cur as usize].distance(centres[next as usize]);
-                (prev, cur) = (cur, next);
-            }
-            let (pt, pj) = (centres[t as usize], centres[j as usize]);
-            let d = (pt - centres[cur as usize]).normalize_or_zero();
-            let along = |c: DVec3| (c - pt).normalize_or_zero().dot(d);
-            let limit = 1.5 * pt.distance(pj);
-            // A clear margin: a cosine gain of `min_gain`, or an off-axis part
-            // 1 − cos at least halved, whichever is easier (see above).
-            let cj = along(pj);
-            let mut best = ((cj + min_gain).min(1.0 - 0.5 * (1.0 - cj)), j);
-            // Candidates: the clusters reached from j, without the moved
-            // link, within `limit` of t (a bounded search: the clusters near
-            // a junction, however finely the limb's body is clustered).
-            let mut seen = vec![j];
-            let mut stack = vec![j];
-            while let Some(u) = stack.pop() {
-                for &(c, kc) in &adj[u as usize] {
-                    if kc == k || c == t || seen.contains(&c) || seen.len() >= MAX_CANDIDATES {
-                        continue;
-                    }
-                    let pc = centres[c as usize];
-                    if pc.distance(pt) > limit {
-                        continue;
-                    }
-                    seen.push(c);
-                    stack.push(c);
-                    // Never onto a cluster t already links to: the moved
-                    // link would be a duplicate.
-                    if adj[t as usize].iter().any(|&(v, _)| v == c) {
-                        continue;
-                    }
-                    // Never onto a thinner part than the branch's own end: a
-                    // limb joins a body at least as thick as itself. Without
-                    // this the armadillo's torso, at 26k and 416k vertices,
-                    // was drawn on past the head's junction to an ear's.
-                    if radius[c as usize] < radius[t as usize] {
-                        continue;
-                    }
-                    let s = along(pc);
-                    if s > best.0 {
-                        best = (s, c);
-                    }
-                }
-            }
-            if best.1 != j {
-                let c = best.1;
+            let at = adj.links[t as usize].iter().position(|&kk| kk != ku).expect("degree 2");
+            let back = chain_back(&adj.nodes, centres, t, adj.nodes[t as usize][at], reach[j as usize]);
+            let d = (centres[t as usize] - centres[back as usize]).normalize_or_zero();
+            let c = best_attachment(centres, radius, &adj, (t, j, ku), d, params);
+            if c != j {
                 moved[k] = Some(links[k]);
                 links[k] = [t.min(c), t.max(c)];
-                adj[j as usize].retain(|&(_, kk)| kk != k);
-                adj[c as usize].push((t, k));
-                for e in adj[t as usize].iter_mut().filter(|e| e.1 == k) {
-                    e.0 = c;
-                }
+                adj.remove_link(j, ku);
+                adj.push(c, t, ku);
+                adj.relink(t, ku, c);
                 break;
             }
         }
@@ -328,28 +292,100 @@ pub fn straighten_attachments(
     )
 }
 
+/// The cluster that the branch ending at `t`, in direction `d`, should
+/// attach to instead of `j` through link `k` (see
+/// [`straighten_attachments`]); `j` itself when none is clearly better.
+fn best_attachment(
+    centres: &[DVec3],
+    radius: &[f64],
+    adj: &Adjacency,
+    (t, j, k): (u32, u32, u32),
+    d: DVec3,
+    params: &StraightenParams,
+) -> u32 {
+    let (pt, pj) = (centres[t as usize], centres[j as usize]);
+    let along = |c: DVec3| (c - pt).normalize_or_zero().dot(d);
+    let limit = params.search_range * pt.distance(pj);
+    // A clear margin: a cosine gain of `min_gain`, or an off-axis part
+    // 1 − cos cut to `off_axis_share`, whichever is easier.
+    let cj = along(pj);
+    let mut best = ((cj + params.min_gain).min(1.0 - params.off_axis_share * (1.0 - cj)), j);
+    // Candidates: the clusters reached from j, without the moved link,
+    // within `limit` of t (a bounded search: the clusters near a junction,
+    // however finely the limb's body is clustered).
+    let mut seen = vec![j];
+    let mut stack = vec![j];
+    while let Some(u) = stack.pop() {
+        for (&c, &kc) in adj.nodes[u as usize].iter().zip(&adj.links[u as usize]) {
+            if kc == k || c == t || seen.contains(&c) || seen.len() >= params.max_candidates {
+                continue;
+            }
+            let pc = centres[c as usize];
+            if pc.distance(pt) > limit {
+                continue;
+            }
+            seen.push(c);
+            stack.push(c);
+            // Never onto a cluster t already links to (the moved link would
+            // be a duplicate), nor onto a thinner part than the branch's own
+            // end: a limb joins a body at least as thick as itself.
+            if adj.nodes[t as usize].contains(&c) || radius[c as usize] < radius[t as usize] {
+                continue;
+            }
+            let s = along(pc);
+            if s > best.0 {
+                best = (s, c);
+            }
+        }
+    }
+    best.1
+}
+
+/// The thresholds of [`extend_leaves`].
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize)]
+pub struct ExtendParams {
+    /// A leaf moves on while its closest surface point lies more than 60°
+    /// from straight ahead: while the component of the direction to it
+    /// along the branch stays below this (a cosine). Beyond, the surface
+    /// ahead is the limb's end cap: the inscribed ball touches it.
+    pub ahead_cos: f64,
+    /// ... and while the point is no nearer the surface than this share of
+    /// the leaf's own radius (dimensionless), so a leaf never walks out
+    /// along a narrowing tip.
+    pub min_radius_share: f64,
+    /// The furthest a leaf moves, in its own radii: the walk is a
+    /// correction of where the climbs stopped, not a new branch.
+    pub max_travel: f64,
+}
+
+impl Default for ExtendParams {
+    fn default() -> Self {
+        Self { ahead_cos: 0.5, min_radius_share: 0.5, max_travel: 2.0 }
+    }
+}
+
 /// Carries each leaf cluster on to where its limb's medial axis ends.
 ///
 /// The climbs from a limb's end cap stop where the field stops rising, and
-/// on a limb that widens into its body (a forearm into a palm) the field
-/// keeps rising along the axis, so the leaf cluster sits well inside: the
-/// forearm's leaf ended 1.3 radii short of its axis's end. The end of a
-/// medial axis is where the nearest surface stops being beside the axis and
-/// lies ahead of it (the inscribed ball touches the cap). So from each leaf
-/// `t`, along its branch's direction over its last `reach` of length, the
-/// leaf moves on in steps of `step` while the closest surface point of the
-/// next position lies more than 60° away from straight ahead (its direction
-/// from the point has a component below one half along the branch) and the
-/// point is no nearer the surface than half the leaf's own radius, at most
-/// twice that radius in all. `closest` gives a point's closest surface
-/// point and distance. A leaf already at its end (every well-shaped tip) does not
-/// move; links and connectivity never change.
+/// on a limb that widens into its body the field keeps rising along the
+/// axis, so the leaf cluster sits well inside. The end of a medial axis is
+/// where the nearest surface stops being beside the axis and lies ahead of
+/// it (the inscribed ball touches the cap). So from each leaf `t`, along
+/// its branch's direction over its last `reach` of length, the leaf moves
+/// on in steps of `step` while the closest surface point of the next
+/// position lies more than `acos(ahead_cos)` away from straight ahead and
+/// the point is no nearer the surface than `min_radius_share` of the
+/// leaf's own radius, at most `max_travel` radii in all. `closest` gives a
+/// point's closest surface point and distance. A leaf already at its end
+/// (every well-shaped tip) does not move; links and connectivity never
+/// change.
 pub fn extend_leaves(
     centres: &[DVec3],
     g: &ClusterGraph,
     reach: f64,
     step: f64,
     closest: &(dyn Fn(DVec3) -> Option<(DVec3, f64)> + Sync),
+    params: &ExtendParams,
 ) -> Vec<DVec3> {
     let n = centres.len();
     let adj = crate::neighbours(n, &g.links);
@@ -361,30 +397,21 @@ pub fn extend_leaves(
                 return None;
             }
             // Walk back along the branch for its direction.
-            let (mut prev, mut cur) = (t as u32, adj[t][0]);
-            let mut walked = centres[t].distance(centres[cur as usize]);
-            while walked < reach && adj[cur as usize].len() == 2 {
-                let next = if adj[cur as usize][0] == prev { adj[cur as usize][1] } else { adj[cur as usize][0] };
-                if next as usize == t {
-                    break;
-                }
-                walked += centres[cur as usize].distance(centres[next as usize]);
-                (prev, cur) = (cur, next);
-            }
-            let d = (centres[t] - centres[cur as usize]).normalize_or_zero();
+            let back = chain_back(&adj, centres, t as u32, adj[t][0], reach);
+            let d = (centres[t] - centres[back as usize]).normalize_or_zero();
             if d == DVec3::ZERO {
                 return None;
             }
             let (a0, r0) = ahead(centres[t], d)?;
-            if a0 >= 0.5 || !r0.is_finite() || r0 <= 0.0 {
+            if a0 >= params.ahead_cos || !r0.is_finite() || r0 <= 0.0 {
                 return None;
             }
             let mut last = centres[t];
-            let max_steps = (2.0 * r0 / step).ceil().min(10_000.0) as usize;
+            let max_steps = (params.max_travel * r0 / step).ceil().min(10_000.0) as usize;
             for k in 1..=max_steps {
                 let q = centres[t] + d * (k as f64 * step);
                 match ahead(q, d) {
-                    Some((a, r)) if a < 0.5 && r >= 0.5 * r0 => last = q,
+                    Some((a, r)) if a < params.ahead_cos && r >= params.min_radius_share * r0 => last = q,
                     _ => break,
                 }
             }
@@ -462,7 +489,13 @@ mod tests {
     fn a_leg_joining_the_body_diagonally_is_moved_in_line() {
         let (centres, g) = body_and_diagonal_leg();
         let top = centres.len() as u32 - 1;
-        let (s, moved) = straighten_attachments(&centres, &vec![0.1; centres.len()], &g, 0.25, 0.1);
+        let (s, moved) = straighten_attachments(
+            &centres,
+            &vec![0.1; centres.len()],
+            &g,
+            0.25,
+            &StraightenParams { min_gain: 0.1, ..Default::default() },
+        );
         assert_eq!(s.links.len(), g.links.len());
         assert!(s.links.contains(&[4, top]), "{:?}", s.links);
         assert!(!s.links.contains(&[6, top]));
@@ -483,7 +516,13 @@ mod tests {
         for r in &mut radius[..6] {
             *r = 0.05;
         }
-        let (s, moved) = straighten_attachments(&centres, &radius, &g, 0.25, 0.1);
+        let (s, moved) = straighten_attachments(
+            &centres,
+            &radius,
+            &g,
+            0.25,
+            &StraightenParams { min_gain: 0.1, ..Default::default() },
+        );
         assert!(s.links.contains(&[6, top]), "{:?}", s.links);
         assert!(moved.iter().all(|m| m.is_none()));
     }
@@ -495,7 +534,13 @@ mod tests {
         // possible, but the node at x = 0.4 lies on the axis continued.
         let (centres, g) = body_and_leg(-0.7, 5);
         let top = centres.len() as u32 - 1;
-        let (s, _) = straighten_attachments(&centres, &vec![0.1; centres.len()], &g, 0.25, 0.1);
+        let (s, _) = straighten_attachments(
+            &centres,
+            &vec![0.1; centres.len()],
+            &g,
+            0.25,
+            &StraightenParams { min_gain: 0.1, ..Default::default() },
+        );
         assert!(s.links.contains(&[4, top]), "{:?}", s.links);
         assert!(!s.links.contains(&[5, top]));
     }
@@ -507,7 +552,13 @@ mod tests {
         let k = g.links.iter().position(|&l| l == [6, top]).unwrap();
         g.links[k] = [4, top];
         g.links.sort_unstable();
-        let (s, moved) = straighten_attachments(&centres, &vec![0.1; centres.len()], &g, 0.25, 0.1);
+        let (s, moved) = straighten_attachments(
+            &centres,
+            &vec![0.1; centres.len()],
+            &g,
+            0.25,
+            &StraightenParams { min_gain: 0.1, ..Default::default() },
+        );
         assert_eq!(s.links, g.links);
         assert!(moved.iter().all(|m| m.is_none()));
     }
@@ -527,7 +578,7 @@ mod tests {
         let centres: Vec<DVec3> = (0..=7).map(|i| DVec3::new(0.3 + 0.1 * i as f64, 0.0, 0.0)).collect();
         let links: Vec<[u32; 2]> = (0..7).map(|i| [i, i + 1]).collect();
         let g = ClusterGraph { support: vec![1; links.len()], links };
-        let out = extend_leaves(&centres, &g, 0.3, 0.01, &capsule_closest);
+        let out = extend_leaves(&centres, &g, 0.3, 0.01, &capsule_closest, &ExtendParams::default());
         assert!(out[0].x < 0.02 && out[0].x > -0.01, "{}", out[0]);
         assert!(out[0].y.abs() < 1e-12 && out[0].z.abs() < 1e-12);
         assert_eq!(out[7], centres[7], "a leaf at the axis's end stays");

@@ -34,11 +34,27 @@ pub struct ShrinkParams {
     /// highest spot, where points of a whole body clump and the branches
     /// attached along it lose their place. −1 never stops on a turn.
     pub max_turn_cos: f64,
+    /// The turn rule is judged only once the ascent has travelled more than
+    /// this many steps h from its start (dimensionless): before that the
+    /// path has no direction of its own, only the local bump's.
+    pub turn_after: f64,
+    /// Half-width of the box, in cube units, beyond which an ascent counts
+    /// as escaped: the mesh itself fits in [−1, 1]³, and an open mesh's
+    /// field can rise without bound outside.
+    pub escape_box: f64,
 }
 
 impl Default for ShrinkParams {
     fn default() -> Self {
-        Self { step: 0.02, max_steps: 2000, min_value: 1.0, refinements: 3, max_turn_cos: 0.5 }
+        Self {
+            step: 0.02,
+            max_steps: 2000,
+            min_value: 1.0,
+            refinements: 3,
+            max_turn_cos: 0.5,
+            turn_after: 2.0,
+            escape_box: 1.5,
+        }
     }
 }
 
@@ -97,10 +113,6 @@ impl Shrunk {
     }
 }
 
-/// Half-width of the box, in cube units, beyond which an ascent counts as
-/// escaped: the mesh itself fits in [−1, 1]³.
-const ESCAPE_BOX: f64 = 1.5;
-
 /// Climbs from one start point.
 pub fn ascend(field: &dyn Field, start: DVec3, params: &ShrinkParams) -> (DVec3, f64, Outcome) {
     let mut x = start;
@@ -118,17 +130,17 @@ pub fn ascend(field: &dyn Field, start: DVec3, params: &ShrinkParams) -> (DVec3,
         // The turn is measured against the way travelled so far, not the
         // first gradient: on a noisy scan the gradient at the surface points
         // wherever the local bump does, while the path as a whole heads
-        // into the shape. Judged only after two full steps, when the path
-        // has a direction.
+        // into the shape. Judged only after `turn_after` full steps, when
+        // the path has a direction.
         let travelled = x - start;
-        if travelled.length_squared() > 4.0 * params.step * params.step
+        if travelled.length_squared() > params.turn_after * params.turn_after * params.step * params.step
             && g.dot(travelled) < params.max_turn_cos * gl * travelled.length()
         {
             return (x, fx, judge(fx));
         }
         let y = x + g * (h / gl);
         let (fy, gy) = field.value_gradient(y);
-        if y.abs().max_element() > ESCAPE_BOX {
+        if y.abs().max_element() > params.escape_box {
             // Climbing away from the shape (an open mesh's field can rise
             // without bound outside): the point has left, it has not stalled.
             return (x, fx, Outcome::Escaped);

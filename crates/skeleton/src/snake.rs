@@ -19,7 +19,8 @@
 //! follows a curved ridge and ignores ripples of a few per cent of f.
 //!
 //! Minimisation is projected gradient descent with a backtracking step,
-//! which stops when no step of at least 10⁻⁴ℓ lowers the energy.
+//! which stops when no step of at least `min_step`·ℓ (10⁻⁴ℓ) lowers the
+//! energy.
 
 use glam::{DMat3, DVec3};
 use rbfskel_field::Field;
@@ -37,11 +38,36 @@ pub struct SnakeParams {
     pub spacing: f64,
     /// Iteration cap.
     pub max_iterations: usize,
+    /// First step of the descent, in rest spacings ℓ: a quarter keeps the
+    /// first trial inside the ridge's neighbourhood on a short link.
+    pub first_step: f64,
+    /// Growth of the step after an accepted one (dimensionless, capped at
+    /// ℓ): the descent speeds up on a smooth climb and backtracks by
+    /// halving otherwise.
+    pub step_growth: f64,
+    /// The descent stops when no step of at least this many rest spacings
+    /// lowers the energy (dimensionless): finer moves change no output.
+    pub min_step: f64,
+    /// Largest offset of a sample from its link, in link lengths: a point
+    /// farther from its link than that no longer follows the ridge between
+    /// the two clusters, it is climbing a field that rises outside a thin
+    /// or open shape.
+    pub max_offset: f64,
 }
 
 impl Default for SnakeParams {
     fn default() -> Self {
-        Self { alpha: 1.0, beta: 1.0, gamma: 10.0, spacing: 0.03, max_iterations: 200 }
+        Self {
+            alpha: 1.0,
+            beta: 1.0,
+            gamma: 10.0,
+            spacing: 0.03,
+            max_iterations: 200,
+            first_step: 0.25,
+            step_growth: 1.5,
+            min_step: 1e-4,
+            max_offset: 0.5,
+        }
     }
 }
 
@@ -109,7 +135,7 @@ pub fn run(field: &dyn Field, a: DVec3, b: DVec3, params: &SnakeParams) -> Vec<D
     };
     let mut uv = vec![(0.0, 0.0); m];
     let (mut e, mut pts, mut fg) = energy(&uv);
-    let mut step = 0.25 * rest;
+    let mut step = params.first_step * rest;
     for _ in 0..params.max_iterations {
         // ∂E/∂pᵢ in world coordinates, then projected on the plane.
         let mut grad = vec![DVec3::ZERO; m];
@@ -129,12 +155,10 @@ pub fn run(field: &dyn Field, a: DVec3, b: DVec3, params: &SnakeParams) -> Vec<D
             break;
         }
         let mut moved = false;
-        while step > 1e-4 * rest {
-            // Projected onto offsets of at most half the link's length: a
-            // point farther from its link than that no longer follows the
-            // ridge between the two clusters, it is climbing a field that
-            // rises outside a thin or open shape.
-            let max_offset = 0.5 * len;
+        while step > params.min_step * rest {
+            // Projected onto offsets of at most `max_offset` of the link's
+            // length (see SnakeParams).
+            let max_offset = params.max_offset * len;
             let trial: Vec<(f64, f64)> = uv
                 .iter()
                 .zip(&dir)
@@ -154,7 +178,7 @@ pub fn run(field: &dyn Field, a: DVec3, b: DVec3, params: &SnakeParams) -> Vec<D
                 e = et;
                 pts = pt;
                 fg = ft;
-                step = (step * 1.5).min(rest);
+                step = (step * params.step_growth).min(rest);
                 moved = true;
                 break;
             }

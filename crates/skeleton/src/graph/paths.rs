@@ -226,9 +226,9 @@ pub fn dijkstra(
             if done.contains_key(&u) {
                 continue;
             }
-            let better = best.get(&u).is_none_or(|&(du, vu)| {
-                nd < du || (search.prefer_lower_link && nd == du && vu.is_some_and(|x| k < x))
-            });
+            let better = best
+                .get(&u)
+                .is_none_or(|&(du, vu)| nd < du || (search.prefer_lower_link && nd == du && vu.is_some_and(|x| k < x)));
             if better {
                 best.insert(u, (nd, Some(k)));
                 heap.push((Reverse(OrdF(nd)), u));
@@ -259,4 +259,23 @@ impl Ord for OrdF {
     fn cmp(&self, o: &Self) -> std::cmp::Ordering {
         self.0.total_cmp(&o.0)
     }
+}
+
+/// The node about `length` back along the chain from `from` through its
+/// neighbour `first` (see [`Chain`]): the first one at or beyond that
+/// walked length, or where the chain ends, short of coming back to
+/// `from`. Where a branch's direction is taken over its last stretch.
+pub fn chain_back(adj: &[Vec<u32>], centres: &[glam::DVec3], from: u32, first: u32, length: f64) -> u32 {
+    let (mut cur, mut walked) = (from, 0.0);
+    for v in Chain::new(adj, from, first) {
+        if v == from {
+            break;
+        }
+        walked += centres[cur as usize].distance(centres[v as usize]);
+        cur = v;
+        if !(walked < length) {
+            break;
+        }
+    }
+    cur
 }

@@ -108,7 +108,9 @@ fn within_other_balls(c: &Clusters, balls: &Balls, path: &[u32], adj: &Adjacency
 /// own branch the next round would eat back toward the body. Returns the
 /// branches that go.
 fn spare_longest_prongs(mut cut: Vec<LeafBranch>, adj: &Adjacency) -> Vec<LeafBranch> {
-    cut.sort_by(|a, b| a.junction.cmp(&b.junction).then(b.length.total_cmp(&a.length)).then(a.nodes[0].cmp(&b.nodes[0])));
+    cut.sort_by(|a, b| {
+        a.junction.cmp(&b.junction).then(b.length.total_cmp(&a.length)).then(a.nodes[0].cmp(&b.nodes[0]))
+    });
     let mut spared = Vec::with_capacity(cut.len());
     for fork in cut.chunk_by(|a, b| a.junction == b.junction) {
         let keep = (2 + fork.len()).saturating_sub(adj.degree(fork[0].junction));
