@@ -5,11 +5,11 @@
 //! thick, flattened part (a torso, whose medial structure is a sheet) the
 //! ridge is a plateau: the climbs stop all over it, the clusters scatter,
 //! and which path through them survives the clean-up changes with the
-//! smallest change of the input. The armadillo's chest junction moved 15
-//! units (6.5% of the diagonal) between its 26k and 416k meshes. The
-//! distance to the surface has a sharp ridge there (the inscribed balls'
-//! centres: within ±3 units across the torso), and it is a property of the
-//! surface alone, so the same shape at any resolution gives the same ridge.
+//! smallest change of the input: a junction in such a part wanders between
+//! two meshes of the same shape at different resolutions. The distance to
+//! the surface has a sharp ridge there (the inscribed balls' centres), and
+//! it is a property of the surface alone, so the same shape at any
+//! resolution gives the same ridge.
 //!
 //! Each point moves in the plane perpendicular to its curve (a junction in
 //! any direction) along the mean direction away from the nearby surface:
@@ -21,16 +21,17 @@
 //! `max_move` of its starting radius, so it stays on its own part.
 //!
 //! Two kinds of point do not climb. Inside a body, a limb's branch is the
-//! limb's axis continued to the body's (the hand's thumb to its palm): the
-//! inscribed balls there are the body's, and climbing them pulled the
-//! thumb's branch 0.9 of its radius off its axis on the hand at 400k
-//! vertices. So the points of a leaf branch within one junction radius of
+//! limb's axis continued to the body's: the inscribed balls there are the
+//! body's, and climbing them pulls the limb's branch off its own axis
+//! toward the body's. So the points of a leaf branch within one junction radius of
 //! a junction are held, and so are the points of a link drawn straight
 //! (see `connect::straighten_attachments`). A held stretch only follows its
 //! two ends: its displacement is blended along it between theirs, so it
 //! stays as straight as it was and meets its moved junction without a hook.
 //! A branch between two junctions (a torso's axis) is the body's own, and
 //! climbs.
+//!
+//! The measurements behind these choices are in `docs/TUNING.md`.
 //!
 //! The pipeline centres twice with [`centre`]: the clusters first, freely
 //! (no edges yet, so nothing is held), before they are linked and pruned,
@@ -41,9 +42,9 @@
 //! limbs' attachments are straightened from their direction.
 //! `CentreParams::clusters` switches the first pass off.
 
+use crate::graph::paths::Chain;
 use glam::DVec3;
 use rayon::prelude::*;
-use crate::graph::paths::Chain;
 use rbfskel_mesh::spatial::PointIndex;
 
 /// How far and how finely the points climb.
@@ -53,8 +54,8 @@ pub struct CentreParams {
     pub enabled: bool,
     /// Whether the clusters are centred too, before they are linked and
     /// pruned (see the module's documentation). On a coarse mesh whose
-    /// parts touch (a fist, 1.2k vertices) it cost branches: the field's
-    /// own places give more.
+    /// parts touch each other it can cost branches: the field's own places
+    /// keep the parts apart where the distance's ridge joins them.
     pub clusters: bool,
     /// Surface samples within this many distances of a point pull it.
     pub band: f64,

@@ -480,6 +480,11 @@ mod tests {
         (centres, ClusterGraph { support: vec![1; links.len()], links })
     }
 
+    /// [`straighten_attachments`] over 0.25 at least, a cosine gain of 0.1.
+    fn straighten(centres: &[DVec3], radius: &[f64], g: &ClusterGraph) -> (ClusterGraph, Vec<Option<[u32; 2]>>) {
+        straighten_attachments(centres, radius, g, 0.25, &StraightenParams { min_gain: 0.1, ..Default::default() })
+    }
+
     /// The leg's top (0.4, -0.2) linked diagonally to the body's node at x = 0.6.
     fn body_and_diagonal_leg() -> (Vec<DVec3>, ClusterGraph) {
         body_and_leg(-0.6, 6)
@@ -489,13 +494,7 @@ mod tests {
     fn a_leg_joining_the_body_diagonally_is_moved_in_line() {
         let (centres, g) = body_and_diagonal_leg();
         let top = centres.len() as u32 - 1;
-        let (s, moved) = straighten_attachments(
-            &centres,
-            &vec![0.1; centres.len()],
-            &g,
-            0.25,
-            &StraightenParams { min_gain: 0.1, ..Default::default() },
-        );
+        let (s, moved) = straighten(&centres, &vec![0.1; centres.len()], &g);
         assert_eq!(s.links.len(), g.links.len());
         assert!(s.links.contains(&[4, top]), "{:?}", s.links);
         assert!(!s.links.contains(&[6, top]));
@@ -516,13 +515,7 @@ mod tests {
         for r in &mut radius[..6] {
             *r = 0.05;
         }
-        let (s, moved) = straighten_attachments(
-            &centres,
-            &radius,
-            &g,
-            0.25,
-            &StraightenParams { min_gain: 0.1, ..Default::default() },
-        );
+        let (s, moved) = straighten(&centres, &radius, &g);
         assert!(s.links.contains(&[6, top]), "{:?}", s.links);
         assert!(moved.iter().all(|m| m.is_none()));
     }
@@ -534,13 +527,7 @@ mod tests {
         // possible, but the node at x = 0.4 lies on the axis continued.
         let (centres, g) = body_and_leg(-0.7, 5);
         let top = centres.len() as u32 - 1;
-        let (s, _) = straighten_attachments(
-            &centres,
-            &vec![0.1; centres.len()],
-            &g,
-            0.25,
-            &StraightenParams { min_gain: 0.1, ..Default::default() },
-        );
+        let (s, _) = straighten(&centres, &vec![0.1; centres.len()], &g);
         assert!(s.links.contains(&[4, top]), "{:?}", s.links);
         assert!(!s.links.contains(&[5, top]));
     }
@@ -552,13 +539,7 @@ mod tests {
         let k = g.links.iter().position(|&l| l == [6, top]).unwrap();
         g.links[k] = [4, top];
         g.links.sort_unstable();
-        let (s, moved) = straighten_attachments(
-            &centres,
-            &vec![0.1; centres.len()],
-            &g,
-            0.25,
-            &StraightenParams { min_gain: 0.1, ..Default::default() },
-        );
+        let (s, moved) = straighten(&centres, &vec![0.1; centres.len()], &g);
         assert_eq!(s.links, g.links);
         assert!(moved.iter().all(|m| m.is_none()));
     }

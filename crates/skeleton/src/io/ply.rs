@@ -54,53 +54,7 @@ struct Element {
 /// and properties are skipped.
 pub(super) fn read(text: &str) -> Result<Skeleton, SkeletonIoErrorKind> {
     let mut lines = text.lines().enumerate().map(|(i, l)| (i + 1, l));
-    match lines.next() {
-        Some((_, l)) if l.trim() == "ply" => {}
-        _ => return Err(malformed(1, "not a PLY file (the first line must be `ply`)")),
-    }
-    let mut elements: Vec<Element> = Vec::new();
-    let mut ended = false;
-    for (ln, line) in lines.by_ref() {
-        let t: Vec<&str> = line.split_whitespace().collect();
-        match t.first().copied() {
-            None | Some("comment") | Some("obj_info") => {}
-            Some("format") => {
-                if t.get(1) != Some(&"ascii") {
-                    return Err(malformed(
-                        ln,
-                        format!("PLY format {:?} is not supported (only ascii)", t.get(1).unwrap_or(&"")),
-                    ));
-                }
-            }
-            Some("element") => {
-                let (Some(name), Some(count)) = (t.get(1), t.get(2)) else {
-                    return Err(malformed(ln, "`element` needs a name and a count"));
-                };
-                let count =
-                    count.parse().map_err(|_| malformed(ln, format!("element count {count:?} is not a number")))?;
-                elements.push(Element { name: name.to_string(), count, props: Vec::new(), line: ln });
-            }
-            Some("property") => {
-                let Some(el) = elements.last_mut() else {
-                    return Err(malformed(ln, "`property` before any `element`"));
-                };
-                let prop = match t.get(1).copied() {
-                    Some("list") if t.len() >= 5 => Property { name: t[4].to_string(), list: true },
-                    Some(_) if t.len() >= 3 => Property { name: t[2].to_string(), list: false },
-                    _ => return Err(malformed(ln, "`property` needs a type and a name")),
-                };
-                el.props.push(prop);
-            }
-            Some("end_header") => {
-                ended = true;
-                break;
-            }
-            Some(other) => return Err(malformed(ln, format!("unknown PLY header keyword {other:?}"))),
-        }
-    }
-    if !ended {
-        return Err(malformed(text.lines().count().max(1), "the PLY header has no `end_header`"));
-    }
+    let elements = read_header(text, &mut lines)?;
 
     let mut nodes = Vec::new();
     let mut radius = Vec::new();
@@ -158,6 +112,61 @@ pub(super) fn read(text: &str) -> Result<Skeleton, SkeletonIoErrorKind> {
         }
     }
     Ok(Skeleton { nodes, edges, radius, ..Default::default() })
+}
+
+/// The header's elements and their properties, up to `end_header`.
+fn read_header<'a>(
+    text: &str,
+    lines: &mut impl Iterator<Item = (usize, &'a str)>,
+) -> Result<Vec<Element>, SkeletonIoErrorKind> {
+    match lines.next() {
+        Some((_, l)) if l.trim() == "ply" => {}
+        _ => return Err(malformed(1, "not a PLY file (the first line must be `ply`)")),
+    }
+    let mut elements: Vec<Element> = Vec::new();
+    let mut ended = false;
+    for (ln, line) in lines.by_ref() {
+        let t: Vec<&str> = line.split_whitespace().collect();
+        match t.first().copied() {
+            None | Some("comment") | Some("obj_info") => {}
+            Some("format") => {
+                if t.get(1) != Some(&"ascii") {
+                    return Err(malformed(
+                        ln,
+                        format!("PLY format {:?} is not supported (only ascii)", t.get(1).unwrap_or(&"")),
+                    ));
+                }
+            }
+            Some("element") => {
+                let (Some(name), Some(count)) = (t.get(1), t.get(2)) else {
+                    return Err(malformed(ln, "`element` needs a name and a count"));
+                };
+                let count =
+                    count.parse().map_err(|_| malformed(ln, format!("element count {count:?} is not a number")))?;
+                elements.push(Element { name: name.to_string(), count, props: Vec::new(), line: ln });
+            }
+            Some("property") => {
+                let Some(el) = elements.last_mut() else {
+                    return Err(malformed(ln, "`property` before any `element`"));
+                };
+                let prop = match t.get(1).copied() {
+                    Some("list") if t.len() >= 5 => Property { name: t[4].to_string(), list: true },
+                    Some(_) if t.len() >= 3 => Property { name: t[2].to_string(), list: false },
+                    _ => return Err(malformed(ln, "`property` needs a type and a name")),
+                };
+                el.props.push(prop);
+            }
+            Some("end_header") => {
+                ended = true;
+                break;
+            }
+            Some(other) => return Err(malformed(ln, format!("unknown PLY header keyword {other:?}"))),
+        }
+    }
+    if !ended {
+        return Err(malformed(text.lines().count().max(1), "the PLY header has no `end_header`"));
+    }
+    Ok(elements)
 }
 
 fn el_count(elements: &[Element], name: &str) -> usize {

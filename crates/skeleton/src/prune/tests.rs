@@ -3,18 +3,23 @@
 use super::*;
 use crate::connect::ClusterGraph;
 
+/// A ring of `n` clusters of radius 1 around the z axis, linked in order.
+fn ring(n: u32) -> (Vec<DVec3>, Vec<[u32; 2]>) {
+    let c = (0..n)
+        .map(|i| {
+            let t = i as f64 / n as f64 * std::f64::consts::TAU;
+            DVec3::new(t.cos(), t.sin(), 0.0)
+        })
+        .collect();
+    (c, (0..n).map(|i| [i.min((i + 1) % n), i.max((i + 1) % n)]).collect())
+}
+
 #[test]
 fn loops_beyond_the_genus_are_cut_shortest_first() {
     // Two rings sharing node 0: a big one (the real handle) and a small
     // one that is still longer than the short-cycle rule catches.
     let big = 40u32;
-    let mut c: Vec<DVec3> = (0..big)
-        .map(|i| {
-            let t = i as f64 / big as f64 * std::f64::consts::TAU;
-            DVec3::new(t.cos(), t.sin(), 0.0)
-        })
-        .collect();
-    let mut links: Vec<[u32; 2]> = (0..big).map(|i| [i.min((i + 1) % big), i.max((i + 1) % big)]).collect();
+    let (mut c, mut links) = ring(big);
     let small = 12u32;
     for i in 1..small {
         let t = i as f64 / small as f64 * std::f64::consts::TAU;
@@ -324,13 +329,7 @@ fn a_fork_well_below_the_body_stays() {
 fn a_small_cycle_is_broken_and_a_big_one_kept() {
     // A big ring (radius 1, tube radius 0.1) with a small square on it.
     let n = 40u32;
-    let mut c: Vec<DVec3> = (0..n)
-        .map(|i| {
-            let t = i as f64 / n as f64 * std::f64::consts::TAU;
-            DVec3::new(t.cos(), t.sin(), 0.0)
-        })
-        .collect();
-    let mut links: Vec<[u32; 2]> = (0..n).map(|i| [i.min((i + 1) % n), i.max((i + 1) % n)]).collect();
+    let (mut c, mut links) = ring(n);
     c.push(c[0] + DVec3::new(0.0, 0.0, 0.1));
     c.push(c[1] + DVec3::new(0.0, 0.0, 0.1));
     links.push([0, n]);
