@@ -279,3 +279,127 @@ pub fn chain_back(adj: &[Vec<u32>], centres: &[glam::DVec3], from: u32, first: u
     }
     cur
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use glam::DVec3;
+
+    /// A path 0 – 1 – … – (n − 1) along x, one apart.
+    fn path(n: u32) -> (Vec<DVec3>, Vec<[u32; 2]>) {
+        ((0..n).map(|i| DVec3::new(i as f64, 0.0, 0.0)).collect(), (0..n - 1).map(|i| [i, i + 1]).collect())
+    }
+
+    #[test]
+    fn a_chain_walk_runs_a_path_to_its_end_and_stops_at_a_junction() {
+        let (_, mut links) = path(6);
+        let adj = Adjacency::new(6, &links, None);
+        assert_eq!(adj.chain(0, 1).collect::<Vec<_>>(), vec![1, 2, 3, 4, 5]);
+        assert_eq!(adj.chain(3, 2).collect::<Vec<_>>(), vec![2, 1, 0]);
+        // A branch 2 – 6 – 7 makes 2 a junction: walks stop there.
+        links.extend([[2, 6], [6, 7]]);
+        let adj = Adjacency::new(8, &links, None);
+        assert_eq!(adj.chain(0, 1).collect::<Vec<_>>(), vec![1, 2]);
+        assert_eq!(adj.chain(7, 6).collect::<Vec<_>>(), vec![6, 2]);
+        // Around a closed loop the walk comes back to its start and stops.
+        let ring: Vec<[u32; 2]> = vec![[0, 1], [1, 2], [2, 3], [0, 3]];
+        let adj = Adjacency::new(4, &ring, None);
+        assert_eq!(adj.chain(0, 1).collect::<Vec<_>>(), vec![1, 2, 3, 0]);
+    }
+
+    #[test]
+    fn chain_back_stops_at_the_length_or_the_chains_end() {
+        let (c, links) = path(6);
+        let adj = Adjacency::new(6, &links, None);
+        assert_eq!(chain_back(&adj.nodes, &c, 0, 1, 2.5), 3);
+        assert_eq!(chain_back(&adj.nodes, &c, 0, 1, 2.0), 2);
+        assert_eq!(chain_back(&adj.nodes, &c, 0, 1, 99.0), 5);
+    }
+
+    #[test]
+    fn a_star_has_one_leaf_branch_per_arm() {
+        // Centre 0; arms of 1, 2 and 3 links.
+        let links: Vec<[u32; 2]> = vec![[0, 1], [0, 2], [2, 3], [0, 4], [4, 5], [5, 6]];
+        let c: Vec<DVec3> = (0..7).map(|i| DVec3::new(i as f64, 0.0, 0.0)).collect();
+        let adj = Adjacency::new(7, &links, None);
+        let len = |k: u32| c[links[k as usize][0] as usize].distance(c[links[k as usize][1] as usize]);
+        let b = leaf_branches(&adj, &[false; 7], len);
+        assert_eq!(b.len(), 3);
+        assert_eq!((b[0].nodes.clone(), b[0].links.clone(), b[0].junction), (vec![1], vec![0], 0));
+        assert_eq!((b[1].nodes.clone(), b[1].links.clone(), b[1].junction), (vec![3, 2], vec![2, 1], 0));
+        assert_eq!((b[2].nodes.clone(), b[2].links.clone(), b[2].junction), (vec![6, 5, 4], vec![5, 4, 3], 0));
+        assert_eq!(b[2].length, 2.0 + 4.0);
+        // A lone path has no junction, so no leaf branch.
+        let (c, links) = path(4);
+        let adj = Adjacency::new(4, &links, None);
+        assert!(leaf_branches(&adj, &[false; 4], |k| c[k as usize].x).is_empty());
+    }
+
+    #[test]
+    fn union_keeps_the_lowest_index_as_root() {
+        let mut parent: Vec<u32> = (0..5).collect();
+        assert!(union(&mut parent, 3, 1));
+        assert!(union(&mut parent, 4, 3));
+        assert!(!union(&mut parent, 1, 4));
+        assert_eq!((0..5).map(|v| find(&mut parent, v)).collect::<Vec<_>>(), vec![0, 1, 2, 1, 1]);
+    }
+
+    #[test]
+    fn dijkstra_agrees_with_brute_force_on_random_graphs() {
+        let mut seed = 0x2545_f491_4f6c_dd1du64;
+        let mut next = move || {
+            seed ^= seed << 13;
+            seed ^= seed >> 7;
+            seed ^= seed << 17;
+            (seed >> 11) as f64 / (1u64 << 53) as f64
+        };
+        for _ in 0..50 {
+            let n = 2 + (next() * 10.0) as u32;
+            let mut links = Vec::new();
+            for a in 0..n {
+                for b in a + 1..n {
+                    if next() < 0.3 {
+                        links.push([a, b]);
+                    }
+                }
+            }
+            let w: Vec<f64> = links.iter().map(|_| next()).collect();
+            // Bellman–Ford, the brute force.
+            let mut brute = vec![f64::INFINITY; n as usize];
+            brute[0] = 0.0;
+            for _ in 0..n {
+                for (k, &[a, b]) in links.iter().enumerate() {
+                    let (a, b) = (a as usize, b as usize);
+                    brute[b] = brute[b].min(brute[a] + w[k]);
+                    brute[a] = brute[a].min(brute[b] + w[k]);
+                }
+            }
+            let adj = Adjacency::new(n as usize, &links, None);
+            let search = Search { adj: &adj, limit: f64::INFINITY, prefer_lower_link: false };
+            let mut last = 0.0;
+            let best = dijkstra(
+                &search,
+                0,
+                |k, _, _| Some(w[k as usize]),
+                |s| {
+                    assert!(s.dist >= last, "settled nearest first");
+                    last = s.dist;
+                    true
+                },
+            );
+            for v in 0..n {
+                let got = best.get(&v).map_or(f64::INFINITY, |x| x.0);
+                assert!(
+                    (got - brute[v as usize]).abs() < 1e-12 || got == brute[v as usize],
+                    "{got} vs {}",
+                    brute[v as usize]
+                );
+                // The last link of each path leads to a node that much nearer.
+                if let Some(&(d, Some(k))) = best.get(&v) {
+                    let u = other_end(links[k as usize], v);
+                    assert!((best[&u].0 + w[k as usize] - d).abs() < 1e-12);
+                }
+            }
+        }
+    }
+}
