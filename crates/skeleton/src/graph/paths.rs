@@ -273,9 +273,11 @@ pub fn chain_back(adj: &[Vec<u32>], centres: &[glam::DVec3], from: u32, first: u
         }
         walked += centres[cur as usize].distance(centres[v as usize]);
         cur = v;
-        if !(walked < length) {
-            break;
+        // Walked on only while short of `length` (a NaN length stops).
+        if walked < length {
+            continue;
         }
+        break;
     }
     cur
 }
