@@ -228,6 +228,8 @@ fn resolve(params: &Params, sample: &SurfaceSample) -> Resolved {
         rbf_radius,
         cluster_range,
         snake_spacing: cluster_range,
+        attach_reach: params::ATTACH_REACH_RANGES * cluster_range,
+        extend_step: params::EXTEND_STEP_RANGES * cluster_range,
         min_branch_length: params.prune.min_length.max(rbf_radius),
         max_memory_bytes: params.max_memory_bytes.unwrap_or_else(system::default_memory_limit),
         threads: rayon::current_num_threads(),

@@ -3,6 +3,7 @@
 
 use rbfskel_field::FitParams;
 use rbfskel_skeleton::centre::CentreParams;
+use rbfskel_skeleton::connect::{ExtendParams, StraightenParams};
 use rbfskel_skeleton::prune::PruneParams;
 use rbfskel_skeleton::shrink::ShrinkParams;
 use rbfskel_skeleton::snake::SnakeParams;
@@ -23,6 +24,10 @@ pub struct Params {
     pub snake: SnakeParams,
     /// Clean-up of short cycles and spurs.
     pub prune: PruneParams,
+    /// Limbs' attachments drawn along their axes (off with the clean-up).
+    pub straighten: StraightenParams,
+    /// Leaves carried on to their limb's end (off with the clean-up).
+    pub extend: ExtendParams,
     /// Centring the skeleton on the inscribed balls.
     pub centre: CentreParams,
     /// Most memory a run may use, bytes: checked against an estimate before
@@ -49,11 +54,26 @@ pub struct Resolved {
     /// RBF radius (the field does not resolve a part shorter than its
     /// kernel).
     pub min_branch_length: f64,
+    /// How far a limb's direction is taken back from its end, at least,
+    /// and how far a leaf may be carried on: [`ATTACH_REACH_RANGES`]
+    /// cluster ranges, cube units.
+    pub attach_reach: f64,
+    /// Step of a leaf's walk to its limb's end: [`EXTEND_STEP_RANGES`]
+    /// cluster ranges, cube units.
+    pub extend_step: f64,
     /// The memory limit, bytes.
     pub max_memory_bytes: u64,
     /// Worker threads.
     pub threads: usize,
 }
+
+/// [`Resolved::attach_reach`] in cluster ranges: a limb's direction is
+/// read over a few clusters' worth of its length, whatever the resolution.
+pub const ATTACH_REACH_RANGES: f64 = 3.0;
+
+/// [`Resolved::extend_step`] in cluster ranges: a leaf's walk resolves a
+/// quarter of what the clusters do.
+pub const EXTEND_STEP_RANGES: f64 = 0.25;
 
 /// Cluster range from the spacing and the ascent step: converged points
 /// scatter by a few of the ascent's final (halved) steps and by the vertex

@@ -5,11 +5,11 @@
 //! thick, flattened part (a torso, whose medial structure is a sheet) the
 //! ridge is a plateau: the climbs stop all over it, the clusters scatter,
 //! and which path through them survives the clean-up changes with the
-//! smallest change of the input. The armadillo's chest junction moved 15
-//! units (6.5% of the diagonal) between its 26k and 416k meshes. The
-//! distance to the surface has a sharp ridge there (the inscribed balls'
-//! centres: within ±3 units across the torso), and it is a property of the
-//! surface alone, so the same shape at any resolution gives the same ridge.
+//! smallest change of the input: a junction in such a part wanders between
+//! two meshes of the same shape at different resolutions. The distance to
+//! the surface has a sharp ridge there (the inscribed balls' centres), and
+//! it is a property of the surface alone, so the same shape at any
+//! resolution gives the same ridge.
 //!
 //! Each point moves in the plane perpendicular to its curve (a junction in
 //! any direction) along the mean direction away from the nearby surface:
@@ -21,16 +21,17 @@
 //! `max_move` of its starting radius, so it stays on its own part.
 //!
 //! Two kinds of point do not climb. Inside a body, a limb's branch is the
-//! limb's axis continued to the body's (the hand's thumb to its palm): the
-//! inscribed balls there are the body's, and climbing them pulled the
-//! thumb's branch 0.9 of its radius off its axis on the hand at 400k
-//! vertices. So the points of a leaf branch within one junction radius of
+//! limb's axis continued to the body's: the inscribed balls there are the
+//! body's, and climbing them pulls the limb's branch off its own axis
+//! toward the body's. So the points of a leaf branch within one junction radius of
 //! a junction are held, and so are the points of a link drawn straight
 //! (see `connect::straighten_attachments`). A held stretch only follows its
 //! two ends: its displacement is blended along it between theirs, so it
 //! stays as straight as it was and meets its moved junction without a hook.
 //! A branch between two junctions (a torso's axis) is the body's own, and
 //! climbs.
+//!
+//! The measurements behind these choices are in `docs/TUNING.md`.
 //!
 //! The pipeline centres twice with [`centre`]: the clusters first, freely
 //! (no edges yet, so nothing is held), before they are linked and pruned,
@@ -41,6 +42,7 @@
 //! limbs' attachments are straightened from their direction.
 //! `CentreParams::clusters` switches the first pass off.
 
+use crate::graph::paths::Chain;
 use glam::DVec3;
 use rayon::prelude::*;
 use rbfskel_mesh::spatial::PointIndex;
@@ -52,8 +54,8 @@ pub struct CentreParams {
     pub enabled: bool,
     /// Whether the clusters are centred too, before they are linked and
     /// pruned (see the module's documentation). On a coarse mesh whose
-    /// parts touch (a fist, 1.2k vertices) it cost branches: the field's
-    /// own places give more.
+    /// parts touch each other it can cost branches: the field's own places
+    /// keep the parts apart where the distance's ridge joins them.
     pub clusters: bool,
     /// Surface samples within this many distances of a point pull it.
     pub band: f64,
@@ -111,12 +113,6 @@ impl SurfaceSamples {
     }
 }
 
-/// The next point along a chain: `cur`'s neighbour other than `prev`
-/// (`cur` has two).
-fn along_chain(adj: &[Vec<u32>], prev: usize, cur: usize) -> usize {
-    (if adj[cur][0] as usize == prev { adj[cur][1] } else { adj[cur][0] }) as usize
-}
-
 /// Whether each point is on a leaf branch (a chain with a leaf at one end)
 /// within `hold` times a junction's radius of that junction.
 pub fn leaf_branch_near_junction(
@@ -129,11 +125,13 @@ pub fn leaf_branch_near_junction(
         (0..nodes.len()).filter(|&i| adj[i].len() >= 3).map(|i| (nodes[i], distance(nodes[i]))).collect();
     let mut on_leaf_branch = vec![false; nodes.len()];
     for leaf in (0..nodes.len()).filter(|&i| adj[i].len() == 1) {
-        let (mut prev, mut cur) = (leaf, adj[leaf][0] as usize);
         on_leaf_branch[leaf] = true;
-        while adj[cur].len() == 2 && !on_leaf_branch[cur] {
-            on_leaf_branch[cur] = true;
-            (prev, cur) = (cur, along_chain(adj, prev, cur));
+        for v in Chain::new(adj, leaf as u32, adj[leaf][0]) {
+            let v = v as usize;
+            if adj[v].len() != 2 || on_leaf_branch[v] {
+                break;
+            }
+            on_leaf_branch[v] = true;
         }
     }
     (0..nodes.len())
@@ -226,12 +224,15 @@ pub fn centre(
         let mut ends = [0usize; 2];
         let mut sides: [Vec<usize>; 2] = [Vec::new(), Vec::new()];
         for (side, &first) in adj[start].iter().enumerate() {
-            let (mut prev, mut cur) = (start, first as usize);
-            while held[cur] && adj[cur].len() == 2 && cur != start {
-                sides[side].push(cur);
-                (prev, cur) = (cur, along_chain(&adj, prev, cur));
+            ends[side] = start;
+            for v in Chain::new(&adj, start as u32, first) {
+                let v = v as usize;
+                if !held[v] || adj[v].len() != 2 || v == start {
+                    ends[side] = v;
+                    break;
+                }
+                sides[side].push(v);
             }
-            ends[side] = cur;
         }
         if ends[0] == start || ends[1] == start {
             continue; // a closed loop of held points: nothing to follow
