@@ -163,10 +163,18 @@ struct SkeletonArgs {
     /// machine's memory.
     #[arg(long, value_name = "SIZE", value_parser = parse_size)]
     max_memory: Option<u64>,
-    /// Keep the cluster graph as linked: no spur, cycle or fork clean-up, no
-    /// straightened attachments or extended leaves (see `rbfskel_skeleton::prune`).
+    /// Keep the cluster graph as linked: no spur, cycle or fork clean-up
+    /// (see `rbfskel_skeleton::prune`).
     #[arg(long)]
     no_prune: bool,
+    /// Leave limbs attached where their climbs met the body, instead of
+    /// where their axis, continued, meets it.
+    #[arg(long)]
+    no_straighten: bool,
+    /// Leave leaves where the clusters ended, instead of carrying them on
+    /// to their limb's end.
+    #[arg(long)]
+    no_extend: bool,
     /// Leave the skeleton where the field's ridge put it: do not centre it
     /// on the inscribed balls (see `rbfskel_skeleton::centre`).
     #[arg(long)]
@@ -296,6 +304,8 @@ impl SkeletonArgs {
         p.max_memory_bytes = self.max_memory;
         p.prune.enabled = !self.no_prune;
         p.prune.spur_factor = self.spur_factor;
+        p.straighten.enabled = !self.no_straighten;
+        p.extend.enabled = !self.no_extend;
         p.centre.enabled = !self.no_centre;
         p.centre.clusters = !self.no_centre_clusters;
         p

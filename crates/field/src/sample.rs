@@ -135,23 +135,7 @@ mod tests {
     use super::*;
 
     fn cube_mesh() -> TriMesh {
-        let p: Vec<DVec3> =
-            (0..8).map(|i| DVec3::new((i & 1) as f64, (i >> 1 & 1) as f64, (i >> 2 & 1) as f64)).collect();
-        let t = vec![
-            [0, 2, 1],
-            [1, 2, 3],
-            [4, 5, 6],
-            [5, 7, 6],
-            [0, 1, 4],
-            [1, 5, 4],
-            [2, 6, 3],
-            [3, 6, 7],
-            [0, 4, 2],
-            [2, 4, 6],
-            [1, 3, 5],
-            [3, 7, 5],
-        ];
-        TriMesh::new(p, t).expect("a valid box").0
+        TriMesh::cuboid(DVec3::splat(0.5))
     }
 
     #[test]
@@ -159,9 +143,8 @@ mod tests {
         let s = SurfaceSample::of_mesh(&cube_mesh());
         let sum: DVec3 = s.area_vectors.iter().sum();
         assert!(sum.length() < 1e-12, "{sum}");
-        let centre = DVec3::splat(0.5);
         for (p, a) in s.points.iter().zip(&s.area_vectors) {
-            assert!(a.dot(*p - centre) > 0.0, "area vector {a} at {p} points inward");
+            assert!(a.dot(*p) > 0.0, "area vector {a} at {p} points inward");
         }
     }
 

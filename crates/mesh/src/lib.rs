@@ -145,6 +145,33 @@ impl TriMesh {
         &self.triangles
     }
 
+    /// The axis-aligned box from `-half` to `half`: 8 vertices and 12
+    /// triangles facing outward. The coarsest closed mesh there is, for tests
+    /// and for low-poly inputs.
+    pub fn cuboid(half: DVec3) -> Self {
+        let positions: Vec<DVec3> = (0..8)
+            .map(|i| {
+                let s = |bit: u32| if i & bit == 0 { -1.0 } else { 1.0 };
+                half * DVec3::new(s(1), s(2), s(4))
+            })
+            .collect();
+        let triangles = vec![
+            [0, 2, 1],
+            [1, 2, 3],
+            [4, 5, 6],
+            [5, 7, 6],
+            [0, 1, 4],
+            [1, 5, 4],
+            [2, 6, 3],
+            [3, 6, 7],
+            [0, 4, 2],
+            [2, 4, 6],
+            [1, 3, 5],
+            [3, 7, 5],
+        ];
+        Self::new(positions, triangles).expect("a box with positive extents is valid").0
+    }
+
     /// Number of vertices.
     pub fn n_vertices(&self) -> usize {
         self.positions.len()

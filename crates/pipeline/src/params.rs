@@ -165,6 +165,7 @@ impl Params {
         check("centre.step", c.step, c.step > 0.0 && c.step <= 1.0, "a fraction in (0, 1]")?;
         non_negative("centre.max_move", c.max_move)?;
         non_negative("centre.leaf_hold", c.leaf_hold)?;
+        positive("centre.sample_spacing", c.sample_spacing)?;
         if let Some(m) = self.max_memory_bytes {
             check("max_memory_bytes", m, m >= 1, "at least 1 byte")?;
         }

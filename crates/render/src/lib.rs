@@ -363,29 +363,7 @@ mod tests {
     use super::*;
 
     fn box_mesh(sx: f64, sy: f64, sz: f64) -> TriMesh {
-        let mut p = Vec::new();
-        for i in 0..8 {
-            p.push(DVec3::new(
-                if i & 1 == 0 { -sx } else { sx },
-                if i & 2 == 0 { -sy } else { sy },
-                if i & 4 == 0 { -sz } else { sz },
-            ));
-        }
-        let t: Vec<[u64; 3]> = vec![
-            [0, 2, 1],
-            [1, 2, 3],
-            [4, 5, 6],
-            [5, 7, 6],
-            [0, 1, 4],
-            [1, 5, 4],
-            [2, 6, 3],
-            [3, 6, 7],
-            [0, 4, 2],
-            [2, 4, 6],
-            [1, 3, 5],
-            [3, 7, 5],
-        ];
-        TriMesh::new(p, t).unwrap().0
+        TriMesh::cuboid(DVec3::new(sx, sy, sz))
     }
 
     #[test]

@@ -68,11 +68,24 @@ pub struct CentreParams {
     /// Points of a leaf branch within this many of a junction's radii of
     /// it are held (they follow their stretch's ends instead of climbing).
     pub leaf_hold: f64,
+    /// Spacing of the surface samples that pull the points, cube units:
+    /// finer than any part the field resolves, and a bound on the cost at
+    /// any vertex count.
+    pub sample_spacing: f64,
 }
 
 impl Default for CentreParams {
     fn default() -> Self {
-        Self { enabled: true, clusters: true, band: 1.2, step: 0.1, max_move: 0.5, iterations: 20, leaf_hold: 1.0 }
+        Self {
+            enabled: true,
+            clusters: true,
+            band: 1.2,
+            step: 0.1,
+            max_move: 0.5,
+            iterations: 20,
+            leaf_hold: 1.0,
+            sample_spacing: 0.01,
+        }
     }
 }
 
@@ -255,6 +268,29 @@ pub fn centre(
         }
     }
     out
+}
+
+/// Puts the points of leaf branches near their junction (see
+/// [`leaf_branch_near_junction`]) back at `field_places`, with their radii.
+///
+/// A limb's branch inside a body is the limb's axis continued: centred,
+/// its points lie on the body's inscribed balls, and a straightening that
+/// takes the limb's direction from them would take the body's. The field's
+/// ridge follows the limb, so the field's places are put back before it.
+pub fn restore_near_junctions(
+    points: &mut [DVec3],
+    radius: &mut [f64],
+    links: &[[u32; 2]],
+    field_places: &[DVec3],
+    distance: &(dyn Fn(DVec3) -> f64 + Sync),
+    hold: f64,
+) {
+    let adj = crate::neighbours(points.len(), links);
+    let near = leaf_branch_near_junction(points, &adj, distance, hold);
+    for k in (0..points.len()).filter(|&k| near[k]) {
+        points[k] = field_places[k];
+        radius[k] = distance(points[k]);
+    }
 }
 
 #[cfg(test)]

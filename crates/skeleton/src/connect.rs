@@ -201,6 +201,8 @@ pub fn remove_exiting_links(n_clusters: usize, g: &ClusterGraph, depth: &[f64], 
 /// The thresholds of [`straighten_attachments`].
 #[derive(Clone, Copy, Debug, PartialEq, serde::Serialize)]
 pub struct StraightenParams {
+    /// Whether to straighten at all (`--no-straighten` turns it off).
+    pub enabled: bool,
     /// The cosine gain that counts as a clear margin (dimensionless): a
     /// candidate must be this much more in line with the branch than the
     /// junction it replaces, so noise in the branch's direction never moves
@@ -223,7 +225,7 @@ pub struct StraightenParams {
 
 impl Default for StraightenParams {
     fn default() -> Self {
-        Self { min_gain: 0.05, off_axis_share: 0.5, search_range: 1.5, max_candidates: 256 }
+        Self { enabled: true, min_gain: 0.05, off_axis_share: 0.5, search_range: 1.5, max_candidates: 256 }
     }
 }
 
@@ -344,6 +346,8 @@ fn best_attachment(
 /// The thresholds of [`extend_leaves`].
 #[derive(Clone, Copy, Debug, PartialEq, serde::Serialize)]
 pub struct ExtendParams {
+    /// Whether to carry leaves on at all (`--no-extend` turns it off).
+    pub enabled: bool,
     /// A leaf moves on while its closest surface point lies more than 60°
     /// from straight ahead: while the component of the direction to it
     /// along the branch stays below this (a cosine). Beyond, the surface
@@ -360,7 +364,7 @@ pub struct ExtendParams {
 
 impl Default for ExtendParams {
     fn default() -> Self {
-        Self { ahead_cos: 0.5, min_radius_share: 0.5, max_travel: 2.0 }
+        Self { enabled: true, ahead_cos: 0.5, min_radius_share: 0.5, max_travel: 2.0 }
     }
 }
 
@@ -419,6 +423,109 @@ pub fn extend_leaves(
         })
         .collect();
     centres.iter().zip(moved).map(|(&c, m)| m.unwrap_or(c)).collect()
+}
+
+/// Links the clusters whose vertices share a mesh edge, then drops the
+/// links that leave the solid or dip below `min_value` of the field (the
+/// field alone can bridge a narrow gap between two limbs), then the
+/// shortcuts across triangles. Returns the links as first made and as kept.
+///
+/// Exiting links go first: the shortcut rule would otherwise keep an
+/// exiting link and drop the good one of the same triangle. Each link is
+/// scored by its lowest field value along it, sampled every `step`, and −∞
+/// where a sample is outside (`inside`, on a closed mesh).
+pub fn link_clusters(
+    field: &dyn Field,
+    centres: &[DVec3],
+    cluster_of: &[Option<u32>],
+    mesh_edges: &[[u32; 2]],
+    inside: Option<&rbfskel_mesh::inside::InsideTest>,
+    step: f64,
+    min_value: f64,
+) -> (ClusterGraph, ClusterGraph) {
+    let raw = cluster_graph(mesh_edges, cluster_of);
+    let (pts, ranges) = link_samples(centres, &raw, step);
+    let value = field.values(&pts);
+    let is_in = match inside {
+        Some(t) => t.flags(&pts),
+        None => vec![true; pts.len()],
+    };
+    let depth: Vec<f64> = ranges
+        .iter()
+        .map(|r| r.clone().map(|i| if is_in[i] { value[i] } else { f64::NEG_INFINITY }).fold(f64::INFINITY, f64::min))
+        .collect();
+    let kept = remove_exiting_links(centres.len(), &raw, &depth, min_value);
+    let kept = remove_shortcuts(centres, &kept);
+    (raw, kept)
+}
+
+/// Moved attachments are drawn straight (see [`build_skeleton`]); on a
+/// closed mesh (`inside` given) one whose segment would leave the solid (a
+/// limb entering a curved body) goes back to the link it replaced, where
+/// that link is not already present. Returns the links and which are
+/// straight.
+pub fn keep_straight_links_inside(
+    inside: Option<&rbfskel_mesh::inside::InsideTest>,
+    centres: &[DVec3],
+    g: ClusterGraph,
+    was: Vec<Option<[u32; 2]>>,
+    step: f64,
+) -> (ClusterGraph, Vec<bool>) {
+    let moved: Vec<usize> = (0..g.links.len()).filter(|&k| was[k].is_some()).collect();
+    let mut exits = vec![false; g.links.len()];
+    if let (Some(test), false) = (inside, moved.is_empty()) {
+        let sub = ClusterGraph {
+            links: moved.iter().map(|&k| g.links[k]).collect(),
+            support: moved.iter().map(|&k| g.support[k]).collect(),
+        };
+        let (pts, ranges) = link_samples(centres, &sub, step);
+        let is_in = test.flags(&pts);
+        for (&k, r) in moved.iter().zip(ranges) {
+            exits[k] = !is_in[r].iter().all(|&b| b);
+        }
+    }
+    let present: std::collections::HashSet<[u32; 2]> = g.links.iter().copied().collect();
+    let mut out: Vec<([u32; 2], u32, bool)> = g
+        .links
+        .iter()
+        .zip(&g.support)
+        .zip(&was)
+        .enumerate()
+        .map(|(k, ((&l, &s), w))| match w {
+            Some(orig) if exits[k] && !present.contains(orig) => (*orig, s, false),
+            Some(_) => (l, s, true),
+            None => (l, s, false),
+        })
+        .collect();
+    out.sort_unstable();
+    (
+        ClusterGraph { links: out.iter().map(|x| x.0).collect(), support: out.iter().map(|x| x.1).collect() },
+        out.iter().map(|x| x.2).collect(),
+    )
+}
+
+/// [`extend_leaves`] kept inside the solid: a leaf whose new place is
+/// outside stays where it was. Only for a closed mesh, where the tip ahead
+/// stops the walk; through the opening of an open one nothing would.
+pub fn extend_leaves_inside(
+    centres: &[DVec3],
+    g: &ClusterGraph,
+    reach: f64,
+    step: f64,
+    closest: &(dyn Fn(DVec3) -> Option<(DVec3, f64)> + Sync),
+    inside: &rbfskel_mesh::inside::InsideTest,
+    params: &ExtendParams,
+) -> Vec<DVec3> {
+    let ext = extend_leaves(centres, g, reach, step, closest, params);
+    let moved: Vec<usize> = (0..centres.len()).filter(|&i| ext[i] != centres[i]).collect();
+    let ok = inside.flags(&moved.iter().map(|&i| ext[i]).collect::<Vec<_>>());
+    let mut out = centres.to_vec();
+    for (&i, ok) in moved.iter().zip(ok) {
+        if ok {
+            out[i] = ext[i];
+        }
+    }
+    out
 }
 
 #[cfg(test)]

@@ -44,6 +44,49 @@ mod cycles;
 mod forest;
 mod forks;
 mod spurs;
+/// The clusters that stand for themselves after pruning, renumbered.
+#[derive(Clone, Debug)]
+pub struct Kept {
+    /// Their centres.
+    pub centres: Vec<DVec3>,
+    /// Their radii.
+    pub radius: Vec<f64>,
+    /// The pruned links between them.
+    pub links: ClusterGraph,
+    /// For each kept node, the cluster it was.
+    pub cluster: Vec<usize>,
+    /// For each cluster, the kept node it went into.
+    pub node_of_cluster: Vec<u32>,
+}
+
+/// Renumbers the clusters that are their own target (see [`prune`]), in
+/// order, with the links between them.
+pub fn keep(centres: &[DVec3], radius: &[f64], pruned: &ClusterGraph, target: &[u32]) -> Kept {
+    let mut new_id = vec![u32::MAX; target.len()];
+    let mut kept = Kept {
+        centres: Vec::new(),
+        radius: Vec::new(),
+        links: ClusterGraph::default(),
+        cluster: Vec::new(),
+        node_of_cluster: Vec::new(),
+    };
+    for (c, &t) in target.iter().enumerate() {
+        if t as usize == c {
+            new_id[c] = kept.centres.len() as u32;
+            kept.centres.push(centres[c]);
+            kept.radius.push(radius[c]);
+            kept.cluster.push(c);
+        }
+    }
+    let renumber = |l: &[u32; 2]| {
+        let (a, b) = (new_id[l[0] as usize], new_id[l[1] as usize]);
+        [a.min(b), a.max(b)]
+    };
+    kept.links = ClusterGraph { links: pruned.links.iter().map(renumber).collect(), support: pruned.support.clone() };
+    kept.node_of_cluster = target.iter().map(|&t| new_id[t as usize]).collect();
+    kept
+}
+
 #[cfg(test)]
 mod tests;
 
