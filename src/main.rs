@@ -430,17 +430,17 @@ fn parse_size(s: &str) -> Result<u64, String> {
 
 /// Reads a mesh, printing the reader's warnings (whatever `--quiet`
 /// says: they are about the result) and returning them.
-fn read_mesh_warned(path: &std::path::Path) -> Result<(rbfskel_mesh::TriMesh, Vec<String>), Failure> {
-    let (mesh, warnings) = rbfskel_mesh::read(path).map_err(|e| Failure::BadInput(e.into()))?;
-    let warnings: Vec<String> = warnings.into_iter().map(|w| w.0).collect();
+fn read_mesh_warned(path: &std::path::Path) -> Result<(rbfskel_mesh::ReadMesh, Vec<String>), Failure> {
+    let read = rbfskel_mesh::read_mapped(path).map_err(|e| Failure::BadInput(e.into()))?;
+    let warnings: Vec<String> = read.warnings.iter().map(|w| w.0.clone()).collect();
     for w in &warnings {
         eprintln!("rbfskel: warning: {}: {w}", path.display());
     }
-    Ok((mesh, warnings))
+    Ok((read, warnings))
 }
 
 fn read_mesh(path: &std::path::Path) -> Result<rbfskel_mesh::TriMesh, Failure> {
-    read_mesh_warned(path).map(|(mesh, _)| mesh)
+    read_mesh_warned(path).map(|(read, _)| read.mesh)
 }
 
 fn skeleton(a: &SkeletonArgs, quiet: bool) -> Result<(), Failure> {
@@ -451,9 +451,16 @@ fn skeleton(a: &SkeletonArgs, quiet: bool) -> Result<(), Failure> {
     let params = a.params();
     params.validate().map_err(|e| bad(param_message(&e)))?;
     rbfskel_mesh::check_output(&a.output, &[&a.input]).map_err(bad)?;
-    let (mesh, mut warnings) = read_mesh_warned(&a.input)?;
+    let (read, mut warnings) = read_mesh_warned(&a.input)?;
+    let mesh = read.mesh;
     let bars = Bars { bar: Mutex::new(None), quiet };
-    let out = pipeline::run(&mesh, &params, &bars).map_err(|e| pipeline_failure(&a.input, e))?;
+    let mut out = pipeline::run(&mesh, &params, &bars).map_err(|e| pipeline_failure(&a.input, e))?;
+    // The vertex → node map for the file's own vertices: a welded
+    // duplicate shares its twin's node.
+    if let Some(of_input) = &read.input_vertex {
+        let per_mesh_vertex = std::mem::take(&mut out.skeleton.correspondence);
+        out.skeleton.correspondence = of_input.iter().map(|&v| per_mesh_vertex[v as usize]).collect();
+    }
     for w in &out.report.warnings {
         eprintln!("rbfskel: warning: {}: {w}", a.input.display());
     }

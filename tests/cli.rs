@@ -223,3 +223,44 @@ fn cli_refuses_bad_numbers_by_flag_before_reading() {
     }
     assert!(dir.files().is_empty());
 }
+
+#[test]
+fn cli_vertex_map_has_one_entry_per_vertex_of_the_file() {
+    // The capsule as OBJ with a duplicate of vertex 10 in the middle of the
+    // file (used by the faces after it in place of 10) and an unreferenced
+    // vertex at the end: the map follows the file's own numbering.
+    let dir = TempDir::new("cli");
+    let (capsule, _) = rbfskel_mesh::read(&shape_path("capsule")).expect("reads");
+    let pos = capsule.positions();
+    let mid = pos.len() / 2;
+    let mut obj = String::new();
+    let file_index = |v: usize| if v < mid { v } else { v + 1 };
+    for (i, p) in pos.iter().enumerate() {
+        if i == mid {
+            obj += &format!("v {} {} {}\n", pos[10].x, pos[10].y, pos[10].z);
+        }
+        obj += &format!("v {} {} {}\n", p.x, p.y, p.z);
+    }
+    obj += "v 5 5 5\n";
+    let n_tris = capsule.triangles().len();
+    for (k, t) in capsule.triangles().iter().enumerate() {
+        let f = t.map(|v| if v == 10 && k > n_tris / 2 { mid + 1 } else { file_index(v as usize) + 1 });
+        obj += &format!("f {} {} {}\n", f[0], f[1], f[2]);
+    }
+    let input = dir.join("dup.obj");
+    std::fs::write(&input, obj).expect("writes");
+    let output = dir.join("dup.json");
+    let out = skeleton(&input, &output, &["--solver", "pou"]);
+    assert_eq!(out.status.code(), Some(0), "{}", String::from_utf8_lossy(&out.stderr));
+    let (skel, _) = rbfskel_skeleton::io::read_with_meta(&output).expect("reads");
+    assert_eq!(skel.correspondence.len(), pos.len() + 2, "one entry per vertex of the file");
+    assert_eq!(skel.correspondence[mid], skel.correspondence[file_index(10)], "a duplicate shares its twin's node");
+    assert_eq!(skel.correspondence[pos.len() + 1], None, "the vertex on no face maps nowhere");
+    // Every other vertex maps to a node near it: within the capsule's
+    // diameter, so an off-by-one after the duplicate would show.
+    for (v, p) in pos.iter().enumerate() {
+        let node = skel.correspondence[file_index(v)].expect("every surface vertex has a node");
+        let d = (skel.nodes[node as usize] - *p).length();
+        assert!(d < 0.35, "vertex {v} maps to a node {d} away");
+    }
+}

@@ -72,6 +72,12 @@ pub struct Report {
     pub n_links: usize,
     /// What the clean-up removed.
     pub prune: PruneStats,
+    /// Vertices whose own ascent reached no cluster, given the node of
+    /// their nearest vertex (in mesh edges) that has one.
+    pub n_mapped_by_neighbour: usize,
+    /// Vertices that map to no node: on no triangle, or in a body that got
+    /// no skeleton (both also warned about).
+    pub n_unmapped: usize,
     /// Stage times.
     pub timings: Timings,
     /// Things the user should know.
@@ -298,6 +304,8 @@ pub fn run(input: &TriMesh, params: &Params, progress: &dyn Progress) -> Result<
         n_links_raw: built.n_links_raw,
         n_links: built.n_links,
         prune: built.prune,
+        n_mapped_by_neighbour: built.n_mapped_by_neighbour,
+        n_unmapped: built.skeleton.correspondence.iter().filter(|c| c.is_none()).count(),
         timings,
         warnings,
     };

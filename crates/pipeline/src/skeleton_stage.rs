@@ -27,6 +27,9 @@ pub(crate) struct Built {
     pub n_links: usize,
     /// What the clean-up removed.
     pub prune: PruneStats,
+    /// Vertices whose ascent reached no cluster, mapped to their nearest
+    /// neighbour's node.
+    pub n_mapped_by_neighbour: usize,
 }
 
 /// Builds the skeleton from the ascents `shrunk` of the vertices of
@@ -104,12 +107,14 @@ pub(crate) fn build(
     }
     into_input_coordinates(&mut skel, prepared);
     skel.correspondence = clusters.of_point.iter().map(|c| c.map(|c| node_of_cluster[c as usize])).collect();
+    let n_mapped_by_neighbour = connect::map_every_vertex(&et.edges, &mut skel.correspondence);
     Built {
         skeleton: skel,
         n_clusters: clusters.centres.len(),
         n_links_raw: raw.links.len(),
         n_links: links.links.len(),
         prune: prune_stats,
+        n_mapped_by_neighbour,
     }
 }
 

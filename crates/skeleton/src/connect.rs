@@ -528,9 +528,59 @@ pub fn extend_leaves_inside(
     out
 }
 
+/// Gives every vertex whose own ascent reached no cluster (it escaped or
+/// stalled) the node of the nearest vertex, in mesh edges, that has one, so
+/// that the paper's M(q) is defined on the whole surface. Ties go to the
+/// lower-numbered source. Returns how many vertices were given a node.
+///
+/// Vertices on no triangle, and bodies none of whose vertices reached a
+/// cluster, have no such neighbour and stay `None`.
+pub fn map_every_vertex(mesh_edges: &[[u32; 2]], node: &mut [Option<u32>]) -> usize {
+    let n = node.len();
+    let mut adj_start = vec![0usize; n + 1];
+    for e in mesh_edges {
+        adj_start[e[0] as usize + 1] += 1;
+        adj_start[e[1] as usize + 1] += 1;
+    }
+    for i in 0..n {
+        adj_start[i + 1] += adj_start[i];
+    }
+    let mut fill = adj_start.clone();
+    let mut adj = vec![0u32; adj_start[n]];
+    for e in mesh_edges {
+        for (a, b) in [(e[0], e[1]), (e[1], e[0])] {
+            adj[fill[a as usize]] = b;
+            fill[a as usize] += 1;
+        }
+    }
+    let mut queue: std::collections::VecDeque<u32> = (0..n as u32).filter(|&v| node[v as usize].is_some()).collect();
+    let mut given = 0;
+    while let Some(v) = queue.pop_front() {
+        let value = node[v as usize];
+        for &w in &adj[adj_start[v as usize]..adj_start[v as usize + 1]] {
+            if node[w as usize].is_none() {
+                node[w as usize] = value;
+                given += 1;
+                queue.push_back(w);
+            }
+        }
+    }
+    given
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn every_vertex_of_a_body_gets_its_nearest_node_along_edges() {
+        // A path 0-1-2-3-4 with nodes at 0 and 4, and an isolated vertex 5.
+        let edges = [[0, 1], [1, 2], [2, 3], [3, 4]];
+        let mut node = vec![Some(7), None, None, None, Some(9), None];
+        assert_eq!(map_every_vertex(&edges, &mut node), 3);
+        // 2 is as near both: the lower-numbered source wins.
+        assert_eq!(node, [Some(7), Some(7), Some(7), Some(9), Some(9), None]);
+    }
 
     #[test]
     fn a_strip_of_triangles_becomes_a_path() {

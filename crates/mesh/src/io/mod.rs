@@ -286,12 +286,33 @@ pub(crate) fn mismatch(expected: &'static str, data: &[u8], what: &str) -> MeshE
 /// [`MeshError`] naming the file; no input makes this panic or allocate more
 /// than the file size justifies.
 pub fn read(path: &Path) -> Result<(TriMesh, Vec<Warning>), MeshError> {
+    read_mapped(path).map(|r| (r.mesh, r.warnings))
+}
+
+/// A mesh as read, with the map from the file's own vertices to the mesh's.
+#[derive(Clone, Debug)]
+pub struct ReadMesh {
+    /// The mesh (welded, validated).
+    pub mesh: TriMesh,
+    /// What was repaired, and what makes the skeleton less reliable.
+    pub warnings: Vec<Warning>,
+    /// For each vertex of the file, in the file's order, its vertex in
+    /// `mesh` (welded duplicates share their twin's). `None` for STL, which
+    /// has no vertices of its own, only triangle corners: there the mesh's
+    /// welded vertices are the input's.
+    pub input_vertex: Option<Vec<u32>>,
+}
+
+/// [`read`], keeping the map from the file's vertices to the mesh's, so
+/// that anything per vertex (the skeleton's vertex → node map) can be given
+/// for the vertices of the file as the user numbers them.
+pub fn read_mapped(path: &Path) -> Result<ReadMesh, MeshError> {
     let err = |kind| MeshError { path: path.to_path_buf(), kind };
     // The extension is checked before the file is opened, so a missing file
     // with an unsupported extension reports the extension.
     let format = Format::of(path).map_err(err)?;
     let data = std::fs::read(path).map_err(|e| err(MeshErrorKind::Io(e)))?;
-    parse_bytes(&data, format).map_err(err)
+    parse_mapped(&data, format).map_err(err)
 }
 
 /// Reads a mesh from memory: what [`read`] does after loading the file, with
@@ -307,10 +328,10 @@ pub fn read_bytes(bytes: &[u8], ext: &str, name: &Path) -> Result<(TriMesh, Vec<
         return Err(err(MeshErrorKind::NoExtension));
     }
     let format = Format::of_ext(ext).map_err(err)?;
-    parse_bytes(bytes, format).map_err(err)
+    parse_mapped(bytes, format).map(|r| (r.mesh, r.warnings)).map_err(err)
 }
 
-fn parse_bytes(data: &[u8], format: Format) -> Result<(TriMesh, Vec<Warning>), MeshErrorKind> {
+fn parse_mapped(data: &[u8], format: Format) -> Result<ReadMesh, MeshErrorKind> {
     if data.is_empty() {
         return Err(MeshErrorKind::Empty);
     }
@@ -323,13 +344,13 @@ fn parse_bytes(data: &[u8], format: Format) -> Result<(TriMesh, Vec<Warning>), M
     }?;
     // STL stores every triangle's corners separately, so welding there is the
     // normal way to recover connectivity, not a repair worth mentioning.
-    let mesh = finish(soup, format != Format::Stl, &mut warnings)?;
-    Ok((mesh, warnings))
+    let (mesh, remap) = finish(soup, format != Format::Stl, &mut warnings)?;
+    Ok(ReadMesh { mesh, warnings, input_vertex: (format != Format::Stl).then_some(remap) })
 }
 
 /// The format-independent part of reading: validate, weld, build, and
 /// report repairs and topology.
-fn finish(soup: Soup, warn_welded: bool, warnings: &mut Vec<Warning>) -> Result<TriMesh, MeshErrorKind> {
+fn finish(soup: Soup, warn_welded: bool, warnings: &mut Vec<Warning>) -> Result<(TriMesh, Vec<u32>), MeshErrorKind> {
     let Soup { positions, mut tris, short_faces, polylines } = soup;
     if positions.is_empty() {
         return Err(MeshErrorKind::NoVertices);
@@ -398,7 +419,7 @@ fn finish(soup: Soup, warn_welded: bool, warnings: &mut Vec<Warning>) -> Result<
     if unused > 0 {
         warnings.push(Warning(format!("{unused} vertices are on no face")));
     }
-    Ok(mesh)
+    Ok((mesh, remap))
 }
 
 /// Drops every triangle whose vertex set equals an earlier one's (in either
