@@ -465,6 +465,12 @@ fn skeleton(a: &SkeletonArgs, quiet: bool) -> Result<(), Failure> {
         eprintln!("rbfskel: warning: {}: {w}", a.input.display());
     }
     warnings.extend(out.report.warnings.iter().cloned());
+    let cut = rbfskel_skeleton::io::swc::loops_cut(&out.skeleton);
+    if rbfskel_skeleton::io::Format::from_path(&a.output) == Some(rbfskel_skeleton::io::Format::Swc) && cut > 0 {
+        let w = format!("SWC holds a tree: {cut} loop edge(s) cut, listed in the file's `# cut:` line");
+        eprintln!("rbfskel: warning: {}: {w}", a.output.display());
+        warnings.push(w);
+    }
     if a.strict && !warnings.is_empty() {
         return Err(Failure::Runtime(anyhow::anyhow!(
             "{}: {} warning(s) and --strict: nothing written to {}",

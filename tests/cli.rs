@@ -127,14 +127,19 @@ fn cli_failed_run_leaves_no_output_and_no_temp_file() {
     let out = skeleton(&shape_path("capsule"), &dir.join("s.json"), &["--solver", "dense", "--max-memory", "1MB"]);
     assert_eq!(out.status.code(), Some(1));
     assert!(dir.files().is_empty(), "left behind: {:?}", dir.files());
-    // Refused at writing: SWC cannot hold the torus's loop. A previous file
-    // of that name stays as it was.
+    // Refused by --strict: SWC cuts the torus's loop, a warning. A previous
+    // file of that name stays as it was; without --strict it is replaced
+    // by the spanning tree.
     let swc = dir.join("torus.swc");
     std::fs::write(&swc, "old").expect("writes");
-    let out = skeleton(&shape_path("torus"), &swc, &["--solver", "pou"]);
-    assert_fails(&out, 1, &["torus.swc", "loop"]);
+    let out = skeleton(&shape_path("torus"), &swc, &["--solver", "pou", "--strict"]);
+    assert_eq!(out.status.code(), Some(1));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("loop edge(s) cut"));
     assert_eq!(dir.files(), ["torus.swc"], "no temporary file is left");
     assert_eq!(std::fs::read_to_string(&swc).expect("reads"), "old");
+    let out = skeleton(&shape_path("torus"), &swc, &["--solver", "pou"]);
+    assert_eq!(out.status.code(), Some(0));
+    assert!(std::fs::read_to_string(&swc).expect("reads").contains("# cut: 1 loop edge"));
 }
 
 #[test]

@@ -29,6 +29,11 @@ fn split_json(text: &str) -> (&str, Value) {
     let mut meta = v["meta"].take();
     if let Some(report) = meta.get_mut("report").and_then(Value::as_object_mut) {
         report.remove("timings");
+        // The thread count the run used is a fact about the run, not the
+        // result.
+        if let Some(resolved) = report.get_mut("resolved").and_then(Value::as_object_mut) {
+            resolved.remove("threads");
+        }
     }
     if let Some(m) = meta.as_object_mut() {
         m.remove("peak_rss_bytes");

@@ -453,7 +453,7 @@ mod tests {
         match conjugate_gradient(&a, &b, &inv_diag, 1e-6, 1) {
             Err(e @ FieldError::NoConvergence { iterations: 1, rel_residual, .. }) => {
                 assert!(rel_residual > 1e-6);
-                assert!(e.to_string().contains("--solver pou"), "{e}");
+                assert!(e.to_string().contains("did not converge") && e.to_string().contains("1 iterations"), "{e}");
             }
             Err(e) => panic!("wrong error {e}"),
             Ok(s) => panic!("converged in one iteration to {}", s.rel_residual),
@@ -537,6 +537,7 @@ mod tests {
         let err = CsrbfField::fit(&p, &n, &Default::default(), Lambda::default(), &Default::default(), 1000)
             .err()
             .expect("refused");
-        assert!(matches!(err, FieldError::SparseTooLarge { .. }) && err.to_string().contains("--solver pou"), "{err}");
+        assert!(matches!(err, FieldError::SparseTooLarge { n_constraints, .. } if n_constraints > 0), "{err}");
+        assert!(!err.to_string().contains("--"), "the library names no flag: {err}");
     }
 }

@@ -238,9 +238,10 @@ mod tests {
     }
 
     #[test]
-    fn refuses_a_matrix_above_the_memory_limit_and_names_the_alternative() {
+    fn refuses_a_matrix_above_the_memory_limit_with_its_figures() {
         let c = sphere_constraints(100);
         let err = DenseField::fit(&c, &DenseParams { max_matrix_bytes: 1000, ..Default::default() }).unwrap_err();
-        assert!(err.to_string().contains("--solver sparse"), "{err}");
+        assert!(matches!(err, FieldError::TooLarge { n_constraints: 200, .. }), "{err}");
+        assert!(err.to_string().contains("200 constraints"), "{err}");
     }
 }

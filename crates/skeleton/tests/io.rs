@@ -203,15 +203,24 @@ fn swc_without_radii_reads_back_without_radii() {
 }
 
 #[test]
-fn swc_refuses_a_loop_and_leaves_no_file() {
+fn swc_writes_a_loop_as_its_spanning_tree_and_lists_the_cut() {
     let d = Scratch::new("swc-loop");
     let p = d.path("s.swc");
-    let e = write(&with_loop(), &serde_json::Value::Null, &p).unwrap_err();
-    assert!(matches!(e.kind, SkeletonIoErrorKind::NotATree(1)), "{e}");
-    let msg = e.to_string();
-    assert!(msg.contains("SWC needs a tree") && msg.contains("1 loop"), "{msg}");
-    assert!(msg.contains("s.swc"), "{msg}");
-    assert!(d.files().is_empty());
+    let s = with_loop();
+    assert_eq!(rbfskel_skeleton::io::swc::loops_cut(&s), 1);
+    write(&s, &serde_json::Value::Null, &p).unwrap();
+    let text = std::fs::read_to_string(&p).unwrap();
+    let cut = text.lines().find(|l| l.starts_with("# cut: 1 loop edge")).expect("the cut edge is listed");
+    let back = read(&p).unwrap();
+    assert_eq!(back.nodes.len(), s.nodes.len());
+    assert_eq!(back.edges.len(), s.edges.len() - 1, "one edge cut");
+    assert_eq!(back.stats().loops, 0);
+    // The listed pair, added back, restores the loop.
+    let pair: Vec<usize> =
+        cut.rsplit(' ').next().unwrap().split('-').map(|x| x.parse::<usize>().unwrap() - 1).collect();
+    let mut restored = back.clone();
+    restored.edges.push([pair[0] as u32, pair[1] as u32]);
+    assert_eq!(restored.stats().loops, 1);
 }
 
 #[test]

@@ -193,7 +193,7 @@ mod tests {
         let csv = summary_csv(&recs).unwrap();
         let lines: Vec<&str> = csv.lines().collect();
         assert_eq!(lines.len(), 3);
-        assert!(lines[1].starts_with("a.off,ok,,10,16,,pou,,,,,,,2.000,1.500,"), "{}", lines[1]);
+        assert!(lines[1].starts_with("a.off,ok,,10,16,,pou,,,,,,2.000,1.500,"), "{}", lines[1]);
         assert!(lines[2].starts_with("b.off,failed,\"bad, \"\"broken\"\" <file>\","));
         let md = summary_md(&recs);
         assert!(md.contains("| a.off | ok | 10 |") && md.contains("## Failures"));

@@ -18,7 +18,7 @@
 mod json;
 mod obj;
 mod ply;
-mod swc;
+pub mod swc;
 
 use crate::Skeleton;
 use rbfskel_mesh::write_atomic;
@@ -96,9 +96,6 @@ pub enum SkeletonIoErrorKind {
     /// The JSON does not parse or does not have the expected shape.
     #[error("malformed JSON: {0}")]
     Json(String),
-    /// SWC can only hold a forest.
-    #[error("SWC needs a tree, but the skeleton has {0} loop(s)")]
-    NotATree(usize),
     /// The skeleton's own data is inconsistent (an edge to a missing node,
     /// a radius list of the wrong length, a non-finite coordinate...).
     #[error("invalid skeleton: {0}")]
@@ -131,8 +128,8 @@ fn format_or_err(path: &Path) -> Result<Format, SkeletonIoError> {
 /// normalised (`a < b`, sorted, no duplicates or self-loops).
 ///
 /// Errors, without touching `path`, when the extension is unknown, the
-/// skeleton is inconsistent (see [`SkeletonIoErrorKind::Invalid`]), or SWC is
-/// asked for a skeleton with loops.
+/// skeleton is inconsistent (see [`SkeletonIoErrorKind::Invalid`]). SWC
+/// gets a skeleton with loops as its spanning forest (see [`swc`]).
 pub fn write(skel: &Skeleton, meta: &serde_json::Value, path: &Path) -> Result<(), SkeletonIoError> {
     let err = |kind| SkeletonIoError { path: path.to_path_buf(), kind };
     let format = format_or_err(path)?;

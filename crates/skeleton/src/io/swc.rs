@@ -1,7 +1,10 @@
 //! SWC neuron morphology: `id type x y z radius parent`, one node a line.
 //!
-//! SWC stores a forest as parent pointers, so a skeleton with loops cannot be
-//! written. Each component is rooted at its node of largest radius (its
+//! SWC stores a forest as parent pointers. A skeleton with loops is written
+//! as its breadth-first spanning forest, as neuron tools want it: each loop
+//! is cut at the edge the search reaches last, and the cut edges are listed
+//! in a `# cut:` header line (SWC ids), so nothing is lost silently and the
+//! loops can be restored. Each component is rooted at its node of largest radius (its
 //! lowest-numbered node when radii are unknown), and nodes are listed
 //! breadth-first from the root, so every parent precedes its children as
 //! many SWC tools expect. The type column is 0 (undefined): a curve skeleton
@@ -18,18 +21,22 @@ use std::io::{self, Write};
 /// than invented ones.
 const NO_RADIUS: &str = "# radius unknown: the radius column is 0";
 
-/// The write order: `(node, parent node)` per line.
+/// The write order: `(node, parent node)` per line, and the edges left
+/// out to cut the loops.
 pub(super) struct Plan {
     order: Vec<(u32, Option<u32>)>,
+    cut: Vec<[u32; 2]>,
+}
+
+/// How many edges SWC leaves out of this skeleton: one per independent loop.
+pub fn loops_cut(skel: &Skeleton) -> usize {
+    let (_, components) = skel.component_labels();
+    (super::normalise_edges(skel.edges.clone()).len() + components).saturating_sub(skel.nodes.len())
 }
 
 pub(super) fn plan(skel: &Skeleton, edges: &[[u32; 2]]) -> Result<Plan, SkeletonIoErrorKind> {
     let n = skel.nodes.len();
     let (labels, components) = skel.component_labels();
-    let loops = (edges.len() + components).saturating_sub(n);
-    if loops > 0 {
-        return Err(SkeletonIoErrorKind::NotATree(loops));
-    }
     let adj = crate::neighbours(n, edges);
     // First node of largest radius per component (ties and unknown radii go
     // to the lowest index).
@@ -60,7 +67,14 @@ pub(super) fn plan(skel: &Skeleton, edges: &[[u32; 2]]) -> Result<Plan, Skeleton
             }
         }
     }
-    Ok(Plan { order })
+    let mut tree: std::collections::HashSet<[u32; 2]> = std::collections::HashSet::with_capacity(n);
+    for &(v, parent) in &order {
+        if let Some(u) = parent {
+            tree.insert([v.min(u), v.max(u)]);
+        }
+    }
+    let cut = edges.iter().copied().filter(|e| !tree.contains(e)).collect();
+    Ok(Plan { order, cut })
 }
 
 pub(super) fn write(skel: &Skeleton, plan: &Plan, w: &mut dyn Write) -> io::Result<()> {
@@ -74,6 +88,11 @@ pub(super) fn write(skel: &Skeleton, plan: &Plan, w: &mut dyn Write) -> io::Resu
     let mut id = vec![0u64; n];
     for (k, &(v, _)) in plan.order.iter().enumerate() {
         id[v as usize] = k as u64 + 1;
+    }
+    if !plan.cut.is_empty() {
+        let pairs: Vec<String> =
+            plan.cut.iter().map(|e| format!("{}-{}", id[e[0] as usize], id[e[1] as usize])).collect();
+        writeln!(w, "# cut: {} loop edge(s) not written (SWC holds a tree): {}", plan.cut.len(), pairs.join(" "))?;
     }
     for &(v, parent) in &plan.order {
         let p = skel.nodes[v as usize];
