@@ -317,5 +317,11 @@ def _cycles(n, edges):
                 left.append(int(parent[left[-1]]))
             else:
                 right.append(int(parent[right[-1]]))
-        cycles.append(left + right[-2::-1])
-    return cycles
+        cycle = left + right[-2::-1]
+        # Told from the lowest node, towards its lower neighbour.
+        k = cycle.index(min(cycle))
+        cycle = cycle[k:] + cycle[:k]
+        if len(cycle) > 2 and cycle[-1] < cycle[1]:
+            cycle = cycle[:1] + cycle[:0:-1]
+        cycles.append(cycle)
+    return sorted(cycles)

@@ -58,16 +58,14 @@ impl PyMesh {
     }
 
     /// Reads a mesh file (.obj .ply .off .stl) as the CLI does, welding
-    /// duplicate vertices; returns the mesh and the reader's warnings.
+    /// duplicate vertices; returns the mesh and the reader's warnings. Any
+    /// failure is a `ValueError` with the reader's message.
     #[staticmethod]
     fn read(py: Python<'_>, path: PathBuf) -> PyResult<(Self, Vec<String>)> {
-        let (mesh, warnings) = py.detach(|| guard(|| rbfskel_mesh::read(&path)))?.map_err(|e| {
-            let message = e.to_string();
-            match e.kind {
-                rbfskel_mesh::MeshErrorKind::Io(io) => PyOSError::new_err((io.raw_os_error().unwrap_or(0), message)),
-                _ => PyValueError::new_err(message),
-            }
-        })?;
+        // Every reader error, a missing file too, is bad input: the reader's
+        // one-line message naming the file.
+        let (mesh, warnings) =
+            py.detach(|| guard(|| rbfskel_mesh::read(&path)))?.map_err(|e| PyValueError::new_err(e.to_string()))?;
         Ok((Self { mesh: Arc::new(mesh) }, warnings.into_iter().map(|w| w.0).collect()))
     }
 
