@@ -12,21 +12,21 @@ __version__: str
 SOLVERS: tuple[str, ...]
 DEFAULTS: dict[str, Any]
 
-PathLike = Union[str, os.PathLike[str]]
-MeshLike = Any  # a trimesh.Trimesh, a (V, 3) array (with faces), or a path
+_PathLike = Union[str, os.PathLike[str]]
+_MeshLike = Any  # a trimesh.Trimesh, a (V, 3) array (with faces), or a path
 
-class ProgressReceiver(Protocol):
+class _ProgressReceiver(Protocol):
     def start(self, stage: str, total: int) -> None: ...
     def advance(self, n: int) -> None: ...
     def finish(self) -> None: ...
 
 def skeletonize(
-    mesh: MeshLike,
+    mesh: _MeshLike,
     faces: npt.ArrayLike | None = None,
     *,
     solver: Literal["auto", "dense", "pou", "sparse", "csrbf"] = "auto",
     threads: int | None = None,
-    progress: bool | ProgressReceiver = False,
+    progress: bool | _ProgressReceiver = False,
     rbf_radius: float | None = None,
     lambda_surf: float = 0.1,
     lambda_ex: float = 0.1,
@@ -48,9 +48,9 @@ def skeletonize(
     csrbf_support: float = 0.2,
 ) -> Skeleton: ...
 def evaluate(
-    mesh: MeshLike | tuple[npt.ArrayLike, npt.ArrayLike],
-    skeleton: Skeleton | PathLike,
-    truth: PathLike | dict[str, Any] | None = None,
+    mesh: _MeshLike | tuple[npt.ArrayLike, npt.ArrayLike],
+    skeleton: Skeleton | _PathLike,
+    truth: _PathLike | dict[str, Any] | None = None,
     *,
     samples: int = 20000,
     seed: int = 1,
@@ -64,13 +64,13 @@ class Skeleton:
     vertex_map: npt.NDArray[np.int64]
     def __init__(self, native: _rbfskel.Skeleton) -> None: ...
     @classmethod
-    def load(cls, path: PathLike) -> Skeleton: ...
+    def load(cls, path: _PathLike) -> Skeleton: ...
     @property
     def meta(self) -> dict[str, Any]: ...
     @property
     def report(self) -> dict[str, Any]: ...
     def __len__(self) -> int: ...
-    def save(self, path: PathLike) -> None: ...
+    def save(self, path: _PathLike) -> None: ...
     def render(self, size: int = 800, view: Literal["front", "side", "top", "iso"] | None = None) -> bytes: ...
     def _repr_png_(self) -> bytes | None: ...
     def loops(self) -> list[list[int]]: ...
