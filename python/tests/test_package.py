@@ -4,6 +4,7 @@ import ast
 import os
 import pathlib
 import re
+import sys
 import threading
 import time
 
@@ -52,6 +53,14 @@ def test_progress_reaches_a_receiver():
 def test_progress_true_draws_a_bar(capsys):
     rbfskel.skeletonize(str(CAPSULE), solver="pou", progress=True)
     assert "shrinking" in capsys.readouterr().err
+
+
+def test_progress_without_tqdm_is_a_plain_line(capsys, monkeypatch):
+    monkeypatch.setitem(sys.modules, "tqdm.auto", None)  # import fails
+    rbfskel.skeletonize(str(CAPSULE), solver="pou", progress=True)
+    err = capsys.readouterr().err
+    assert "shrinking" in err and "building the skeleton" in err
+    assert "it/s" not in err  # not tqdm's
 
 
 def test_the_gil_is_released_while_it_runs():
