@@ -29,6 +29,10 @@ use std::sync::Arc;
 #[pyclass(name = "Mesh", module = "rbfskel._rbfskel", frozen)]
 pub struct PyMesh {
     mesh: Arc<TriMesh>,
+    /// For a mesh read from a file, each file vertex's vertex in `mesh`
+    /// (see `rbfskel_mesh::read_mapped`), so the vertex map follows the
+    /// file's own numbering.
+    input_vertex: Option<Arc<Vec<u32>>>,
 }
 
 #[pymethods]
@@ -54,7 +58,7 @@ impl PyMesh {
             triangles.push(t.map(|x| x as u64));
         }
         let (mesh, dropped) = TriMesh::new(positions, triangles).map_err(|e| PyValueError::new_err(e.to_string()))?;
-        Ok((Self { mesh: Arc::new(mesh) }, dropped))
+        Ok((Self { mesh: Arc::new(mesh), input_vertex: None }, dropped))
     }
 
     /// Reads a mesh file (.obj .ply .off .stl) as the CLI does, welding
@@ -64,9 +68,11 @@ impl PyMesh {
     fn read(py: Python<'_>, path: PathBuf) -> PyResult<(Self, Vec<String>)> {
         // Every reader error, a missing file too, is bad input: the reader's
         // one-line message naming the file.
-        let (mesh, warnings) =
-            py.detach(|| guard(|| rbfskel_mesh::read(&path)))?.map_err(|e| PyValueError::new_err(e.to_string()))?;
-        Ok((Self { mesh: Arc::new(mesh) }, warnings.into_iter().map(|w| w.0).collect()))
+        let read = py
+            .detach(|| guard(|| rbfskel_mesh::read_mapped(&path)))?
+            .map_err(|e| PyValueError::new_err(e.to_string()))?;
+        let warnings = read.warnings.into_iter().map(|w| w.0).collect();
+        Ok((Self { mesh: Arc::new(read.mesh), input_vertex: read.input_vertex.map(Arc::new) }, warnings))
     }
 
     /// Vertex positions, `(V, 3)` float64.
@@ -119,14 +125,11 @@ impl PySkeleton {
         PyArray1::from_slice(py, &self.skeleton.is_maximum)
     }
 
-    /// The node each mesh vertex shrank to, -1 for none: one entry per
-    /// vertex of the mesh the pipeline ran on.
+    /// The node each input vertex shrank to, -1 for none: one entry per
+    /// vertex of the file (welded duplicates share their twin's node), or
+    /// of the arrays given.
     fn vertex_map<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<i64>> {
-        let n = self.mesh.as_ref().map_or(self.skeleton.correspondence.len(), |m| m.n_vertices());
-        let mut map = vec![-1i64; n];
-        for (m, c) in map.iter_mut().zip(&self.skeleton.correspondence) {
-            *m = c.map_or(-1, i64::from);
-        }
+        let map = self.skeleton.correspondence.iter().map(|c| c.map_or(-1, i64::from)).collect();
         PyArray1::from_vec(py, map)
     }
 
@@ -137,7 +140,7 @@ impl PySkeleton {
 
     /// The mesh the skeleton was extracted from, if kept.
     fn mesh(&self) -> Option<PyMesh> {
-        self.mesh.clone().map(|mesh| PyMesh { mesh })
+        self.mesh.clone().map(|mesh| PyMesh { mesh, input_vertex: None })
     }
 
     /// Writes the skeleton in the format of the path's extension (.obj
@@ -251,6 +254,7 @@ fn skeletonize(
     if threads == Some(0) {
         return Err(PyValueError::new_err("threads must be at least 1, got 0"));
     }
+    let input_vertex = mesh.input_vertex.clone();
     let mesh = Arc::clone(&mesh.mesh);
     let progress = progress.map(progress::PyProgress::new);
     let out = py.detach(|| {
@@ -270,7 +274,11 @@ fn skeletonize(
             }
         }
     })?;
-    let out = out.map_err(pipeline_error)?;
+    let mut out = out.map_err(pipeline_error)?;
+    if let Some(of_input) = &input_vertex {
+        let per_mesh_vertex = std::mem::take(&mut out.skeleton.correspondence);
+        out.skeleton.correspondence = of_input.iter().map(|&v| per_mesh_vertex[v as usize]).collect();
+    }
     let meta = serde_json::json!({
         "input": input,
         "params": p,
