@@ -190,6 +190,11 @@ struct SkeletonArgs {
     /// Smallest constraint spacing of the scalable field, cube units.
     #[arg(long, default_value_t = defaults().fit.sample_spacing, allow_negative_numbers = true)]
     pou_spacing: f64,
+    /// Longest mesh edge, cube units: longer edges are split at their
+    /// midpoints first (the same surface), so a coarse or unevenly
+    /// tessellated mesh is sampled finely enough for the field.
+    #[arg(long, default_value_t = defaults().fit.max_edge, allow_negative_numbers = true)]
+    max_edge: f64,
     /// Support of the Wendland kernel of `--solver csrbf`, cube units.
     #[arg(long, default_value_t = defaults().fit.csrbf.support, allow_negative_numbers = true)]
     csrbf_support: f64,
@@ -245,6 +250,7 @@ const FLAGS: &[(&str, &str)] = &[
     ("fit.constraints.offset", "--offset"),
     ("fit.rbf_radius", "--rbf-radius"),
     ("fit.sample_spacing", "--pou-spacing"),
+    ("fit.max_edge", "--max-edge"),
     ("fit.csrbf.support", "--csrbf-support"),
     ("shrink.step", "--step"),
     ("shrink.max_steps", "--max-steps"),
@@ -293,6 +299,7 @@ impl SkeletonArgs {
         p.fit.constraints.offset = self.offset;
         p.fit.sample_spacing = self.pou_spacing;
         p.fit.csrbf.support = self.csrbf_support;
+        p.fit.max_edge = self.max_edge;
         p.shrink.step = self.step;
         p.shrink.max_steps = self.max_steps;
         p.shrink.refinements = self.refinements;

@@ -85,6 +85,12 @@ pub struct FitParams {
     pub sample_spacing: f64,
     /// The compactly supported field's own parameters (`Solver::Csrbf`).
     pub csrbf: CsrbfParams,
+    /// Longest mesh edge the field is fitted across, cube units: longer
+    /// edges are split first (see `rbfskel_mesh::refine`), so no part of
+    /// the surface is farther than this from a sample. The smallest default
+    /// RBF radius: a surface sampled more coarsely than the kernel's width
+    /// gives the field nothing to follow between the samples.
+    pub max_edge: f64,
 }
 
 impl Default for FitParams {
@@ -96,6 +102,7 @@ impl Default for FitParams {
             constraints: ConstraintParams::default(),
             sample_spacing: 0.012,
             csrbf: CsrbfParams::default(),
+            max_edge: 0.1,
         }
     }
 }

@@ -45,6 +45,10 @@ pub struct PouParams {
     pub max_patch_vertices: usize,
     /// Smallest patch radius.
     pub min_radius: f64,
+    /// Fewest sample points a patch fits (a count): a ball holding fewer
+    /// grows until it holds this many, so its linear polynomial is
+    /// determined.
+    pub min_patch_points: usize,
     /// Largest medial-ball radius considered (a vertex whose ball does not
     /// close, on an open mesh, is capped here).
     pub max_ball: f64,
@@ -59,6 +63,7 @@ impl Default for PouParams {
             spacing: 1.0,
             max_patch_vertices: 160,
             min_radius: 0.05,
+            min_patch_points: 10,
             max_ball: 1.0,
         }
     }
@@ -253,9 +258,19 @@ impl PouField {
         let fits: Vec<Result<(Patch, usize), FieldError>> = centres
             .par_iter()
             .map(|&(c, r)| {
-                let radius = radius_of(r);
-                let inside: Vec<usize> =
-                    vindex.within(c, radius).into_iter().map(|e| e.0).filter(|&i| normals[i] != DVec3::ZERO).collect();
+                let mut radius = radius_of(r);
+                let within = |radius: f64| -> Vec<usize> {
+                    vindex.within(c, radius).into_iter().map(|e| e.0).filter(|&i| normals[i] != DVec3::ZERO).collect()
+                };
+                let mut inside = within(radius);
+                // A patch's linear polynomial needs points spread in every
+                // direction: on a coarse sample a small ball can hold two
+                // points, and the fit is singular. It grows until it holds
+                // enough (at most to the cube's size).
+                while inside.len() < params.min_patch_points && radius < 4.0 {
+                    radius *= 1.5;
+                    inside = within(radius);
+                }
                 let (chosen, cell) = thin(points, &inside, radius, params.max_patch_vertices);
                 let pts: Vec<DVec3> = chosen.iter().map(|&i| points[i]).collect();
                 let ns: Vec<DVec3> = chosen.iter().map(|&i| normals[i]).collect();

@@ -9,6 +9,7 @@
 pub mod inside;
 mod io;
 mod normalization;
+pub mod refine;
 pub mod spatial;
 mod topology;
 pub mod union_find;

@@ -16,8 +16,13 @@ impl EdgeTopology {
     /// Collects the edges of `mesh`, sorted so the result does not depend on
     /// hashing or thread count.
     pub fn of(mesh: &TriMesh) -> Self {
-        let mut all: Vec<[u32; 2]> = Vec::with_capacity(mesh.triangles().len() * 3);
-        for t in mesh.triangles() {
+        Self::of_triangles(mesh.triangles())
+    }
+
+    /// [`EdgeTopology::of`] a list of triangles.
+    pub fn of_triangles(triangles: &[[u32; 3]]) -> Self {
+        let mut all: Vec<[u32; 2]> = Vec::with_capacity(triangles.len() * 3);
+        for t in triangles {
             for k in 0..3 {
                 let (a, b) = (t[k], t[(k + 1) % 3]);
                 all.push([a.min(b), a.max(b)]);

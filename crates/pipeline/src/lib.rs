@@ -49,6 +49,10 @@ pub struct Timings {
 pub struct Report {
     /// Mesh vertices.
     pub n_vertices: usize,
+    /// Vertices the method sampled the surface with: the input's, and
+    /// those added by splitting edges longer than
+    /// [`FitParams::max_edge`](rbfskel_field::FitParams::max_edge).
+    pub n_sample_vertices: usize,
     /// Mesh components.
     pub n_components: usize,
     /// Faces reversed because their winding disagreed with their
@@ -189,12 +193,15 @@ pub struct FittedField {
 pub fn fit_field(input: &TriMesh, params: &Params) -> Result<FittedField, PipelineError> {
     params.validate()?;
     let t = Instant::now();
-    let prepared = CubeMesh::of(input);
+    let mut prepared = CubeMesh::of(input);
+    // The same surface, sampled finely enough for the field (the input's
+    // vertices keep their indices, the new ones come after them).
+    prepared.cube = rbfskel_mesh::refine::split_long_edges(&prepared.cube, params.fit.max_edge);
     let sample = SurfaceSample::of_mesh(&prepared.cube);
     let resolved = resolve(params, &sample);
     let budget = MemoryBudget {
         limit: resolved.max_memory_bytes,
-        other: other_stages_memory_bytes(input.n_vertices()),
+        other: other_stages_memory_bytes(prepared.cube.n_vertices()),
         threads: resolved.threads,
     };
     let prepare_seconds = t.elapsed().as_secs_f64();
@@ -289,6 +296,10 @@ pub fn run(input: &TriMesh, params: &Params, progress: &dyn Progress) -> Result<
     progress.finish();
     timings.skeleton = t.elapsed().as_secs_f64();
     warnings.extend(bodies_without_skeleton(&comps, &built.skeleton));
+    // The vertex map of the input's own vertices: those a split added
+    // come after them.
+    let mut skeleton = built.skeleton;
+    skeleton.correspondence.truncate(input.n_vertices());
     timings.total = t_all.elapsed().as_secs_f64();
 
     let report = Report {
@@ -305,11 +316,12 @@ pub fn run(input: &TriMesh, params: &Params, progress: &dyn Progress) -> Result<
         n_links: built.n_links,
         prune: built.prune,
         n_mapped_by_neighbour: built.n_mapped_by_neighbour,
-        n_unmapped: built.skeleton.correspondence.iter().filter(|c| c.is_none()).count(),
+        n_sample_vertices: prepared.cube.n_vertices(),
+        n_unmapped: skeleton.correspondence.iter().filter(|c| c.is_none()).count(),
         timings,
         warnings,
     };
-    Ok(Output { skeleton: built.skeleton, report })
+    Ok(Output { skeleton, report })
 }
 
 /// A warning when some mesh components (bodies) got no skeleton node: no

@@ -137,6 +137,7 @@ impl Params {
             positive("fit.rbf_radius", c)?;
         }
         positive("fit.sample_spacing", f.sample_spacing)?;
+        positive("fit.max_edge", f.max_edge)?;
         positive("fit.csrbf.support", f.csrbf.support)?;
         positive("fit.csrbf.depth_spacing", f.csrbf.depth_spacing)?;
         positive("fit.csrbf.max_ball", f.csrbf.max_ball)?;
@@ -200,6 +201,7 @@ mod tests {
         refused("fit.constraints.inner_value", |p| p.fit.constraints.inner_value = 0.0);
         refused("fit.rbf_radius", |p| p.fit.rbf_radius = Some(0.0));
         refused("fit.sample_spacing", |p| p.fit.sample_spacing = f64::NAN);
+        refused("fit.max_edge", |p| p.fit.max_edge = 0.0);
         refused("fit.csrbf.support", |p| p.fit.csrbf.support = -1.0);
         refused("fit.csrbf.depth_spacing", |p| p.fit.csrbf.depth_spacing = 0.0);
         refused("fit.csrbf.max_ball", |p| p.fit.csrbf.max_ball = 0.0);

@@ -1,0 +1,162 @@
+//! Splitting long edges, so that a coarse or unevenly tessellated mesh
+//! samples its surface as densely as the field needs.
+//!
+//! The method samples the surface at the vertices (the constraints and the
+//! ascents' start points). A low-poly model (an 8-vertex box), a CAD export
+//! with long slivers, or a dense patch beside coarse triangles leaves parts
+//! of the surface with no sample within a kernel's radius, and the field
+//! there says nothing. Splitting every edge longer than a limit at its
+//! midpoint changes no point of the surface (each new triangle lies in its
+//! parent), so the solid is the same, and afterwards no point of the
+//! surface is farther than the limit from a vertex.
+//!
+//! Written here rather than taken from a crate: what is needed is a
+//! conforming, orientation-keeping, deterministic midpoint split that keeps
+//! the input's vertices first and unchanged (so the vertex map of the input
+//! is a prefix); the remeshing crates available do isotropic remeshing,
+//! which moves vertices.
+
+use crate::{EdgeTopology, TriMesh};
+use glam::DVec3;
+use rayon::prelude::*;
+use std::collections::HashMap;
+
+/// The longest edge of any triangle of `mesh`.
+pub fn longest_edge(mesh: &TriMesh) -> f64 {
+    let pos = mesh.positions();
+    mesh.triangles()
+        .par_iter()
+        .map(|t| {
+            let [a, b, c] = t.map(|v| pos[v as usize]);
+            a.distance(b).max(b.distance(c)).max(c.distance(a))
+        })
+        .reduce(|| 0.0, f64::max)
+}
+
+/// `mesh` with every edge longer than `max_len` split at its midpoint,
+/// pass after pass, until none is: the same surface, its triangles
+/// subdivided, the input's vertices first with their indices unchanged and
+/// the new ones after them, faces keeping their orientation. A mesh whose
+/// edges are all short enough comes back as it is.
+pub fn split_long_edges(mesh: &TriMesh, max_len: f64) -> TriMesh {
+    let mut positions = mesh.positions().to_vec();
+    let mut triangles: Vec<[u32; 3]> = mesh.triangles().to_vec();
+    // Each pass halves the long edges; the cap only guards a non-finite
+    // or vanishing limit, which the callers do not pass.
+    for _ in 0..64 {
+        if !(max_len > 0.0) || longest_edge_of(&positions, &triangles) <= max_len {
+            break;
+        }
+        let edges = EdgeTopology::of_triangles(&triangles);
+        let mut midpoint: HashMap<[u32; 2], u32> = HashMap::new();
+        for e in &edges.edges {
+            let (a, b) = (positions[e[0] as usize], positions[e[1] as usize]);
+            if a.distance(b) > max_len {
+                midpoint.insert(*e, positions.len() as u32);
+                positions.push(0.5 * (a + b));
+            }
+        }
+        let mid = |a: u32, b: u32| midpoint.get(&[a.min(b), a.max(b)]).copied();
+        let mut next = Vec::with_capacity(triangles.len() * 2);
+        for &t in &triangles {
+            split_triangle(t, &positions, &mid, &mut next);
+        }
+        triangles = next;
+    }
+    let tris: Vec<[u64; 3]> = triangles.iter().map(|t| t.map(u64::from)).collect();
+    TriMesh::new(positions, tris).expect("midpoint splits of a valid mesh are valid").0
+}
+
+fn longest_edge_of(pos: &[DVec3], tris: &[[u32; 3]]) -> f64 {
+    tris.par_iter()
+        .map(|t| {
+            let [a, b, c] = t.map(|v| pos[v as usize]);
+            a.distance(b).max(b.distance(c)).max(c.distance(a))
+        })
+        .reduce(|| 0.0, f64::max)
+}
+
+/// Splits one triangle `(a, b, c)` at the midpoints `mid` gives for its
+/// edges, by the templates for one, two or three split edges, keeping its
+/// winding.
+fn split_triangle(t: [u32; 3], pos: &[DVec3], mid: &dyn Fn(u32, u32) -> Option<u32>, out: &mut Vec<[u32; 3]>) {
+    // Rotate so the split edges come first: edge k runs from t[k] to t[k+1].
+    let m: Vec<Option<u32>> = (0..3).map(|k| mid(t[k], t[(k + 1) % 3])).collect();
+    let n_split = m.iter().flatten().count();
+    let rot = match n_split {
+        0 => {
+            out.push(t);
+            return;
+        }
+        // One split: the split edge first.
+        1 => (0..3).find(|&k| m[k].is_some()).expect("one split"),
+        // Two splits: the unsplit edge last.
+        2 => (0..3).find(|&k| m[(k + 2) % 3].is_none()).expect("one unsplit"),
+        _ => 0,
+    };
+    let [a, b, c] = [t[rot], t[(rot + 1) % 3], t[(rot + 2) % 3]];
+    let [mab, mbc, mca] = [m[rot], m[(rot + 1) % 3], m[(rot + 2) % 3]];
+    match (mab, mbc, mca) {
+        (Some(x), None, None) => out.extend([[a, x, c], [x, b, c]]),
+        (Some(x), Some(y), None) => {
+            out.push([x, b, y]);
+            // The quad a-x-y-c, cut along its shorter diagonal.
+            if pos[a as usize].distance(pos[y as usize]) <= pos[x as usize].distance(pos[c as usize]) {
+                out.extend([[a, x, y], [a, y, c]]);
+            } else {
+                out.extend([[a, x, c], [x, y, c]]);
+            }
+        }
+        (Some(x), Some(y), Some(z)) => out.extend([[a, x, z], [x, b, y], [z, y, c], [x, y, z]]),
+        _ => unreachable!("rotated so the split edges come first"),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_box_splits_to_the_limit_and_keeps_its_surface() {
+        let b = TriMesh::cuboid(DVec3::new(1.0, 0.5, 0.25));
+        let fine = split_long_edges(&b, 0.1);
+        assert!(longest_edge(&fine) <= 0.1);
+        assert_eq!(&fine.positions()[..8], b.positions(), "the input's vertices first, unchanged");
+        assert!((fine.area() - b.area()).abs() < 1e-9 * b.area());
+        let t = fine.topology();
+        assert_eq!((t.closed, t.components, t.genus), (true, 1, 0), "conforming: no cracks");
+        // Every new vertex lies on the box's surface, and faces still face out.
+        for p in fine.positions() {
+            let on_face =
+                (p.x.abs() - 1.0).abs() < 1e-12 || (p.y.abs() - 0.5).abs() < 1e-12 || (p.z.abs() - 0.25).abs() < 1e-12;
+            assert!(on_face, "{p}");
+        }
+        assert!(fine.signed_volume_of(0..fine.triangles().len()) > 0.0);
+    }
+
+    #[test]
+    fn a_fine_mesh_is_left_alone() {
+        let b = TriMesh::cuboid(DVec3::splat(0.01));
+        let same = split_long_edges(&b, 0.1);
+        assert_eq!(same.positions(), b.positions());
+        assert_eq!(same.triangles(), b.triangles());
+    }
+}
+#[cfg(test)]
+mod debug_tests {
+    use super::*;
+    #[test]
+    fn no_duplicate_vertices() {
+        let b = TriMesh::cuboid(DVec3::new(1.0, 0.5, 0.25));
+        let fine = split_long_edges(&b, 0.1);
+        let mut p: Vec<[u64; 3]> =
+            fine.positions().iter().map(|p| [p.x.to_bits(), p.y.to_bits(), p.z.to_bits()]).collect();
+        let n = p.len();
+        p.sort();
+        p.dedup();
+        assert_eq!(p.len(), n);
+        let normals = fine.vertex_normals();
+        let zero = normals.iter().filter(|n| **n == DVec3::ZERO || !n.is_finite()).count();
+        assert_eq!(zero, 0);
+    }
+}

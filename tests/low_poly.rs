@@ -1,0 +1,99 @@
+//! Low-poly solids (issue 14): a box of 8 vertices, an 8-sided cylinder,
+//! a triangular prism and a tetrahedron. Their few vertices alone do not
+//! sample the surface finely enough for the field; the pipeline splits
+//! their long edges (the same surface) and must find the skeleton a user
+//! expects, with the vertex map still one entry per input vertex.
+
+use glam::DVec3;
+use rbfskel_mesh::TriMesh;
+use rbfskel_pipeline::{run, NoProgress, Output, Params};
+
+fn skeletonize(mesh: &TriMesh) -> Output {
+    run(mesh, &Params::default(), &NoProgress).expect("a low-poly solid skeletonizes")
+}
+
+/// An n-sided prism along x from -half_len to half_len, circumradius r.
+fn prism(n: usize, r: f64, half_len: f64) -> TriMesh {
+    let mut p = Vec::new();
+    for x in [-half_len, half_len] {
+        for k in 0..n {
+            let a = std::f64::consts::TAU * k as f64 / n as f64;
+            p.push(DVec3::new(x, r * a.cos(), r * a.sin()));
+        }
+    }
+    let n64 = n as u64;
+    let mut t = Vec::new();
+    for k in 0..n64 {
+        let k2 = (k + 1) % n64;
+        t.push([k, k2, n64 + k]);
+        t.push([k2, n64 + k2, n64 + k]);
+    }
+    for k in 1..n64 - 1 {
+        t.push([0, k + 1, k]);
+        t.push([n64, n64 + k, n64 + k + 1]);
+    }
+    TriMesh::new(p, t).expect("valid prism").0
+}
+
+/// Checks what every solid's skeleton must satisfy and returns it.
+fn sane(what: &str, mesh: &TriMesh, out: &Output) {
+    let s = out.skeleton.stats();
+    assert_eq!((s.components, s.loops), (1, 0), "{what}: {s:?}");
+    assert_eq!(out.skeleton.correspondence.len(), mesh.n_vertices(), "{what}: one entry per input vertex");
+    assert!(out.skeleton.correspondence.iter().all(Option::is_some), "{what}: every vertex maps to a node");
+    let rep = rbfskel_eval::evaluate(mesh, &out.skeleton, rbfskel_eval::EvalParams { n_samples: 2000, seed: 1 }, None);
+    assert_eq!(rep.inside.expect("has nodes").fraction, 1.0, "{what}: inside");
+}
+
+#[test]
+fn a_tetrahedron_gives_a_point_at_its_centre() {
+    let v = DVec3::new;
+    let t = TriMesh::new(
+        vec![v(1., 1., 1.), v(1., -1., -1.), v(-1., 1., -1.), v(-1., -1., 1.)],
+        vec![[0, 1, 2], [0, 3, 1], [0, 2, 3], [1, 3, 2]],
+    )
+    .unwrap()
+    .0;
+    let out = skeletonize(&t);
+    sane("tetrahedron", &t, &out);
+    // The inscribed sphere of this tetrahedron has radius 1/√3 ≈ 0.577.
+    for p in &out.skeleton.nodes {
+        assert!(p.length() < 0.1, "node {p} off the centre");
+    }
+}
+
+#[test]
+fn low_poly_prisms_give_their_axis() {
+    for (what, n, r) in [("8-sided cylinder", 8, 0.3), ("triangular prism", 3, 0.35)] {
+        let m = prism(n, r, 1.0);
+        let out = skeletonize(&m);
+        sane(what, &m, &out);
+        assert_eq!(out.skeleton.stats().leaves, 2, "{what}: a segment");
+        let inradius = r * (std::f64::consts::PI / n as f64).cos();
+        let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
+        for p in &out.skeleton.nodes {
+            let off = (p.y * p.y + p.z * p.z).sqrt();
+            assert!(off < 0.2 * inradius, "{what}: node {p} is {off} off the axis");
+            (lo, hi) = (lo.min(p.x), hi.max(p.x));
+        }
+        assert!(hi - lo > 1.2, "{what}: the skeleton spans {lo}..{hi} of -1..1");
+    }
+}
+
+#[test]
+fn an_eight_vertex_box_gives_a_segment_along_its_long_axis() {
+    let b = TriMesh::cuboid(DVec3::new(1.0, 0.5, 0.25));
+    let out = skeletonize(&b);
+    sane("box", &b, &out);
+    assert_eq!(out.skeleton.stats().leaves, 2, "a segment");
+    let extent = |f: fn(&DVec3) -> f64| {
+        let v: Vec<f64> = out.skeleton.nodes.iter().map(f).collect();
+        v.iter().copied().fold(f64::NEG_INFINITY, f64::max) - v.iter().copied().fold(f64::INFINITY, f64::min)
+    };
+    let (ex, ey, ez) = (extent(|p| p.x), extent(|p| p.y), extent(|p| p.z));
+    // Along x, and flat in the box's thin direction. Across its width the
+    // chain still strays (0.44 of the width 1.0 at this sampling): the
+    // medial sheet of a box is not yet thinned to its midline.
+    assert!(ex > 1.0 && ex > 2.5 * ey && ex > 10.0 * ez, "extents {ex} {ey} {ez}");
+    assert!(out.report.n_sample_vertices > 100 * b.n_vertices(), "its long edges were split");
+}
