@@ -19,6 +19,10 @@ pub struct DatasetArgs {
     /// Skip meshes whose record says ok and whose outputs exist
     #[arg(long)]
     pub resume: bool,
+    /// Run nothing: rebuild the summaries from the records in OUTDIR
+    /// (exit code 1 when a mesh of DIR failed or has no record yet)
+    #[arg(long, conflicts_with_all = ["resume", "shard", "jobs", "timeout"])]
+    pub summary_only: bool,
     /// Only meshes whose index in the sorted list is I mod N
     #[arg(long, value_name = "I/N", value_parser = shard_arg, default_value = "0/1")]
     pub shard: (usize, usize),

@@ -49,6 +49,87 @@ fn write_text(path: &Path, text: &str) -> anyhow::Result<()> {
         .with_context(|| format!("writing {}", path.display()))
 }
 
+/// [`write_text`] for a file that processes on other machines may be
+/// writing at the same moment (the summaries, by concurrent shards into a
+/// shared OUTDIR): the temporary name also carries the host name and the
+/// time, since process ids repeat across machines (every pod of a
+/// Kubernetes job may be pid 1).
+fn write_shared(path: &Path, text: &str) -> anyhow::Result<()> {
+    let name = path.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
+    let host = std::fs::read_to_string("/proc/sys/kernel/hostname")
+        .or_else(|_| std::env::var("HOSTNAME"))
+        .unwrap_or_default()
+        .trim()
+        .replace(|c: char| !c.is_ascii_alphanumeric() && c != '-', "_");
+    let nanos = std::time::SystemTime::now().duration_since(std::time::UNIX_EPOCH).map_or(0, |d| d.as_nanos());
+    let tmp = path.with_file_name(format!(".{name}.tmp-{host}-{}-{nanos}", std::process::id()));
+    let result = (|| -> std::io::Result<()> {
+        let mut f = std::fs::File::create(&tmp)?;
+        f.write_all(text.as_bytes())?;
+        f.sync_all()?;
+        drop(f);
+        std::fs::rename(&tmp, path)
+    })();
+    if result.is_err() {
+        let _ = std::fs::remove_file(&tmp);
+    }
+    result.with_context(|| format!("writing {}", path.display()))
+}
+
+/// Rebuilds summary.csv, summary.md and report.html from the records of
+/// `all` in `out`; the records summarised.
+///
+/// Shards running at the same time into one OUTDIR each do this at their
+/// end, and one could replace a newer summary with its older view. So the
+/// records are read again after writing, and the summaries rewritten until
+/// no record changed in between: the last shard to write then leaves a
+/// summary of every record there is.
+fn write_summaries(all: &[Entry], out: &Path) -> anyhow::Result<Vec<Record>> {
+    let read = || -> anyhow::Result<(Vec<Record>, String)> {
+        let records: Vec<Record> = all.iter().filter_map(|e| read_record(&e.record_path(out))).collect();
+        let csv = summary::summary_csv(&records)?;
+        Ok((records, csv))
+    };
+    let (mut records, mut csv) = read()?;
+    for _ in 0..100 {
+        write_shared(&out.join("summary.csv"), &csv)?;
+        write_shared(&out.join("summary.md"), &summary::summary_md(&records))?;
+        write_shared(&out.join("report.html"), &summary::report_html(&records))?;
+        let (again, again_csv) = read()?;
+        if again_csv == csv {
+            break;
+        }
+        (records, csv) = (again, again_csv);
+    }
+    Ok(records)
+}
+
+/// `--summary-only`: the summaries rebuilt, nothing run; `Ok(true)` when
+/// every mesh of DIR has an ok record.
+fn summary_only(o: &DatasetArgs) -> anyhow::Result<bool> {
+    anyhow::ensure!(o.out.is_dir(), "{}: not a directory", o.out.display());
+    let all = discover::find_meshes(&o.dir, Some(&o.out))?;
+    let records = write_summaries(&all, &o.out)?;
+    let ok = records.iter().filter(|r| r.ok()).count();
+    let recorded: std::collections::HashSet<&str> = records.iter().map(|r| r.stem.as_str()).collect();
+    let missing: Vec<&str> =
+        all.iter().filter(|e| !recorded.contains(e.stem.as_str())).map(|e| e.rel.as_str()).collect();
+    println!(
+        "{} meshes in {}: {ok} ok, {} failed, {} without a record; summary in {}",
+        all.len(),
+        o.dir.display(),
+        records.len() - ok,
+        missing.len(),
+        o.out.join("summary.csv").display()
+    );
+    if !missing.is_empty() {
+        const SHOWN: usize = 20;
+        let more = if missing.len() > SHOWN { format!(" and {} more", missing.len() - SHOWN) } else { String::new() };
+        println!("no record yet: {}{more}", missing[..missing.len().min(SHOWN)].join(", "));
+    }
+    Ok(ok == all.len())
+}
+
 /// Whether `e` is finished: an ok record of this format version for the
 /// same mesh file, and all its outputs present.
 fn is_done(out: &Path, e: &Entry) -> bool {
@@ -82,6 +163,9 @@ fn job_count(jobs: Option<usize>, todo: usize) -> usize {
 /// Runs the `dataset` command; `Ok(true)` when every mesh of the run
 /// succeeded.
 pub fn run(o: &DatasetArgs) -> anyhow::Result<bool> {
+    if o.summary_only {
+        return summary_only(o);
+    }
     std::fs::create_dir_all(&o.out).with_context(|| format!("creating {}", o.out.display()))?;
     let all = discover::find_meshes(&o.dir, Some(&o.out))?;
     let (shard, shards) = o.shard;
@@ -102,10 +186,7 @@ pub fn run(o: &DatasetArgs) -> anyhow::Result<bool> {
     );
     let (ok, failed) = run_all(&todo, o, jobs, threads)?;
 
-    let records: Vec<Record> = all.iter().filter_map(|e| read_record(&e.record_path(&o.out))).collect();
-    write_text(&o.out.join("summary.csv"), &summary::summary_csv(&records)?)?;
-    write_text(&o.out.join("summary.md"), &summary::summary_md(&records))?;
-    write_text(&o.out.join("report.html"), &summary::report_html(&records))?;
+    let records = write_summaries(&all, &o.out)?;
     println!(
         "{} meshes: {ok} ok, {failed} failed, {} skipped; summary of {} meshes in {}",
         selected.len(),
