@@ -23,14 +23,7 @@ use std::collections::HashMap;
 
 /// The longest edge of any triangle of `mesh`.
 pub fn longest_edge(mesh: &TriMesh) -> f64 {
-    let pos = mesh.positions();
-    mesh.triangles()
-        .par_iter()
-        .map(|t| {
-            let [a, b, c] = t.map(|v| pos[v as usize]);
-            a.distance(b).max(b.distance(c)).max(c.distance(a))
-        })
-        .reduce(|| 0.0, f64::max)
+    longest_edge_of(mesh.positions(), mesh.triangles())
 }
 
 /// `mesh` with every edge longer than `max_len` split at its midpoint,
@@ -44,7 +37,7 @@ pub fn split_long_edges(mesh: &TriMesh, max_len: f64) -> TriMesh {
     // Each pass halves the long edges; the cap only guards a non-finite
     // or vanishing limit, which the callers do not pass.
     for _ in 0..64 {
-        if !(max_len > 0.0) || longest_edge_of(&positions, &triangles) <= max_len {
+        if max_len.is_nan() || max_len <= 0.0 || longest_edge_of(&positions, &triangles) <= max_len {
             break;
         }
         let edges = EdgeTopology::of_triangles(&triangles);
@@ -143,10 +136,11 @@ mod tests {
     }
 }
 #[cfg(test)]
-mod debug_tests {
+mod sample_tests {
     use super::*;
+
     #[test]
-    fn no_duplicate_vertices() {
+    fn splitting_adds_no_duplicate_vertex_and_every_vertex_keeps_a_normal() {
         let b = TriMesh::cuboid(DVec3::new(1.0, 0.5, 0.25));
         let fine = split_long_edges(&b, 0.1);
         let mut p: Vec<[u64; 3]> =
