@@ -190,9 +190,9 @@ struct SkeletonArgs {
     /// Smallest constraint spacing of the scalable field, cube units.
     #[arg(long, default_value_t = defaults().fit.sample_spacing, allow_negative_numbers = true)]
     pou_spacing: f64,
-    /// Longest mesh edge, cube units: longer edges are split at their
-    /// midpoints first (the same surface), so a coarse or unevenly
-    /// tessellated mesh is sampled finely enough for the field.
+    /// Coarsest sampling, cube units: a mesh whose median edge is longer (a
+    /// low-poly model) has its longer edges split at their midpoints first
+    /// (the same surface), so it is sampled finely enough for the field.
     #[arg(long, default_value_t = defaults().fit.max_edge, allow_negative_numbers = true)]
     max_edge: f64,
     /// Support of the Wendland kernel of `--solver csrbf`, cube units.

@@ -168,8 +168,15 @@ fn regression_mesh_without_normals_is_a_clear_error_not_a_dense_panic() {
     assert_eq!(mesh.triangles()[0], mesh.triangles()[1]);
     for solver in [rbfskel_pipeline::Solver::Pou, rbfskel_pipeline::Solver::Dense, rbfskel_pipeline::Solver::Auto] {
         let e = support::run_solver(&mesh, solver).expect_err("nothing to fit");
+        // A clear error, whichever stage finds there is no solid: with
+        // its edges split, the sheet's sub-triangles need not cancel
+        // exactly, and then no ascent finds an interior.
         assert!(
-            matches!(e, rbfskel_pipeline::PipelineError::Field(rbfskel_field::FieldError::NoNormals)),
+            matches!(
+                e,
+                rbfskel_pipeline::PipelineError::Field(rbfskel_field::FieldError::NoNormals)
+                    | rbfskel_pipeline::PipelineError::NothingConverged { .. }
+            ),
             "{solver:?}: {e}"
         );
     }

@@ -284,6 +284,7 @@ fn skeletonize(
         "params": p,
         "report": out.report,
         "stats": out.skeleton.stats(),
+        "warnings": out.report.warnings,
         "peak_rss_bytes": pipeline::system::peak_rss_bytes(),
     });
     let warnings = out.report.warnings.clone();

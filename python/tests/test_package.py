@@ -44,7 +44,7 @@ def test_progress_reaches_a_receiver():
     r = Recorder()
     rbfskel.skeletonize(str(CAPSULE), solver="pou", progress=r)
     names = [s for s, _ in r.stages]
-    assert names == ["fitting the field", "shrinking", "building the skeleton"]
+    assert names == ["fitting the field", "shrinking (ascents)", "building the skeleton"]
     shrinking_total = dict(r.stages)["shrinking"]
     # Every vertex that climbs is counted; vertices on no triangle are not.
     assert 0.9 * shrinking_total <= r.done["shrinking"] <= shrinking_total

@@ -85,11 +85,14 @@ pub struct FitParams {
     pub sample_spacing: f64,
     /// The compactly supported field's own parameters (`Solver::Csrbf`).
     pub csrbf: CsrbfParams,
-    /// Longest mesh edge the field is fitted across, cube units: longer
-    /// edges are split first (see `rbfskel_mesh::refine`), so no part of
-    /// the surface is farther than this from a sample. The smallest default
+    /// Coarsest sampling the field is fitted to, cube units: a mesh whose
+    /// median edge is longer (a low-poly model) has every edge longer than
+    /// this split first (see `rbfskel_mesh::refine`), so no part of its
+    /// surface is farther than this from a sample. The smallest default
     /// RBF radius: a surface sampled more coarsely than the kernel's width
-    /// gives the field nothing to follow between the samples.
+    /// gives the field nothing to follow between the samples. A mesh that
+    /// is finer than this for the most part is left as it is (measurements
+    /// in docs/TUNING.md).
     pub max_edge: f64,
 }
 

@@ -26,6 +26,22 @@ pub fn longest_edge(mesh: &TriMesh) -> f64 {
     longest_edge_of(mesh.positions(), mesh.triangles())
 }
 
+/// The median length of the triangles' edges (each interior edge counted
+/// once per triangle): the mesh's typical sampling.
+pub fn median_edge(mesh: &TriMesh) -> f64 {
+    let pos = mesh.positions();
+    let mut len: Vec<f64> = mesh
+        .triangles()
+        .par_iter()
+        .flat_map_iter(|t| (0..3).map(move |k| pos[t[k] as usize].distance(pos[t[(k + 1) % 3] as usize])))
+        .collect();
+    if len.is_empty() {
+        return 0.0;
+    }
+    let mid = len.len() / 2;
+    *len.select_nth_unstable_by(mid, f64::total_cmp).1
+}
+
 /// `mesh` with every edge longer than `max_len` split at its midpoint,
 /// pass after pass, until none is: the same surface, its triangles
 /// subdivided, the input's vertices first with their indices unchanged and

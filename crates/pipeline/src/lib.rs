@@ -194,9 +194,12 @@ pub fn fit_field(input: &TriMesh, params: &Params) -> Result<FittedField, Pipeli
     params.validate()?;
     let t = Instant::now();
     let mut prepared = CubeMesh::of(input);
-    // The same surface, sampled finely enough for the field (the input's
-    // vertices keep their indices, the new ones come after them).
-    prepared.cube = rbfskel_mesh::refine::split_long_edges(&prepared.cube, params.fit.max_edge);
+    // A mesh too coarse for the field is resampled: the same surface, its
+    // long edges split (the input's vertices keep their indices, the new
+    // ones come after them).
+    if rbfskel_mesh::refine::median_edge(&prepared.cube) > params.fit.max_edge {
+        prepared.cube = rbfskel_mesh::refine::split_long_edges(&prepared.cube, params.fit.max_edge);
+    }
     let sample = SurfaceSample::of_mesh(&prepared.cube);
     let resolved = resolve(params, &sample);
     let budget = MemoryBudget {

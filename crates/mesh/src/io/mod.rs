@@ -234,6 +234,15 @@ impl Format {
             _ => Err(MeshErrorKind::UnknownExtension(ext.to_owned())),
         }
     }
+
+    fn name(self) -> &'static str {
+        match self {
+            Self::Obj => "OBJ",
+            Self::Ply => "PLY",
+            Self::Off => "OFF",
+            Self::Stl => "STL",
+        }
+    }
 }
 
 /// Guesses a format from content alone, to make mismatch messages say what
@@ -311,8 +320,49 @@ pub fn read_mapped(path: &Path) -> Result<ReadMesh, MeshError> {
     // The extension is checked before the file is opened, so a missing file
     // with an unsupported extension reports the extension.
     let format = Format::of(path).map_err(err)?;
-    let data = std::fs::read(path).map_err(|e| err(MeshErrorKind::Io(e)))?;
-    parse_mapped(&data, format).map_err(err)
+    let (data, len) = read_checked(path, format).map_err(err)?;
+    parse_mapped(&data, len, format).map_err(err)
+}
+
+/// How much of a file is looked at before the rest is read.
+const HEAD_BYTES: usize = 1 << 16;
+
+/// Reads a mesh file, refusing from its first bytes what cannot be a mesh
+/// of `format` (a text format with a NUL byte, a PLY without its magic, a
+/// binary STL whose header contradicts the file's length) before the rest
+/// is read: a huge file of garbage is refused without holding it in memory.
+/// A binary STL is read only as far as its header's triangles reach.
+fn read_checked(path: &Path, format: Format) -> Result<(Vec<u8>, u64), MeshErrorKind> {
+    use std::io::Read;
+    let mut file = File::open(path)?;
+    let len = file.metadata()?.len();
+    let mut data = Vec::with_capacity((len as usize).min(HEAD_BYTES));
+    (&mut file).take(HEAD_BYTES as u64).read_to_end(&mut data)?;
+    if data.is_empty() {
+        return Err(MeshErrorKind::Empty);
+    }
+    let text = || {
+        match data.iter().position(|&b| b == 0) {
+            // Another format's file under this name: say which.
+            Some(_) if sniff(&data).is_some() => Err(mismatch(format.name(), &data, "the content is not text")),
+            Some(at) => Err(MeshErrorKind::Syntax {
+                line: 1 + data[..at].iter().filter(|&&b| b == b'\n').count(),
+                msg: format!("byte {at} is NUL: this is not a text {} file", format.name()),
+            }),
+            None => Ok(()),
+        }
+    };
+    let mut limit = len;
+    match format {
+        Format::Obj | Format::Off => text()?,
+        Format::Ply if !data.starts_with(b"ply") => {
+            return Err(mismatch("PLY", &data, "it does not start with the `ply` magic line"))
+        }
+        Format::Stl => limit = stl::bytes_needed(&data, len)?,
+        Format::Ply => {}
+    }
+    (&mut file).take(limit.saturating_sub(data.len() as u64)).read_to_end(&mut data)?;
+    Ok((data, len))
 }
 
 /// Reads a mesh from memory: what [`read`] does after loading the file, with
@@ -328,10 +378,12 @@ pub fn read_bytes(bytes: &[u8], ext: &str, name: &Path) -> Result<(TriMesh, Vec<
         return Err(err(MeshErrorKind::NoExtension));
     }
     let format = Format::of_ext(ext).map_err(err)?;
-    parse_mapped(bytes, format).map(|r| (r.mesh, r.warnings)).map_err(err)
+    parse_mapped(bytes, bytes.len() as u64, format).map(|r| (r.mesh, r.warnings)).map_err(err)
 }
 
-fn parse_mapped(data: &[u8], format: Format) -> Result<ReadMesh, MeshErrorKind> {
+/// Parses `data`, the first bytes of a file of `len` bytes (all of it but
+/// for a binary STL's ignored tail).
+fn parse_mapped(data: &[u8], len: u64, format: Format) -> Result<ReadMesh, MeshErrorKind> {
     if data.is_empty() {
         return Err(MeshErrorKind::Empty);
     }
@@ -340,7 +392,7 @@ fn parse_mapped(data: &[u8], format: Format) -> Result<ReadMesh, MeshErrorKind> 
         Format::Obj => obj::parse(data),
         Format::Ply => ply::parse(data),
         Format::Off => off::parse(data),
-        Format::Stl => stl::parse(data, &mut warnings),
+        Format::Stl => stl::parse(data, len, &mut warnings),
     }?;
     // STL stores every triangle's corners separately, so welding there is the
     // normal way to recover connectivity, not a repair worth mentioning.

@@ -25,9 +25,39 @@ pub(crate) fn is_binary(data: &[u8]) -> bool {
     declared_triangles(data).is_some_and(|n| HEADER as u64 + RECORD as u64 * n == data.len() as u64)
 }
 
+/// How many bytes of an STL file of `len` bytes, starting with `head`, the
+/// parser needs: all of an ASCII file; of a binary one, what its header's
+/// triangles fill, refusing at once a header that declares more than the
+/// file holds, or no triangle at all.
+pub(crate) fn bytes_needed(head: &[u8], len: u64) -> Result<u64, MeshErrorKind> {
+    let start = &head[..head.len().min(1024)];
+    if String::from_utf8_lossy(start).trim_start().starts_with("solid") && !start.contains(&0) {
+        return Ok(len);
+    }
+    let Some(n) = declared_triangles(head) else {
+        return Ok(len);
+    };
+    let expected = HEADER as u64 + RECORD as u64 * n;
+    if len < expected {
+        return Err(MeshErrorKind::Truncated(format!(
+            "the binary STL header declares {n} triangles ({expected} bytes) but the file has only {len} bytes"
+        )));
+    }
+    if n == 0 && len > expected {
+        return Err(MeshErrorKind::Truncated(format!(
+            "the binary STL header declares no triangle, yet {} bytes follow it",
+            len - expected
+        )));
+    }
+    // The trailing bytes are read too, up to a bound, so the parser can
+    // tell how many it ignores; beyond it they are never looked at.
+    Ok(len.min(expected + (1 << 20)))
+}
+
 /// Parses an STL file into a soup, one vertex per triangle corner (welding
 /// restores the sharing).
-pub(crate) fn parse(data: &[u8], warnings: &mut Vec<Warning>) -> Result<Soup, MeshErrorKind> {
+/// `len` is the file's length, of which `data` may be the first part only.
+pub(crate) fn parse(data: &[u8], len: u64, warnings: &mut Vec<Warning>) -> Result<Soup, MeshErrorKind> {
     if is_binary(data) {
         return binary(data, declared_triangles(data).unwrap_or(0));
     }
@@ -54,7 +84,7 @@ pub(crate) fn parse(data: &[u8], warnings: &mut Vec<Warning>) -> Result<Soup, Me
     }
     warnings.push(Warning(format!(
         "ignored {} bytes after the {n} triangles the binary STL header declares",
-        data.len() as u64 - expected
+        len - expected
     )));
     binary(data, n)
 }
