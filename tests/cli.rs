@@ -269,3 +269,28 @@ fn cli_vertex_map_has_one_entry_per_vertex_of_the_file() {
         assert!(d < 0.35, "vertex {v} maps to a node {d} away");
     }
 }
+
+#[test]
+fn cli_caps_threads_and_names_an_impossible_memory_size() {
+    let dir = TempDir::new("cli");
+    let out = rbfskel(&[
+        "--threads".as_ref(),
+        "100000".as_ref(),
+        "--quiet".as_ref(),
+        "skeleton".as_ref(),
+        shape_path("capsule").as_os_str(),
+        "-o".as_ref(),
+        dir.join("s.json").as_os_str(),
+        "--solver".as_ref(),
+        "pou".as_ref(),
+    ]);
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(0), "{err}");
+    assert!(err.contains("--threads 100000: using"), "{err}");
+    let v: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(dir.join("s.json")).unwrap()).unwrap();
+    let cores = std::thread::available_parallelism().map_or(1, |n| n.get()) as u64;
+    assert!(v["meta"]["report"]["resolved"]["threads"].as_u64().unwrap() <= 4 * cores);
+    let out = skeleton(&shape_path("capsule"), &dir.join("t.obj"), &["--max-memory", "99999999T"]);
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("more than any machine has"));
+}
