@@ -387,19 +387,7 @@ mod tests {
     use super::*;
     use crate::linalg::Cholesky;
 
-    /// Fibonacci sphere of radius `radius`: near-uniform, no mesh needed.
-    fn sphere(n: usize, radius: f64) -> (Vec<DVec3>, Vec<DVec3>) {
-        let golden = std::f64::consts::PI * (3.0 - 5f64.sqrt());
-        let normals: Vec<DVec3> = (0..n)
-            .map(|i| {
-                let y = 1.0 - 2.0 * (i as f64 + 0.5) / n as f64;
-                let r = (1.0 - y * y).sqrt();
-                let t = golden * i as f64;
-                DVec3::new(r * t.cos(), y, r * t.sin())
-            })
-            .collect();
-        (normals.iter().map(|n| radius * *n).collect(), normals)
-    }
+    use crate::fibonacci_sphere as sphere;
 
     /// A small Wendland system over scattered points, as the fit builds it.
     fn small_system(n: usize, support: f64) -> (Vec<DVec3>, Matrix, Vec<f64>) {

@@ -191,17 +191,7 @@ mod tests {
     use super::*;
 
     fn sphere_constraints(n: usize) -> Constraints {
-        // Fibonacci sphere of radius 0.8: near-uniform, no mesh needed.
-        let golden = std::f64::consts::PI * (3.0 - 5f64.sqrt());
-        let pos: Vec<DVec3> = (0..n)
-            .map(|i| {
-                let y = 1.0 - 2.0 * (i as f64 + 0.5) / n as f64;
-                let r = (1.0 - y * y).sqrt();
-                let t = golden * i as f64;
-                0.8 * DVec3::new(r * t.cos(), y, r * t.sin())
-            })
-            .collect();
-        let normals: Vec<DVec3> = pos.iter().map(|p| p.normalize()).collect();
+        let (pos, normals) = crate::fibonacci_sphere(n, 0.8);
         Constraints::from_vertices(&pos, &normals, &Default::default())
     }
 

@@ -122,6 +122,23 @@ pub fn human_bytes(b: u64) -> String {
     format!("{b} B")
 }
 
+/// A Fibonacci sphere of `n` points and radius `radius` with its outward
+/// normals: a near-uniform surface sample for the fields' tests, no mesh
+/// needed.
+#[cfg(test)]
+pub(crate) fn fibonacci_sphere(n: usize, radius: f64) -> (Vec<DVec3>, Vec<DVec3>) {
+    let golden = std::f64::consts::PI * (3.0 - 5f64.sqrt());
+    let normals: Vec<DVec3> = (0..n)
+        .map(|i| {
+            let y = 1.0 - 2.0 * (i as f64 + 0.5) / n as f64;
+            let r = (1.0 - y * y).sqrt();
+            let t = golden * i as f64;
+            DVec3::new(r * t.cos(), y, r * t.sin())
+        })
+        .collect();
+    (normals.iter().map(|n| radius * *n).collect(), normals)
+}
+
 /// The gradient of `f` at `p` by central differences (step 1e-6): what the
 /// fields' tests compare their analytic gradients with.
 #[cfg(test)]
