@@ -34,6 +34,11 @@ pub(crate) fn bytes_needed(head: &[u8], len: u64) -> Result<u64, MeshErrorKind> 
     if String::from_utf8_lossy(start).trim_start().starts_with("solid") && !start.contains(&0) {
         return Ok(len);
     }
+    // Another format's file: its first bytes are enough for the parser to
+    // say which.
+    if sniff(head).is_some_and(|s| !s.contains("STL")) {
+        return Ok(head.len() as u64);
+    }
     let Some(n) = declared_triangles(head) else {
         return Ok(len);
     };
