@@ -45,9 +45,9 @@ def test_progress_reaches_a_receiver():
     rbfskel.skeletonize(str(CAPSULE), solver="pou", progress=r)
     names = [s for s, _ in r.stages]
     assert names == ["fitting the field", "shrinking (ascents)", "building the skeleton"]
-    shrinking_total = dict(r.stages)["shrinking"]
+    shrinking_total = dict(r.stages)["shrinking (ascents)"]
     # Every vertex that climbs is counted; vertices on no triangle are not.
-    assert 0.9 * shrinking_total <= r.done["shrinking"] <= shrinking_total
+    assert 0.9 * shrinking_total <= r.done["shrinking (ascents)"] <= shrinking_total
 
 
 def test_progress_true_draws_a_bar(capsys):
