@@ -62,7 +62,13 @@ pub fn check_pipeline(data: &[u8]) {
         if solver == Solver::Dense && !dense {
             continue;
         }
-        let params = Params::with_solver(solver);
+        let mut params = Params::with_solver(solver);
+        // The decoded meshes are a few dozen vertices over the whole cube,
+        // so the low-poly resampling would turn each into thousands and the
+        // fuzzer (and the dense solve) would crawl; the stages are fuzzed at
+        // the mesh's own sampling, and the resampling is tested on its own
+        // (rbfskel_mesh::refine, tests/low_poly.rs).
+        params.fit.max_edge = f64::MAX;
         if let Ok(out) = pipeline::run(&mesh, &params, &NoProgress) {
             check_skeleton(&mesh, &out.skeleton);
         }
