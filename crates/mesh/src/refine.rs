@@ -150,10 +150,6 @@ mod tests {
         assert_eq!(same.positions(), b.positions());
         assert_eq!(same.triangles(), b.triangles());
     }
-}
-#[cfg(test)]
-mod sample_tests {
-    use super::*;
 
     #[test]
     fn splitting_adds_no_duplicate_vertex_and_every_vertex_keeps_a_normal() {

@@ -20,6 +20,7 @@ pub use params::{default_cluster_range, ParamError, Params, Resolved};
 pub use progress::{NoProgress, Progress};
 pub use rbfskel_field::{default_rbf_radius, FitInfo, Solver, SolverInfo};
 
+use glam::DVec3;
 pub use rbfskel_field::FitParams;
 use rbfskel_field::{FieldError, Fitted, MemoryBudget, SurfaceSample};
 use rbfskel_mesh::{Components, CubeMesh, TriMesh};
@@ -183,6 +184,8 @@ pub struct FittedField {
     pub resolved: Resolved,
     /// Things the user should know.
     pub warnings: Vec<String>,
+    /// The unit vertex normals of `prepared.cube`, as the fit used them.
+    pub normals: Vec<DVec3>,
     /// Seconds spent orienting, normalising and sampling, and fitting.
     pub seconds: (f64, f64),
 }
@@ -197,7 +200,12 @@ pub fn fit_field(input: &TriMesh, params: &Params) -> Result<FittedField, Pipeli
     // A mesh too coarse for the field is resampled: the same surface, its
     // long edges split (the input's vertices keep their indices, the new
     // ones come after them).
-    if rbfskel_mesh::refine::median_edge(&prepared.cube) > params.fit.max_edge {
+    // The longest edge first: it costs no allocation, and where it is
+    // short enough the median is too.
+    let max_edge = params.fit.max_edge;
+    let refine = rbfskel_mesh::refine::longest_edge(&prepared.cube) > max_edge
+        && rbfskel_mesh::refine::median_edge(&prepared.cube) > max_edge;
+    if refine {
         prepared.cube = rbfskel_mesh::refine::split_long_edges(&prepared.cube, params.fit.max_edge);
     }
     let sample = SurfaceSample::of_mesh(&prepared.cube);
@@ -232,7 +240,8 @@ pub fn fit_field(input: &TriMesh, params: &Params) -> Result<FittedField, Pipeli
             warnings.push(format!("{} vertices are outside every field patch", info.uncovered_vertices));
         }
     }
-    Ok(FittedField { fitted, prepared, resolved, warnings, seconds: (prepare_seconds, fit_seconds) })
+    let normals = sample.normals;
+    Ok(FittedField { fitted, prepared, resolved, warnings, normals, seconds: (prepare_seconds, fit_seconds) })
 }
 
 /// The values a run uses where `params` leaves them to the mesh.
@@ -258,7 +267,7 @@ pub fn run(input: &TriMesh, params: &Params, progress: &dyn Progress) -> Result<
     let mut timings = Timings::default();
 
     progress.start("fitting the field", 1);
-    let FittedField { fitted, prepared, resolved, mut warnings, seconds } = fit_field(input, params)?;
+    let FittedField { fitted, prepared, resolved, mut warnings, normals, seconds } = fit_field(input, params)?;
     progress.finish();
     (timings.prepare, timings.fit) = seconds;
     let comps = Components::of(&prepared.cube);
@@ -267,7 +276,6 @@ pub fn run(input: &TriMesh, params: &Params, progress: &dyn Progress) -> Result<
     let cube = &prepared.cube;
     let shared_cell =
         (fitted.info.solver != Solver::Dense).then_some(shrink::SHARED_ASCENT_CELLS * params.fit.sample_spacing);
-    let normals = cube.vertex_normals();
     let shrunk = shrink::shrink_vertices(
         fitted.field.as_ref(),
         cube.positions(),
