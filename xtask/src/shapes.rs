@@ -17,6 +17,11 @@ pub struct ShapesArgs {
     /// Only this shape (also one of the extra shapes: eared); repeatable
     #[arg(long, value_name = "NAME")]
     pub only: Vec<String>,
+    /// Write the rough set instead (holes, openings, many bodies, soups:
+    /// `rbfskel_shapes::rough`), with each mesh's expected topology in
+    /// `<name>.expect.json`
+    #[arg(long)]
+    pub rough: bool,
 }
 
 /// Runs the `shapes` command.
@@ -31,6 +36,9 @@ pub fn run(args: &ShapesArgs) -> anyhow::Result<()> {
             .collect::<anyhow::Result<_>>()?
     };
     std::fs::create_dir_all(&out).with_context(|| format!("creating {}", out.display()))?;
+    if args.rough {
+        return write_rough(vertices, &out);
+    }
     for shape in &selected {
         let meshed = shape.mesh_with_info(vertices);
         let mesh = &meshed.mesh;
@@ -56,5 +64,35 @@ pub fn run(args: &ShapesArgs) -> anyhow::Result<()> {
         }
     }
     println!("wrote {} shapes to {}", selected.len(), out.display());
+    Ok(())
+}
+
+/// Writes the rough set: each mesh, its clean shape's truth and what a user
+/// expects of the skeleton.
+fn write_rough(vertices: usize, out: &std::path::Path) -> anyhow::Result<()> {
+    let set = shapes::rough::all(vertices);
+    for r in &set {
+        let off = out.join(format!("{}.off", r.name));
+        shapes::write_off(&r.mesh, &off).with_context(|| format!("writing {}", off.display()))?;
+        let json = out.join(format!("{}.truth.json", r.name));
+        shapes::write_atomic(&json, r.shape.truth().to_json().as_bytes())
+            .with_context(|| format!("writing {}", json.display()))?;
+        let expect = serde_json::json!({
+            "what": r.what, "components": r.components, "loops": r.loops, "leaves": r.leaves,
+        });
+        let json = out.join(format!("{}.expect.json", r.name));
+        shapes::write_atomic(&json, expect.to_string().as_bytes())
+            .with_context(|| format!("writing {}", json.display()))?;
+        let topo = r.mesh.topology();
+        println!(
+            "{:<20} vertices {:>6}  components {}  closed {}  ({})",
+            r.name,
+            r.mesh.n_vertices(),
+            topo.components,
+            topo.closed,
+            r.what
+        );
+    }
+    println!("wrote {} rough meshes to {}", set.len(), out.display());
     Ok(())
 }

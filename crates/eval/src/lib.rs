@@ -66,9 +66,12 @@ pub struct InsideReport {
     /// Skeleton points tested: nodes plus points along the edges every
     /// [`INSIDE_STEP`] × diagonal.
     pub points: usize,
-    /// Fraction of them inside.
+    /// Fraction of them inside: winding number above ½
+    /// ([`rbfskel_mesh::inside`]).
     pub fraction: f64,
-    /// Whether the mesh is closed; if not, `fraction` is approximate.
+    /// Whether the mesh is closed. If not, inside is still decided by the
+    /// winding number, which closes small holes as a user would, but the
+    /// solid of a surface with large openings is a matter of judgement.
     pub exact: bool,
 }
 
@@ -245,7 +248,7 @@ impl EvalReport {
                 "inside: {:.1}% of {} skeleton points are inside the mesh{}",
                 100.0 * i.fraction,
                 i.points,
-                if i.exact { "" } else { " (approximate: the mesh is open)" }
+                if i.exact { "" } else { " (the mesh is open: inside by winding number)" }
             );
         }
         if let Some(r) = &self.truth {

@@ -1,30 +1,46 @@
-//! Point-in-mesh by ray parity.
+//! Inside and outside by the generalized winding number (Jacobson, Kavan
+//! and Sorkine-Hornung 2013), evaluated fast with a tree over the triangles
+//! (Barill, Dickson, Schmidt, Levin and Jacobson 2018).
 //!
-//! Each query casts three rays in fixed, generic directions; a ray crossing
-//! the surface an odd number of times says "inside", and the majority of
-//! the three decides. For a closed (watertight) mesh each ray is already
-//! right except for rounding right at an edge or vertex, which the vote
-//! absorbs; for an open mesh parity has no exact meaning and the vote is an
-//! approximation that is good when the holes are small.
+//! The winding number of a point is the signed solid angle the surface
+//! subtends there, over 4π: 1 inside a closed outward-facing surface, 0
+//! outside, and for a surface with holes, several overlapping bodies or
+//! a triangle soup, a smooth value that is still near 1 where a user would
+//! call the point inside and near 0 where not. Ray parity, which this
+//! replaced, has no meaning for those: a ray through a hole or through the
+//! overlap of two bodies counts wrong. A point is inside when its winding
+//! number exceeds ½.
 //!
-//! Ray hits are found through a uniform grid over the triangles projected on
-//! the plane perpendicular to the ray, so a query looks only at the
-//! triangles in one cell: a 3M-triangle mesh takes a few linear passes to
-//! index and each query costs next to nothing.
-//!
-//! A ray through an edge or vertex is decided by symbolic perturbation: the
-//! query is treated as moved by `(ε, ε²)` in the projection plane, and each
-//! edge's orientation test is computed in a canonical vertex order so the
-//! two triangles sharing an edge always disagree about which side the query
-//! is on. The ray then hits exactly one of them.
+//! No crate computes this without pulling in a whole mesh-processing or
+//! CSG library, and the tree here reuses the mesh's own arrays; so it is
+//! written here. The tree is a bounding-volume hierarchy over the triangles'
+//! centroids (median splits along the longest side). Each node keeps the
+//! first two moments of its triangles' area vectors about their
+//! area-weighted centre; a node whose centre is farther from the query
+//! than `BETA` times its radius contributes its order-2 expansion, every
+//! other leaf its triangles' exact solid angles (van Oosterom and Strackee
+//! 1983). Queries run in parallel; each sums in a fixed order, so results
+//! do not depend on the thread count.
 
 use crate::TriMesh;
-use glam::{DMat3, DVec3, EulerRot};
+use glam::{DMat3, DVec3};
 use rayon::prelude::*;
 
-/// Whether each point is inside the mesh (majority of three ray parities).
-/// Indexes the mesh for this one call; [`InsideTest`] keeps the index for
-/// several.
+/// How far, in units of a node's radius, a query must be from the node's
+/// centre for the expansion to stand for its triangles. Barill et al. use 2;
+/// measured here against direct summation (the tests), 2 leaves errors of
+/// 0.026 of a whole winding, 3 leaves 0.005 and 4 under 0.002. The inside
+/// test asks only whether the value exceeds ½, but the winding of a vertex
+/// is read against thresholds too, so 3.
+const BETA: f64 = 3.0;
+
+/// Triangles per leaf at most: small enough that a query near the surface
+/// sums few exact solid angles, large enough to keep the tree small (each
+/// node is about a hundred bytes).
+const LEAF: usize = 16;
+
+/// Whether each point is inside the mesh (winding number above ½). Indexes
+/// the mesh for this one call; [`InsideTest`] keeps the index for several.
 pub fn inside_flags(mesh: &TriMesh, points: &[DVec3]) -> Vec<bool> {
     if points.is_empty() {
         return Vec::new();
@@ -32,35 +48,7 @@ pub fn inside_flags(mesh: &TriMesh, points: &[DVec3]) -> Vec<bool> {
     InsideTest::new(mesh).flags(points)
 }
 
-/// A mesh indexed for point-in-mesh queries: indexing a multi-million
-/// triangle mesh takes a good part of a second, so a caller with several
-/// batches of points builds this once.
-pub struct InsideTest<'a> {
-    casters: [RayCaster<'a>; 3],
-}
-
-impl<'a> InsideTest<'a> {
-    /// Indexes the mesh along the three ray directions.
-    pub fn new(mesh: &'a TriMesh) -> Self {
-        // A fixed rotation of the coordinate axes: generic enough that the
-        // rays are not parallel to the faces of axis-aligned models (boxes,
-        // extruded shapes), deterministic, and mutually orthogonal for
-        // independence.
-        let rot = DMat3::from_euler(EulerRot::XYZ, 0.5417, 0.7171, 1.1197);
-        let axes = [rot.x_axis, rot.y_axis, rot.z_axis];
-        let caster = |i: usize| RayCaster::new(mesh, axes[i], axes[(i + 1) % 3], axes[(i + 2) % 3]);
-        Self { casters: [caster(0), caster(1), caster(2)] }
-    }
-
-    /// Whether each point is inside (majority of three ray parities).
-    pub fn flags(&self, points: &[DVec3]) -> Vec<bool> {
-        points.par_iter().map(|&p| self.casters.iter().filter(|c| c.crossings(p) % 2 == 1).count() >= 2).collect()
-    }
-}
-
-/// The fraction of `points` inside the mesh, 0 for no points. Exact (up to
-/// rounding) for a closed mesh; approximate for an open one (see the
-/// module notes).
+/// The fraction of `points` inside the mesh, 0 for no points.
 pub fn inside_fraction(mesh: &TriMesh, points: &[DVec3]) -> f64 {
     if points.is_empty() {
         return 0.0;
@@ -68,174 +56,223 @@ pub fn inside_fraction(mesh: &TriMesh, points: &[DVec3]) -> f64 {
     inside_flags(mesh, points).iter().filter(|&&b| b).count() as f64 / points.len() as f64
 }
 
-/// The triangles projected on the plane spanned by `u`, `w`, bucketed in a
-/// grid, for rays cast along `+d`.
-struct RayCaster<'a> {
-    tris: &'a [[u32; 3]],
-    /// Projected 2D coordinates of each vertex.
-    uv: Vec<[f64; 2]>,
-    /// Each vertex's coordinate along the ray.
-    depth: Vec<f64>,
-    d: DVec3,
-    u: DVec3,
-    w: DVec3,
-    lo: [f64; 2],
-    inv_cell: [f64; 2],
-    dims: [usize; 2],
-    /// Cell `c`'s triangles are `items[start[c]..start[c + 1]]`.
-    start: Vec<u32>,
-    items: Vec<u32>,
+/// A mesh indexed for winding-number queries: indexing a multi-million
+/// triangle mesh takes a good part of a second, so a caller with several
+/// batches of points builds this once.
+pub struct InsideTest<'a> {
+    positions: &'a [DVec3],
+    /// The triangles in tree order: a leaf's triangles are a range, and
+    /// lie together in memory.
+    tris: Vec<[u32; 3]>,
+    nodes: Vec<Node>,
 }
 
-impl<'a> RayCaster<'a> {
-    fn new(mesh: &'a TriMesh, d: DVec3, u: DVec3, w: DVec3) -> Self {
-        let pos = mesh.positions();
-        let tris = mesh.triangles();
-        let uv: Vec<[f64; 2]> = pos.par_iter().map(|p| [p.dot(u), p.dot(w)]).collect();
-        let depth: Vec<f64> = pos.par_iter().map(|p| p.dot(d)).collect();
-        let (mut lo, mut hi) = ([f64::INFINITY; 2], [f64::NEG_INFINITY; 2]);
-        for t in tris {
-            for &v in t {
-                for k in 0..2 {
-                    lo[k] = lo[k].min(uv[v as usize][k]);
-                    hi[k] = hi[k].max(uv[v as usize][k]);
-                }
-            }
-        }
-        let ext = [(hi[0] - lo[0]).max(f64::MIN_POSITIVE), (hi[1] - lo[1]).max(f64::MIN_POSITIVE)];
-        // About one cell per triangle, shaped like the projection; halved
-        // until the buckets stay within a few entries per triangle, so that
-        // a few huge triangles over a fine mesh cannot blow up memory.
-        let nt = tris.len() as f64;
-        let aspect = (ext[0] / ext[1]).clamp(1e-3, 1e3);
-        let mut dims = [
-            ((nt * aspect).sqrt().ceil() as usize).clamp(1, 4096),
-            ((nt / aspect).sqrt().ceil() as usize).clamp(1, 4096),
-        ];
-        let budget = 8 * tris.len() + (1 << 20);
-        let cell_range = |t: &[u32; 3], dims: [usize; 2]| -> [[usize; 2]; 2] {
-            let mut r = [[usize::MAX, 0]; 2];
-            for k in 0..2 {
-                let inv = dims[k] as f64 / ext[k];
-                for &v in t {
-                    let c = cell_coord(uv[v as usize][k], lo[k], inv, dims[k]);
-                    r[k][0] = r[k][0].min(c);
-                    r[k][1] = r[k][1].max(c);
-                }
-            }
-            r
-        };
-        loop {
-            let total: usize = tris
-                .par_iter()
-                .map(|t| {
-                    let r = cell_range(t, dims);
-                    (r[0][1] - r[0][0] + 1) * (r[1][1] - r[1][0] + 1)
-                })
-                .sum();
-            if total <= budget || (dims[0] == 1 && dims[1] == 1) {
-                break;
-            }
-            dims = [dims[0].div_ceil(2), dims[1].div_ceil(2)];
-        }
-        let ncell = dims[0] * dims[1];
-        let mut count = vec![0u32; ncell + 1];
-        // Two passes (count, then fill) recomputing each triangle's cells:
-        // storing them would cost more memory than the index itself.
-        for t in tris {
-            let r = cell_range(t, dims);
-            for y in r[1][0]..=r[1][1] {
-                for x in r[0][0]..=r[0][1] {
-                    count[y * dims[0] + x + 1] += 1;
-                }
-            }
-        }
-        for c in 0..ncell {
-            count[c + 1] += count[c];
-        }
-        let start = count;
-        let mut fill = start.clone();
-        let mut items = vec![0u32; start[ncell] as usize];
-        for (ti, t) in tris.iter().enumerate() {
-            let r = cell_range(t, dims);
-            for y in r[1][0]..=r[1][1] {
-                for x in r[0][0]..=r[0][1] {
-                    let c = y * dims[0] + x;
-                    items[fill[c] as usize] = ti as u32;
-                    fill[c] += 1;
-                }
-            }
-        }
-        let inv_cell = [dims[0] as f64 / ext[0], dims[1] as f64 / ext[1]];
-        Self { tris, uv, depth, d, u, w, lo, inv_cell, dims, start, items }
+/// One node of the tree. Moments are about `centre`.
+struct Node {
+    centre: DVec3,
+    /// Every vertex of the node's triangles is within this of `centre`.
+    radius: f64,
+    /// Σ of the triangles' area vectors (area × unit normal).
+    normal: DVec3,
+    /// Σ of area vector ⊗ (centroid − centre): the order-2 moment,
+    /// `second[i][j]` for normal component i and offset component j. f32
+    /// halves the tree for a term that is itself a correction.
+    second: [[f32; 3]; 3],
+    /// Leaf: `tris[first..first + count]`; inner node: children at `first`
+    /// and `first + 1`, `count == 0`.
+    first: u32,
+    count: u32,
+}
+
+impl<'a> InsideTest<'a> {
+    /// Builds the tree over the mesh's triangles.
+    pub fn new(mesh: &'a TriMesh) -> Self {
+        Self::of_triangles(mesh.positions(), mesh.triangles())
     }
 
-    /// Number of triangles the ray from `p` along `+d` crosses.
-    fn crossings(&self, p: DVec3) -> usize {
-        let q = [p.dot(self.u), p.dot(self.w)];
-        let qd = p.dot(self.d);
-        let hi =
-            [self.lo[0] + self.dims[0] as f64 / self.inv_cell[0], self.lo[1] + self.dims[1] as f64 / self.inv_cell[1]];
-        if !(q[0] >= self.lo[0] && q[0] <= hi[0] && q[1] >= self.lo[1] && q[1] <= hi[1]) {
-            return 0;
+    /// Builds the tree over some triangles of a mesh (one body of several,
+    /// say), given by indices into `positions`.
+    pub fn of_triangles(positions: &'a [DVec3], tris: &[[u32; 3]]) -> Self {
+        let pos = positions;
+        // Per triangle: centroid, area vector.
+        let info: Vec<(DVec3, DVec3)> = tris
+            .par_iter()
+            .map(|t| {
+                let [a, b, c] = t.map(|v| pos[v as usize]);
+                ((a + b + c) / 3.0, 0.5 * (b - a).cross(c - a))
+            })
+            .collect();
+        let mut order: Vec<u32> = (0..tris.len() as u32).collect();
+        let mut nodes = Vec::with_capacity(2 * tris.len() / LEAF + 2);
+        if !tris.is_empty() {
+            nodes.push(placeholder());
+            build(&mut nodes, 0, &mut order, 0, &info);
         }
-        let cx = cell_coord(q[0], self.lo[0], self.inv_cell[0], self.dims[0]);
-        let cy = cell_coord(q[1], self.lo[1], self.inv_cell[1], self.dims[1]);
-        let c = cy * self.dims[0] + cx;
-        let mut n = 0;
-        for &ti in &self.items[self.start[c] as usize..self.start[c + 1] as usize] {
-            let t = self.tris[ti as usize];
-            let mut o = [0.0; 3];
-            let mut side = [0i8; 3];
-            for k in 0..3 {
-                let (a, b) = (t[k], t[(k + 1) % 3]);
-                (o[k], side[k]) = self.edge_side(a, b, q);
-            }
-            if side[0] == 0 || side[0] != side[1] || side[1] != side[2] {
-                continue;
-            }
-            // Barycentric weights are the sub-areas opposite each vertex.
-            let total = o[0] + o[1] + o[2];
-            if total == 0.0 {
-                continue;
-            }
-            let [da, db, dc] = t.map(|v| self.depth[v as usize]);
-            let hit = (o[1] * da + o[2] * db + o[0] * dc) / total;
-            if hit > qd {
-                n += 1;
-            }
+        let mut test = Self { positions, tris: order.iter().map(|&t| tris[t as usize]).collect(), nodes };
+        if !test.nodes.is_empty() {
+            let info: Vec<(DVec3, DVec3)> = order.iter().map(|&t| info[t as usize]).collect();
+            test.moments(0, &info);
         }
-        n
+        test
     }
 
-    /// Signed area of `(a, b, q)` and the side of edge `a → b` the query is
-    /// on, with zero broken by the perturbation `q + (ε, ε²)`. Computed from
-    /// the lower-numbered vertex so both triangles on an edge see the same
-    /// number, then flipped to `a → b`.
-    fn edge_side(&self, a: u32, b: u32, q: [f64; 2]) -> (f64, i8) {
-        let (lo, hi, flip) = if a < b { (a, b, 1.0) } else { (b, a, -1.0) };
-        let (pl, ph) = (self.uv[lo as usize], self.uv[hi as usize]);
-        let (ex, ey) = (ph[0] - pl[0], ph[1] - pl[1]);
-        let o = ex * (q[1] - pl[1]) - ey * (q[0] - pl[0]);
-        // d/dε of the perturbed area is -ey, then d/dε² is ex.
-        let s = if o != 0.0 {
-            o.signum()
-        } else if ey != 0.0 {
-            -ey.signum()
-        } else if ex != 0.0 {
-            ex.signum()
-        } else {
-            0.0
-        };
-        (o * flip, (s * flip) as i8)
+    /// Fills in the moments of node `i` and its subtree, bottom-up.
+    /// `info` is per triangle in tree order.
+    fn moments(&mut self, i: usize, info: &[(DVec3, DVec3)]) -> f64 {
+        let (first, count) = (self.nodes[i].first as usize, self.nodes[i].count as usize);
+        let pos = self.positions;
+        if count > 0 {
+            let ids = first..first + count;
+            let (mut area, mut normal, mut weighted) = (0.0, DVec3::ZERO, DVec3::ZERO);
+            for t in ids.clone() {
+                let (c, n) = info[t];
+                let a = n.length();
+                area += a;
+                normal += n;
+                weighted += a * c;
+            }
+            let centre = if area > 0.0 { weighted / area } else { info[first].0 };
+            let mut second = DMat3::ZERO;
+            let mut radius = 0.0f64;
+            for t in ids {
+                let (c, n) = info[t];
+                second += outer(n, c - centre);
+                for v in self.tris[t] {
+                    radius = radius.max(pos[v as usize].distance(centre));
+                }
+            }
+            let node = &mut self.nodes[i];
+            (node.centre, node.radius, node.normal, node.second) = (centre, radius, normal, to_f32(second));
+            return area;
+        }
+        let (l, r) = (first, first + 1);
+        let (al, ar) = (self.moments(l, info), self.moments(r, info));
+        let (nl, nr) = (&self.nodes[l], &self.nodes[r]);
+        let area = al + ar;
+        let centre = if area > 0.0 { (al * nl.centre + ar * nr.centre) / area } else { nl.centre };
+        // Shifting a moment to a new centre adds normal ⊗ (old − new).
+        let second = to_f64(nl.second)
+            + outer(nl.normal, nl.centre - centre)
+            + to_f64(nr.second)
+            + outer(nr.normal, nr.centre - centre);
+        let radius = (nl.centre.distance(centre) + nl.radius).max(nr.centre.distance(centre) + nr.radius);
+        let normal = nl.normal + nr.normal;
+        let node = &mut self.nodes[i];
+        (node.centre, node.radius, node.normal, node.second) = (centre, radius, normal, to_f32(second));
+        area
+    }
+
+    /// The generalized winding number at `p`: about 1 inside, 0 outside,
+    /// ½ on the surface.
+    pub fn winding(&self, p: DVec3) -> f64 {
+        if self.nodes.is_empty() {
+            return 0.0;
+        }
+        let pos = self.positions;
+        let mut sum = 0.0;
+        let mut stack = vec![0usize];
+        while let Some(i) = stack.pop() {
+            let node = &self.nodes[i];
+            let r = node.centre - p;
+            let d2 = r.length_squared();
+            if d2 > (BETA * node.radius).powi(2) {
+                // Order 1: the area vector seen from p; order 2: its first
+                // moment against the gradient of (x − p)/|x − p|³.
+                let d = d2.sqrt();
+                let inv3 = 1.0 / (d2 * d);
+                let m = to_f64(node.second);
+                let trace = m.x_axis.x + m.y_axis.y + m.z_axis.z;
+                // m's columns are the offset components, so m·r sums over
+                // the offset index and r·(m·r) over both.
+                let rmr = r.dot(m * r);
+                sum += r.dot(node.normal) * inv3 + trace * inv3 - 3.0 * rmr * inv3 / d2;
+            } else if node.count > 0 {
+                let (first, count) = (node.first as usize, node.count as usize);
+                for t in &self.tris[first..first + count] {
+                    let [a, b, c] = t.map(|v| pos[v as usize] - p);
+                    sum += solid_angle(a, b, c);
+                }
+            } else {
+                stack.push(node.first as usize + 1);
+                stack.push(node.first as usize);
+            }
+        }
+        sum / (4.0 * std::f64::consts::PI)
+    }
+
+    /// The winding number at each point.
+    pub fn windings(&self, points: &[DVec3]) -> Vec<f64> {
+        points.par_iter().map(|&p| self.winding(p)).collect()
+    }
+
+    /// Whether each point is inside (winding number above ½).
+    pub fn flags(&self, points: &[DVec3]) -> Vec<bool> {
+        points.par_iter().map(|&p| self.winding(p) > 0.5).collect()
     }
 }
 
-/// The grid cell of coordinate `x`, clamped so the upper boundary and
-/// rounding stay in range; used for triangles and queries alike so a query
-/// inside a triangle's bounds is always in one of its cells.
-fn cell_coord(x: f64, lo: f64, inv: f64, n: usize) -> usize {
-    (((x - lo) * inv) as usize).min(n - 1)
+fn placeholder() -> Node {
+    Node { centre: DVec3::ZERO, radius: 0.0, normal: DVec3::ZERO, second: [[0.0; 3]; 3], first: 0, count: 0 }
+}
+
+/// Splits `ids` (the triangles of node `i`, at `offset` in the order) at
+/// the median centroid along the longest side of their centroids' box,
+/// recursively. Ties are broken by triangle index, so the tree, and with
+/// it every sum, depends only on the mesh.
+fn build(nodes: &mut Vec<Node>, i: usize, ids: &mut [u32], offset: usize, info: &[(DVec3, DVec3)]) {
+    if ids.len() <= LEAF {
+        nodes[i].first = offset as u32;
+        nodes[i].count = ids.len() as u32;
+        return;
+    }
+    let (lo, hi) = ids.iter().fold((DVec3::INFINITY, DVec3::NEG_INFINITY), |(lo, hi), &t| {
+        let c = info[t as usize].0;
+        (lo.min(c), hi.max(c))
+    });
+    let ext = hi - lo;
+    let axis = if ext.x >= ext.y && ext.x >= ext.z {
+        0
+    } else if ext.y >= ext.z {
+        1
+    } else {
+        2
+    };
+    let mid = ids.len() / 2;
+    ids.select_nth_unstable_by(mid, |&a, &b| {
+        info[a as usize].0[axis].total_cmp(&info[b as usize].0[axis]).then(a.cmp(&b))
+    });
+    let left = nodes.len();
+    nodes.push(placeholder());
+    nodes.push(placeholder());
+    nodes[i].first = left as u32;
+    let (l, r) = ids.split_at_mut(mid);
+    build(nodes, left, l, offset, info);
+    build(nodes, left + 1, r, offset + mid, info);
+}
+
+/// The signed solid angle of the triangle `(a, b, c)`, given relative to
+/// the query point: positive when the query sees its vertices
+/// counter-clockwise (from behind an outward face), 0 for a query in the
+/// triangle's plane.
+fn solid_angle(a: DVec3, b: DVec3, c: DVec3) -> f64 {
+    let (la, lb, lc) = (a.length(), b.length(), c.length());
+    let num = a.dot(b.cross(c));
+    let den = la * lb * lc + a.dot(b) * lc + b.dot(c) * la + c.dot(a) * lb;
+    2.0 * num.atan2(den)
+}
+
+/// `u ⊗ v` as a matrix whose column j is `u · v[j]`, so that entry (i, j)
+/// is `u[i] v[j]`.
+fn outer(u: DVec3, v: DVec3) -> DMat3 {
+    DMat3::from_cols(u * v.x, u * v.y, u * v.z)
+}
+
+fn to_f32(m: DMat3) -> [[f32; 3]; 3] {
+    m.to_cols_array_2d().map(|c| c.map(|x| x as f32))
+}
+
+fn to_f64(m: [[f32; 3]; 3]) -> DMat3 {
+    DMat3::from_cols_array_2d(&m.map(|c| c.map(f64::from)))
 }
 
 #[cfg(test)]
@@ -244,8 +281,8 @@ mod tests {
     use std::collections::HashMap;
 
     /// A welded cube `[0, n]³` with each face cut into unit squares, so
-    /// that axis-aligned rays from integer and half-integer points pass
-    /// exactly through vertices and edges.
+    /// that queries on the lattice's planes line up with edges and vertices
+    /// (where ray parity needed symbolic perturbation).
     fn lattice_cube(n: i64) -> TriMesh {
         let mut ids: HashMap<[i64; 3], u64> = HashMap::new();
         let mut pos = Vec::new();
@@ -268,7 +305,6 @@ mod tests {
                             p
                         };
                         let q = [at(i, j), at(i + 1, j), at(i + 1, j + 1), at(i, j + 1)].map(&mut id);
-                        // Alternate the diagonal so both directions occur.
                         if (i + j) % 2 == 0 {
                             tris.push([q[0], q[1], q[2]]);
                             tris.push([q[0], q[2], q[3]]);
@@ -280,32 +316,139 @@ mod tests {
                 }
             }
         }
-        TriMesh::new(pos, tris).unwrap().0
+        let mut mesh = TriMesh::new(pos, tris).unwrap().0;
+        mesh.orient_consistently();
+        mesh.orient_outward();
+        mesh
+    }
+
+    fn widen(t: Vec<[u32; 3]>) -> Vec<[u64; 3]> {
+        t.into_iter().map(|t| t.map(u64::from)).collect()
+    }
+
+    /// Direct summation over every triangle: the reference.
+    fn exact(mesh: &TriMesh, p: DVec3) -> f64 {
+        let pos = mesh.positions();
+        mesh.triangles()
+            .iter()
+            .map(|t| solid_angle(pos[t[0] as usize] - p, pos[t[1] as usize] - p, pos[t[2] as usize] - p))
+            .sum::<f64>()
+            / (4.0 * std::f64::consts::PI)
     }
 
     #[test]
-    fn every_single_ray_is_right_through_vertices_and_edges() {
-        let n = 4;
+    fn inside_and_outside_of_a_closed_cube_through_its_vertices_and_edges() {
+        let n = 8;
         let mesh = lattice_cube(n);
         assert!(mesh.topology().closed);
-        let (x, y, z) = (DVec3::X, DVec3::Y, DVec3::Z);
+        let test = InsideTest::new(&mesh);
         let mut checked = 0;
-        for (d, u, w) in [(x, y, z), (y, z, x), (z, x, y), (-x, z, y)] {
-            let caster = RayCaster::new(&mesh, d, u, w);
-            for i in -1..=2 * n + 1 {
-                for j in -1..=2 * n + 1 {
-                    for k in -1..=2 * n + 1 {
-                        let p = DVec3::new(i as f64, j as f64, k as f64) * 0.5;
-                        let inside = [p.x, p.y, p.z].iter().all(|&c| c > 0.0 && c < n as f64);
-                        let outside = [p.x, p.y, p.z].iter().any(|&c| c < 0.0 || c > n as f64);
-                        if inside || outside {
-                            assert_eq!(caster.crossings(p) % 2 == 1, inside, "{p} along {d}");
-                            checked += 1;
-                        }
+        for i in -1..=2 * n + 1 {
+            for j in -1..=2 * n + 1 {
+                for k in -1..=2 * n + 1 {
+                    let p = DVec3::new(i as f64, j as f64, k as f64) * 0.5;
+                    let inside = [p.x, p.y, p.z].iter().all(|&c| c > 0.0 && c < n as f64);
+                    let outside = [p.x, p.y, p.z].iter().any(|&c| c < 0.0 || c > n as f64);
+                    if inside || outside {
+                        let w = test.winding(p);
+                        let want = if inside { 1.0 } else { 0.0 };
+                        assert!((w - want).abs() < 0.02, "{p}: {w}");
+                        checked += 1;
                     }
                 }
             }
         }
-        assert!(checked > 1000);
+        assert!(checked > 4000);
+    }
+
+    #[test]
+    fn the_tree_matches_direct_summation() {
+        let mesh = lattice_cube(12);
+        let test = InsideTest::new(&mesh);
+        assert!(test.nodes.len() > 50, "the test must exercise far nodes");
+        // A fixed pseudo-random cloud in and around the cube.
+        let mut s = 0x9e37_79b9_7f4a_7c15u64;
+        let mut next = || {
+            s ^= s << 13;
+            s ^= s >> 7;
+            s ^= s << 17;
+            (s >> 11) as f64 / (1u64 << 53) as f64
+        };
+        let mut worst = 0.0f64;
+        for _ in 0..2000 {
+            let p = DVec3::new(next(), next(), next()) * 24.0 - DVec3::splat(6.0);
+            worst = worst.max((test.winding(p) - exact(&mesh, p)).abs());
+        }
+        assert!(worst < 1e-2, "worst error {worst}");
+    }
+
+    #[test]
+    fn a_hole_or_a_missing_face_still_leaves_the_inside_inside() {
+        let mesh = lattice_cube(8);
+        // Remove the faces of one 2×2 patch of the top (a hole an eighth of
+        // the side across), and then a whole side.
+        let top: Vec<usize> = (0..mesh.triangles().len())
+            .filter(|&t| {
+                let c = mesh.triangles()[t].map(|v| mesh.positions()[v as usize]);
+                let m = (c[0] + c[1] + c[2]) / 3.0;
+                m.z == 8.0 && m.x > 3.0 && m.x < 5.0 && m.y > 3.0 && m.y < 5.0
+            })
+            .collect();
+        assert_eq!(top.len(), 8);
+        let keep: Vec<[u32; 3]> =
+            mesh.triangles().iter().enumerate().filter(|(i, _)| !top.contains(i)).map(|(_, t)| *t).collect();
+        let holed = TriMesh::new(mesh.positions().to_vec(), widen(keep)).unwrap().0;
+        assert!(!holed.topology().closed);
+        let test = InsideTest::new(&holed);
+        for p in [DVec3::splat(4.0), DVec3::new(4.0, 4.0, 7.0), DVec3::new(1.0, 1.0, 1.0)] {
+            assert!(test.winding(p) > 0.75, "{p}: {}", test.winding(p));
+        }
+        for p in [DVec3::new(4.0, 4.0, 9.0), DVec3::new(-1.0, 4.0, 4.0), DVec3::splat(20.0)] {
+            assert!(test.winding(p) < 0.25, "{p}: {}", test.winding(p));
+        }
+        let side: Vec<[u32; 3]> = mesh
+            .triangles()
+            .iter()
+            .filter(|t| !t.iter().all(|&v| mesh.positions()[v as usize].x == 0.0))
+            .copied()
+            .collect();
+        let open = TriMesh::new(mesh.positions().to_vec(), widen(side)).unwrap().0;
+        // With a whole side missing the centre still sees five sixths of
+        // the surface.
+        assert!(InsideTest::new(&open).flags(&[DVec3::splat(4.0)])[0]);
+    }
+
+    #[test]
+    fn overlapping_bodies_are_one_solid() {
+        // Two boxes that pass through each other, as separate shells: ray
+        // parity calls their overlap outside (two crossings).
+        let a = TriMesh::cuboid(DVec3::new(2.0, 0.5, 0.5));
+        let b = a.map_positions(|p| DVec3::new(p.y, p.x, p.z));
+        let mut pos = a.positions().to_vec();
+        pos.extend_from_slice(b.positions());
+        let mut tris = a.triangles().to_vec();
+        tris.extend(b.triangles().iter().map(|t| t.map(|v| v + 8)));
+        let mut soup = TriMesh::new(pos, widen(tris)).unwrap().0;
+        soup.orient_outward();
+        let test = InsideTest::new(&soup);
+        let w = test.windings(&[DVec3::ZERO, DVec3::new(1.5, 0.0, 0.0), DVec3::new(1.5, 1.5, 0.0)]);
+        assert!((w[0] - 2.0).abs() < 1e-9 && (w[1] - 1.0).abs() < 1e-9 && w[2].abs() < 1e-9, "{w:?}");
+        assert_eq!(
+            test.flags(&[DVec3::ZERO, DVec3::new(0.0, 1.5, 0.0), DVec3::new(1.5, 1.5, 0.0)]),
+            [true, true, false]
+        );
+    }
+
+    #[test]
+    fn the_answer_does_not_depend_on_the_thread_count() {
+        let mesh = lattice_cube(10);
+        let pts: Vec<DVec3> = (0..500).map(|i| DVec3::new(i as f64 * 0.031, (i * 7 % 13) as f64, 5.0)).collect();
+        let test = InsideTest::new(&mesh);
+        let one = rayon::ThreadPoolBuilder::new().num_threads(1).build().unwrap().install(|| test.windings(&pts));
+        let two = rayon::ThreadPoolBuilder::new().num_threads(2).build().unwrap().install(|| test.windings(&pts));
+        assert_eq!(
+            one.iter().map(|w| w.to_bits()).collect::<Vec<_>>(),
+            two.iter().map(|w| w.to_bits()).collect::<Vec<_>>()
+        );
     }
 }

@@ -6,6 +6,7 @@
 //! finite coordinates, indices in range, no degenerate triangles. Later stages
 //! rely on that and do not re-check.
 
+pub mod bodies;
 pub mod inside;
 mod io;
 mod normalization;

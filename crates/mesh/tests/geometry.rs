@@ -61,3 +61,21 @@ fn genus_of_an_open_surface_counts_its_boundary_loops() {
     let open = punched(&s, |i| i % 40 == 0);
     assert_eq!(open.topology().genus, 0, "sphere with holes");
 }
+
+#[test]
+fn small_holes_count_as_closed_and_large_openings_do_not() {
+    use rbfskel_mesh::{Components, EdgeTopology};
+    let capped = |m: &rbfskel_mesh::TriMesh| Components::of(m).capped_genus(&EdgeTopology::of(m), m, 0.1);
+    let t = torus(96, 48);
+    assert_eq!(capped(&t), [Some(1)]);
+    // One triangle out: a hole of perimeter 0.2, under a tenth of the
+    // diagonal (3.7).
+    assert_eq!(capped(&punched(&t, |i| i == 5)), [Some(1)]);
+    // A whole ring of the tube cut out: the opening is the tube's
+    // circumference, larger than a tenth of the diagonal.
+    let pos = t.positions();
+    let ring = |i: usize| t.triangles()[i].iter().all(|&v| pos[v as usize].x > 0.0 && pos[v as usize].y.abs() < 0.1);
+    let cut = punched(&t, ring);
+    assert!(!cut.topology().closed);
+    assert_eq!(capped(&cut), [None]);
+}

@@ -11,6 +11,7 @@
 //! with [`Params`]; what a run used where the parameters left it open is
 //! in [`Report::resolved`].
 
+mod own_scale;
 mod params;
 mod progress;
 mod skeleton_stage;
@@ -23,6 +24,7 @@ pub use rbfskel_field::{default_rbf_radius, FitInfo, Solver, SolverInfo};
 use glam::DVec3;
 pub use rbfskel_field::FitParams;
 use rbfskel_field::{FieldError, Fitted, MemoryBudget, SurfaceSample};
+use rbfskel_mesh::bodies::Bodies;
 use rbfskel_mesh::{Components, CubeMesh, TriMesh};
 use rbfskel_skeleton::prune::PruneStats;
 use rbfskel_skeleton::shrink::{self, ShrinkStats};
@@ -56,6 +58,16 @@ pub struct Report {
     pub n_sample_vertices: usize,
     /// Mesh components.
     pub n_components: usize,
+    /// Bodies: the connected parts of the solid (components that pass
+    /// through or touch each other are one body).
+    pub n_bodies: usize,
+    /// Vertices inside another component of their body, so not on the
+    /// solid's surface: they give no constraint and start no ascent, and
+    /// map to their nearest neighbour's node.
+    pub n_buried: usize,
+    /// Bodies too small for the shared field, skeletonised again each in
+    /// its own cube.
+    pub n_bodies_on_own_scale: usize,
     /// Faces reversed because their winding disagreed with their
     /// neighbours'.
     pub n_reoriented_faces: usize,
@@ -184,8 +196,13 @@ pub struct FittedField {
     pub resolved: Resolved,
     /// Things the user should know.
     pub warnings: Vec<String>,
-    /// The unit vertex normals of `prepared.cube`, as the fit used them.
+    /// The unit vertex normals of `prepared.cube`, as the fit used them
+    /// (zero where a vertex gave no constraint).
     pub normals: Vec<DVec3>,
+    /// The connected components of `prepared.cube`.
+    pub components: Components,
+    /// Its bodies.
+    pub bodies: Bodies,
     /// Seconds spent orienting, normalising and sampling, and fitting.
     pub seconds: (f64, f64),
 }
@@ -208,7 +225,13 @@ pub fn fit_field(input: &TriMesh, params: &Params) -> Result<FittedField, Pipeli
     if refine {
         prepared.cube = rbfskel_mesh::refine::split_long_edges(&prepared.cube, params.fit.max_edge);
     }
-    let sample = SurfaceSample::of_mesh(&prepared.cube);
+    let components = Components::of(&prepared.cube);
+    let bodies = Bodies::of(&prepared.cube, &components);
+    let mut sample = SurfaceSample::of_mesh(&prepared.cube);
+    // Surface buried in another part of the solid is not its boundary.
+    for (v, _) in bodies.buried.iter().enumerate().filter(|(_, &b)| b) {
+        (sample.normals[v], sample.area_vectors[v]) = (DVec3::ZERO, DVec3::ZERO);
+    }
     let resolved = resolve(params, &sample);
     let budget = MemoryBudget {
         limit: resolved.max_memory_bytes,
@@ -241,7 +264,8 @@ pub fn fit_field(input: &TriMesh, params: &Params) -> Result<FittedField, Pipeli
         }
     }
     let normals = sample.normals;
-    Ok(FittedField { fitted, prepared, resolved, warnings, normals, seconds: (prepare_seconds, fit_seconds) })
+    let seconds = (prepare_seconds, fit_seconds);
+    Ok(FittedField { fitted, prepared, resolved, warnings, normals, components, bodies, seconds })
 }
 
 /// The values a run uses where `params` leaves them to the mesh.
@@ -267,10 +291,10 @@ pub fn run(input: &TriMesh, params: &Params, progress: &dyn Progress) -> Result<
     let mut timings = Timings::default();
 
     progress.start("fitting the field", 1);
-    let FittedField { fitted, prepared, resolved, mut warnings, normals, seconds } = fit_field(input, params)?;
+    let FittedField { fitted, prepared, resolved, mut warnings, normals, components, bodies, seconds } =
+        fit_field(input, params)?;
     progress.finish();
     (timings.prepare, timings.fit) = seconds;
-    let comps = Components::of(&prepared.cube);
 
     let t = Instant::now();
     let cube = &prepared.cube;
@@ -280,7 +304,7 @@ pub fn run(input: &TriMesh, params: &Params, progress: &dyn Progress) -> Result<
         fitted.field.as_ref(),
         cube.positions(),
         &normals,
-        &comps.vertex_label,
+        &bodies.vertex_body,
         shared_cell,
         &params.shrink,
         (&|n| progress.start("shrinking (ascents)", n as u64), &|n| progress.advance(n as u64)),
@@ -303,19 +327,30 @@ pub fn run(input: &TriMesh, params: &Params, progress: &dyn Progress) -> Result<
 
     let t = Instant::now();
     progress.start("building the skeleton", 1);
-    let built = skeleton_stage::build(fitted.field.as_ref(), &prepared, &comps, &shrunk, params, &resolved);
+    let built =
+        skeleton_stage::build(fitted.field.as_ref(), &prepared, &components, &bodies, &shrunk, params, &resolved);
+    let mut skeleton = built.skeleton;
+    let redone = own_scale::redo_small_bodies(&mut skeleton, &prepared, &components, &bodies, params);
     progress.finish();
     timings.skeleton = t.elapsed().as_secs_f64();
-    warnings.extend(bodies_without_skeleton(&comps, &built.skeleton));
+    if redone.single_nodes > 0 {
+        warnings.push(format!(
+            "{} bodies too small for any field got a single node at their centroid",
+            redone.single_nodes
+        ));
+    }
+    warnings.extend(bodies_without_skeleton(&bodies, &skeleton));
     // The vertex map of the input's own vertices: those a split added
     // come after them.
-    let mut skeleton = built.skeleton;
     skeleton.correspondence.truncate(input.n_vertices());
     timings.total = t_all.elapsed().as_secs_f64();
 
     let report = Report {
         n_vertices: input.n_vertices(),
-        n_components: comps.count,
+        n_components: components.count,
+        n_bodies: bodies.count,
+        n_buried: bodies.n_buried(),
+        n_bodies_on_own_scale: redone.own_runs,
         n_reoriented_faces: prepared.n_reoriented,
         n_flipped_components: prepared.n_flipped,
         scale: prepared.normalization.scale,
@@ -335,22 +370,22 @@ pub fn run(input: &TriMesh, params: &Params, progress: &dyn Progress) -> Result<
     Ok(Output { skeleton, report })
 }
 
-/// A warning when some mesh components (bodies) got no skeleton node: no
-/// vertex of theirs maps to one.
-fn bodies_without_skeleton(comps: &Components, skeleton: &Skeleton) -> Option<String> {
-    let mut mapped = vec![false; comps.count];
-    let mut size = vec![0usize; comps.count];
-    for (c, node) in comps.vertex_label.iter().zip(&skeleton.correspondence) {
+/// A warning when some bodies got no skeleton node: no vertex of theirs
+/// maps to one.
+fn bodies_without_skeleton(bodies: &Bodies, skeleton: &Skeleton) -> Option<String> {
+    let mut mapped = vec![false; bodies.count];
+    let mut size = vec![0usize; bodies.count];
+    for (c, node) in bodies.vertex_body.iter().zip(&skeleton.correspondence) {
         if let Some(c) = (*c != u32::MAX).then_some(*c as usize) {
             size[c] += 1;
             mapped[c] |= node.is_some();
         }
     }
-    let missing: Vec<usize> = (0..comps.count).filter(|&c| !mapped[c]).collect();
+    let missing: Vec<usize> = (0..bodies.count).filter(|&c| !mapped[c]).collect();
     let largest = missing.iter().map(|&c| size[c]).max()?;
     Some(format!(
         "{} of {} bodies got no skeleton (the largest of them has {largest} vertices): parts below the field's resolution",
         missing.len(),
-        comps.count
+        bodies.count
     ))
 }

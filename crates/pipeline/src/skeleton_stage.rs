@@ -6,8 +6,9 @@ use crate::{Params, Resolved};
 use glam::DVec3;
 use rayon::prelude::*;
 use rbfskel_field::Field;
+use rbfskel_mesh::bodies::Bodies;
 use rbfskel_mesh::spatial::SurfaceDistance;
-use rbfskel_mesh::{Components, CubeMesh, EdgeTopology};
+use rbfskel_mesh::{Components, CubeMesh, EdgeTopology, TriMesh};
 use rbfskel_skeleton::centre::{self, SurfaceSamples};
 use rbfskel_skeleton::cluster;
 use rbfskel_skeleton::prune::{PruneParams, PruneStats};
@@ -38,18 +39,18 @@ pub(crate) fn build(
     field: &dyn Field,
     prepared: &CubeMesh,
     comps: &Components,
+    bodies: &Bodies,
     shrunk: &shrink::Shrunk,
     params: &Params,
     resolved: &Resolved,
 ) -> Built {
     let cube = &prepared.cube;
     let et = EdgeTopology::of(cube);
-    let closed = et.n_boundary() == 0 && et.n_nonmanifold() == 0;
     let dist = SurfaceDistance::new(cube);
     let distance = |p: DVec3| dist.distance(p);
     let converged: Vec<bool> = shrunk.outcome.iter().map(|o| *o == shrink::Outcome::Converged).collect();
     let mut clusters =
-        cluster::cluster(&shrunk.positions, &shrunk.values, &converged, &comps.vertex_label, resolved.cluster_range);
+        cluster::cluster(&shrunk.positions, &shrunk.values, &converged, &bodies.vertex_body, resolved.cluster_range);
     let samples = params.centre.enabled.then(|| SurfaceSamples::new(cube.positions(), params.centre.sample_spacing));
     // The clusters climb to the inscribed balls' centres before they are
     // linked and pruned, so cycles, depth and spurs are judged on the
@@ -58,20 +59,22 @@ pub(crate) fn build(
         let moved = centre::centre(&clusters.centres, &[], &[], samples, &distance, &params.centre);
         std::mem::replace(&mut clusters.centres, moved)
     });
-    // Indexed once for every inside test below.
-    let inside = closed.then(|| rbfskel_mesh::inside::InsideTest::new(cube));
+    // The solid by winding number, indexed once for every inside test
+    // below: it holds for open surfaces and overlapping bodies too.
+    let inside = rbfskel_mesh::inside::InsideTest::new(cube);
     let min_value = 0.5 * params.fit.constraints.inner_value;
     let (raw, graph) = connect::link_clusters(
         field,
         &clusters.centres,
         &clusters.of_point,
         &et.edges,
-        inside.as_ref(),
+        &inside,
         params.shrink.step,
         min_value,
     );
     let radius: Vec<f64> = clusters.centres.par_iter().map(|&c| distance(c)).collect();
-    let (kept, prune_stats) = prune_clusters(&clusters, &radius, &graph, comps, &et, &dist, params, resolved);
+    let max_loops = loops_of_bodies(comps, bodies, &et, cube);
+    let (kept, prune_stats) = prune_clusters(&clusters, &radius, &graph, bodies, &max_loops, &dist, params, resolved);
     let prune::Kept { centres: mut kept_centres, radius: mut kept_radius, links, cluster, node_of_cluster } = kept;
     if let Some(field_places) = &field_places {
         let places: Vec<DVec3> = cluster.iter().map(|&c| field_places[c]).collect();
@@ -87,18 +90,18 @@ pub(crate) fn build(
             resolved.attach_reach,
             &params.straighten,
         );
-        connect::keep_straight_links_inside(inside.as_ref(), &kept_centres, moved, was, params.shrink.step)
+        connect::keep_straight_links_inside(&inside, &kept_centres, moved, was, params.shrink.step)
     } else {
         let n = links.links.len();
         (links, vec![false; n])
     };
-    if let (true, Some(test)) = (params.extend.enabled, &inside) {
+    if params.extend.enabled {
         let closest = |p| dist.closest(p);
         let (reach, step) = (resolved.attach_reach, resolved.extend_step);
         kept_centres =
-            connect::extend_leaves_inside(&kept_centres, &links, reach, step, &closest, test, &params.extend);
+            connect::extend_leaves_inside(&kept_centres, &links, reach, step, &closest, &inside, &params.extend);
     }
-    // The ray grids are the largest thing alive here.
+    // The winding tree is among the largest things alive here.
     drop(inside);
     let snake_params = SnakeParams { spacing: resolved.snake_spacing, ..params.snake };
     let (mut skel, on_straight) = connect::build_skeleton(field, &kept_centres, &links, &straight, &snake_params);
@@ -125,8 +128,8 @@ fn prune_clusters(
     clusters: &cluster::Clusters,
     radius: &[f64],
     graph: &connect::ClusterGraph,
-    comps: &Components,
-    et: &EdgeTopology,
+    bodies: &Bodies,
+    max_loops: &[Option<usize>],
     dist: &SurfaceDistance,
     params: &Params,
     resolved: &Resolved,
@@ -134,7 +137,7 @@ fn prune_clusters(
     let mut group = vec![0u32; clusters.centres.len()];
     for (v, c) in clusters.of_point.iter().enumerate() {
         if let Some(c) = c {
-            group[*c as usize] = comps.vertex_label[v];
+            group[*c as usize] = bodies.vertex_body[v];
         }
     }
     let reach: Vec<f64> = if params.prune.enabled {
@@ -144,10 +147,30 @@ fn prune_clusters(
         radius.to_vec()
     };
     let prune_params = PruneParams { min_length: resolved.min_branch_length, ..params.prune };
-    let max_loops = comps.closed_genus(et);
     let (pruned, target, stats) =
-        prune::prune_with_reach(&clusters.centres, radius, &reach, &group, &max_loops, graph, &prune_params);
+        prune::prune_with_reach(&clusters.centres, radius, &reach, &group, max_loops, graph, &prune_params);
     (prune::keep(&clusters.centres, radius, &pruned, &target), stats)
+}
+
+/// Holes whose perimeter is under this fraction of their component's
+/// bounding-box diagonal are taken for missed spots of a closed surface
+/// (docs/TUNING.md, "Small holes").
+pub const SMALL_HOLE: f64 = 0.1;
+
+/// The loops each body's skeleton may keep: the genus of a body of one
+/// component closed but for small holes ([`SMALL_HOLE`]); none known
+/// (`None`) for one with a larger opening, or for several shells passing
+/// through each other, whose union's genus the shells' own do not give.
+fn loops_of_bodies(comps: &Components, bodies: &Bodies, et: &EdgeTopology, cube: &TriMesh) -> Vec<Option<usize>> {
+    let genus = comps.capped_genus(et, cube, SMALL_HOLE);
+    let mut out = vec![None; bodies.count];
+    for (c, g) in genus.into_iter().enumerate() {
+        let b = bodies.of_component[c] as usize;
+        if bodies.n_components[b] == 1 {
+            out[b] = g;
+        }
+    }
+    out
 }
 
 /// Maps the skeleton from the cube back into the input's coordinates and

@@ -17,6 +17,7 @@ mod off;
 mod primitive;
 mod remesh;
 mod rng;
+pub mod rough;
 mod tetra;
 mod truth;
 

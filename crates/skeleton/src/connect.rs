@@ -433,23 +433,20 @@ pub fn extend_leaves(
 /// Exiting links go first: the shortcut rule would otherwise keep an
 /// exiting link and drop the good one of the same triangle. Each link is
 /// scored by its lowest field value along it, sampled every `step`, and −∞
-/// where a sample is outside (`inside`, on a closed mesh).
+/// where a sample is outside the solid (`inside`).
 pub fn link_clusters(
     field: &dyn Field,
     centres: &[DVec3],
     cluster_of: &[Option<u32>],
     mesh_edges: &[[u32; 2]],
-    inside: Option<&rbfskel_mesh::inside::InsideTest>,
+    inside: &rbfskel_mesh::inside::InsideTest,
     step: f64,
     min_value: f64,
 ) -> (ClusterGraph, ClusterGraph) {
     let raw = cluster_graph(mesh_edges, cluster_of);
     let (pts, ranges) = link_samples(centres, &raw, step);
     let value = field.values(&pts);
-    let is_in = match inside {
-        Some(t) => t.flags(&pts),
-        None => vec![true; pts.len()],
-    };
+    let is_in = inside.flags(&pts);
     let depth: Vec<f64> = ranges
         .iter()
         .map(|r| r.clone().map(|i| if is_in[i] { value[i] } else { f64::NEG_INFINITY }).fold(f64::INFINITY, f64::min))
@@ -459,13 +456,12 @@ pub fn link_clusters(
     (raw, kept)
 }
 
-/// Moved attachments are drawn straight (see [`build_skeleton`]); on a
-/// closed mesh (`inside` given) one whose segment would leave the solid (a
-/// limb entering a curved body) goes back to the link it replaced, where
-/// that link is not already present. Returns the links and which are
-/// straight.
+/// Moved attachments are drawn straight (see [`build_skeleton`]); one whose
+/// segment would leave the solid (a limb entering a curved body) goes back
+/// to the link it replaced, where that link is not already present.
+/// Returns the links and which are straight.
 pub fn keep_straight_links_inside(
-    inside: Option<&rbfskel_mesh::inside::InsideTest>,
+    inside: &rbfskel_mesh::inside::InsideTest,
     centres: &[DVec3],
     g: ClusterGraph,
     was: Vec<Option<[u32; 2]>>,
@@ -473,13 +469,13 @@ pub fn keep_straight_links_inside(
 ) -> (ClusterGraph, Vec<bool>) {
     let moved: Vec<usize> = (0..g.links.len()).filter(|&k| was[k].is_some()).collect();
     let mut exits = vec![false; g.links.len()];
-    if let (Some(test), false) = (inside, moved.is_empty()) {
+    if !moved.is_empty() {
         let sub = ClusterGraph {
             links: moved.iter().map(|&k| g.links[k]).collect(),
             support: moved.iter().map(|&k| g.support[k]).collect(),
         };
         let (pts, ranges) = link_samples(centres, &sub, step);
-        let is_in = test.flags(&pts);
+        let is_in = inside.flags(&pts);
         for (&k, r) in moved.iter().zip(ranges) {
             exits[k] = !is_in[r].iter().all(|&b| b);
         }
@@ -505,8 +501,8 @@ pub fn keep_straight_links_inside(
 }
 
 /// [`extend_leaves`] kept inside the solid: a leaf whose new place is
-/// outside stays where it was. Only for a closed mesh, where the tip ahead
-/// stops the walk; through the opening of an open one nothing would.
+/// outside (past a tip, or out through an opening of an open surface)
+/// stays where it was.
 pub fn extend_leaves_inside(
     centres: &[DVec3],
     g: &ClusterGraph,

@@ -1,0 +1,222 @@
+//! Bodies: the connected parts of the solid, not of the surface.
+//!
+//! A mesh's connected components are not what a user counts as parts. Two
+//! shells that pass through each other (a CAD export, a model built from
+//! overlapping primitives) are one solid; so are two that touch. Separate
+//! bones are separate. Here two components are one body when a vertex of
+//! one lies inside the other by its winding number ([`crate::inside`]), and
+//! such a vertex is *buried*: it is inside the solid, not on its boundary,
+//! so it says nothing about where the surface of the solid is.
+//!
+//! Only components whose bounding boxes overlap are tested against each
+//! other, each against a winding tree of the other alone, so a mesh of one
+//! component (the usual case) costs nothing and a scene of many separate
+//! parts little.
+
+use crate::inside::InsideTest;
+use crate::union_find::find;
+use crate::{Components, TriMesh};
+use glam::DVec3;
+use rayon::prelude::*;
+
+/// A vertex whose winding number with respect to another component exceeds
+/// this is inside that component. Below ½, so that parts which only touch
+/// (a vertex on the other's surface, winding ½) count as one body; well
+/// above the tree's error (a few thousandths) and the few hundredths by
+/// which a vertex just outside a coarse neighbour can read.
+pub const INSIDE_OTHER: f64 = 0.4;
+
+/// The bodies of a mesh.
+#[derive(Clone, Debug)]
+pub struct Bodies {
+    /// Body of each vertex; `u32::MAX` for a vertex on no triangle.
+    pub vertex_body: Vec<u32>,
+    /// Body of each mesh component.
+    pub of_component: Vec<u32>,
+    /// Number of bodies.
+    pub count: usize,
+    /// Whether each vertex lies inside another component of its body.
+    pub buried: Vec<bool>,
+    /// Components in each body.
+    pub n_components: Vec<usize>,
+}
+
+impl Bodies {
+    /// Finds the bodies of `mesh`, whose components are `comps`. Labels
+    /// are in order of each body's lowest component, so deterministic.
+    pub fn of(mesh: &TriMesh, comps: &Components) -> Self {
+        let n = mesh.n_vertices();
+        let nc = comps.count;
+        let mut buried = vec![false; n];
+        let mut parent: Vec<u32> = (0..nc as u32).collect();
+        if nc > 1 {
+            let pos = mesh.positions();
+            let mut tris_of: Vec<Vec<[u32; 3]>> = vec![Vec::new(); nc];
+            for (t, &c) in mesh.triangles().iter().zip(&comps.triangle_label) {
+                tris_of[c as usize].push(*t);
+            }
+            let mut verts_of: Vec<Vec<u32>> = vec![Vec::new(); nc];
+            let mut bbox = vec![(DVec3::INFINITY, DVec3::NEG_INFINITY); nc];
+            for (v, &c) in comps.vertex_label.iter().enumerate() {
+                if c != u32::MAX {
+                    verts_of[c as usize].push(v as u32);
+                    let b = &mut bbox[c as usize];
+                    *b = (b.0.min(pos[v]), b.1.max(pos[v]));
+                }
+            }
+            for (d, others) in overlapping_boxes(&bbox).into_iter().enumerate() {
+                if others.is_empty() {
+                    continue;
+                }
+                let (lo, hi) = bbox[d];
+                let test = InsideTest::of_triangles(pos, &tris_of[d]);
+                for c in others {
+                    let cand: Vec<u32> = verts_of[c]
+                        .iter()
+                        .copied()
+                        .filter(|&v| {
+                            let p = pos[v as usize];
+                            p.cmpge(lo).all() && p.cmple(hi).all()
+                        })
+                        .collect();
+                    let pts: Vec<DVec3> = cand.iter().map(|&v| pos[v as usize]).collect();
+                    let w = test.windings(&pts);
+                    let mut any = false;
+                    for (&v, w) in cand.iter().zip(w) {
+                        if w > INSIDE_OTHER {
+                            buried[v as usize] = true;
+                            any = true;
+                        }
+                    }
+                    if any {
+                        let (a, b) = (find(&mut parent, c as u32), find(&mut parent, d as u32));
+                        parent[a.max(b) as usize] = a.min(b);
+                    }
+                }
+            }
+        }
+        let mut label_of_root = vec![u32::MAX; nc];
+        let mut of_component = vec![0u32; nc];
+        let mut n_components = Vec::new();
+        for (c, label) in of_component.iter_mut().enumerate() {
+            let r = find(&mut parent, c as u32) as usize;
+            if label_of_root[r] == u32::MAX {
+                label_of_root[r] = n_components.len() as u32;
+                n_components.push(0);
+            }
+            *label = label_of_root[r];
+            n_components[label_of_root[r] as usize] += 1;
+        }
+        let vertex_body = comps
+            .vertex_label
+            .iter()
+            .map(|&c| if c == u32::MAX { u32::MAX } else { of_component[c as usize] })
+            .collect();
+        Self { vertex_body, of_component, count: n_components.len(), buried, n_components }
+    }
+
+    /// Vertices inside another component of their body.
+    pub fn n_buried(&self) -> usize {
+        self.buried.iter().filter(|&&b| b).count()
+    }
+}
+
+/// For each component, the other components whose boxes overlap its box,
+/// ascending. A sweep along x: the boxes sorted by their low x, each
+/// compared with those whose low x is not past its high x.
+fn overlapping_boxes(bbox: &[(DVec3, DVec3)]) -> Vec<Vec<usize>> {
+    let mut order: Vec<usize> = (0..bbox.len()).collect();
+    order.sort_by(|&a, &b| bbox[a].0.x.total_cmp(&bbox[b].0.x).then(a.cmp(&b)));
+    let pairs: Vec<(usize, usize)> = order
+        .par_iter()
+        .enumerate()
+        .flat_map_iter(|(k, &a)| {
+            let order = &order;
+            order[k + 1..]
+                .iter()
+                .take_while(move |&&b| bbox[b].0.x <= bbox[a].1.x)
+                .filter(move |&&b| bbox[a].0.cmple(bbox[b].1).all() && bbox[b].0.cmple(bbox[a].1).all())
+                .map(move |&b| (a, b))
+        })
+        .collect();
+    let mut out = vec![Vec::new(); bbox.len()];
+    for (a, b) in pairs {
+        out[a].push(b);
+        out[b].push(a);
+    }
+    for o in &mut out {
+        o.sort_unstable();
+    }
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn join(parts: &[TriMesh]) -> TriMesh {
+        let (mut pos, mut tris) = (Vec::new(), Vec::new());
+        for m in parts {
+            let base = pos.len() as u64;
+            pos.extend_from_slice(m.positions());
+            tris.extend(m.triangles().iter().map(|t| t.map(|v| base + u64::from(v))));
+        }
+        TriMesh::new(pos, tris).unwrap().0
+    }
+
+    fn boxed(half: DVec3, at: DVec3) -> TriMesh {
+        // Split so that the overlap has vertices in it, as the method's
+        // resampling gives.
+        crate::refine::split_long_edges(&TriMesh::cuboid(half), 0.2).map_positions(|p| p + at)
+    }
+
+    #[test]
+    fn overlapping_shells_are_one_body_and_separate_ones_are_not() {
+        // Halves chosen so that no vertex lies on another box's face, where
+        // the winding is ½ and either answer would be right.
+        let long = DVec3::new(1.0, 0.15, 0.15);
+        let mesh = join(&[
+            boxed(long, DVec3::ZERO),
+            boxed(DVec3::new(0.25, 1.0, 0.25), DVec3::ZERO),
+            boxed(long, DVec3::new(0.0, 3.0, 0.0)),
+            // Inside the first box's end, wholly: one body with it.
+            boxed(DVec3::splat(0.1), DVec3::new(0.8, 0.0, 0.0)),
+            // Near the first, apart from it.
+            boxed(DVec3::splat(0.1), DVec3::new(1.25, 0.35, 0.0)),
+        ]);
+        let comps = Components::of(&mesh);
+        assert_eq!(comps.count, 5);
+        let bodies = Bodies::of(&mesh, &comps);
+        assert_eq!(bodies.count, 3);
+        assert_eq!(bodies.of_component, [0, 0, 1, 0, 2]);
+        assert_eq!(bodies.n_components, [3, 1, 1]);
+        // Buried: the parts of each crossing bar inside the other, and the
+        // whole small box inside the first.
+        let pos = mesh.positions();
+        for (v, &b) in bodies.buried.iter().enumerate() {
+            let p = pos[v];
+            let c = comps.vertex_label[v];
+            let strictly = |h: DVec3| p.abs().cmplt(h).all();
+            let closed = |h: DVec3| p.abs().cmple(h).all();
+            let (first, second) = (long, DVec3::new(0.25, 1.0, 0.25));
+            let other = match c {
+                0 => Some(second),
+                1 | 3 => Some(first),
+                _ => None,
+            };
+            // On the other's surface (winding ½) either answer is right.
+            if other.is_some_and(|h| closed(h) && !strictly(h)) {
+                continue;
+            }
+            let want = other.is_some_and(strictly);
+            assert_eq!(b, want, "vertex {v} at {p} of component {c}");
+        }
+    }
+
+    #[test]
+    fn one_component_is_one_body_with_nothing_buried() {
+        let mesh = boxed(DVec3::ONE, DVec3::ZERO);
+        let bodies = Bodies::of(&mesh, &Components::of(&mesh));
+        assert_eq!((bodies.count, bodies.n_buried()), (1, 0));
+    }
+}

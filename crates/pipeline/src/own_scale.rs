@@ -1,0 +1,169 @@
+//! Bodies at their own scale.
+//!
+//! All bodies of a mesh share one field, whose resolution (the RBF radius,
+//! at least a tenth of a cube unit, and the sample spacing) follows the
+//! whole mesh. A body much smaller than the mesh, a small bone beside a
+//! femur, a screw beside a housing, is then thinner than the field can
+//! resolve: its vertices find no maximum of their own and it gets no
+//! skeleton, or one stray node. Such a body is skeletonised again on its
+//! own, mapped into its own cube, where the field's resolution follows its
+//! size; its skeleton replaces whatever the shared run gave it.
+
+use crate::{run, NoProgress, Params};
+use glam::DVec3;
+use rbfskel_mesh::bodies::Bodies;
+use rbfskel_mesh::{Components, CubeMesh, TriMesh};
+use rbfskel_skeleton::Skeleton;
+
+/// Bodies with fewer nodes than this in the shared run are run again on
+/// their own: none means the field missed the body, one that it saw only a
+/// blob. A body that is truly a blob (a ball) gives one node again.
+const FEW_NODES: usize = 2;
+
+/// What [`redo_small_bodies`] did.
+#[derive(Clone, Copy, Debug, Default)]
+pub(crate) struct Redone {
+    /// Bodies skeletonised on their own.
+    pub own_runs: usize,
+    /// Of those, bodies whose own run found nothing either, given one
+    /// node at their centroid.
+    pub single_nodes: usize,
+}
+
+/// Runs each body that got fewer than [`FEW_NODES`] nodes again in its own
+/// cube and puts its skeleton in place of the old nodes. `skel` is in the
+/// input's coordinates with its vertex map over `prepared.cube`'s vertices.
+pub(crate) fn redo_small_bodies(
+    skel: &mut Skeleton,
+    prepared: &CubeMesh,
+    comps: &Components,
+    bodies: &Bodies,
+    params: &Params,
+) -> Redone {
+    let mut done = Redone::default();
+    if bodies.count < 2 {
+        return done;
+    }
+    let mut nodes_of: Vec<Vec<u32>> = vec![Vec::new(); bodies.count];
+    for (&b, c) in bodies.vertex_body.iter().zip(&skel.correspondence) {
+        if let (true, Some(c)) = (b != u32::MAX, c) {
+            nodes_of[b as usize].push(*c);
+        }
+    }
+    for n in &mut nodes_of {
+        n.sort_unstable();
+        n.dedup();
+    }
+    let cube = &prepared.cube;
+    for b in 0..bodies.count {
+        if nodes_of[b].len() >= FEW_NODES {
+            continue;
+        }
+        let (sub, vertices) = body_mesh(cube, comps, bodies, b as u32);
+        let Some(sub) = sub else { continue };
+        done.own_runs += 1;
+        let own = match run(&sub, params, &NoProgress) {
+            Ok(out) if !out.skeleton.nodes.is_empty() => out.skeleton,
+            _ => {
+                done.single_nodes += 1;
+                single_node(&sub)
+            }
+        };
+        remove_nodes(skel, &nodes_of[b]);
+        append(skel, own, &vertices, prepared);
+    }
+    done
+}
+
+/// The triangles of body `b` as a mesh of their own (in the cube's
+/// coordinates), and each of its vertices' index in `cube`. `None` when the
+/// body has no triangle.
+fn body_mesh(cube: &TriMesh, comps: &Components, bodies: &Bodies, b: u32) -> (Option<TriMesh>, Vec<u32>) {
+    let mut index = vec![u32::MAX; cube.n_vertices()];
+    let mut vertices = Vec::new();
+    let mut tris = Vec::new();
+    for (t, &c) in cube.triangles().iter().zip(&comps.triangle_label) {
+        if bodies.of_component[c as usize] != b {
+            continue;
+        }
+        tris.push(t.map(|v| {
+            if index[v as usize] == u32::MAX {
+                index[v as usize] = vertices.len() as u32;
+                vertices.push(v);
+            }
+            u64::from(index[v as usize])
+        }));
+    }
+    let pos = vertices.iter().map(|&v| cube.positions()[v as usize]).collect();
+    (TriMesh::new(pos, tris).ok().map(|m| m.0), vertices)
+}
+
+/// One node at the area-weighted centroid of the surface, every vertex
+/// mapped to it: what a body too small for any field gets.
+fn single_node(mesh: &TriMesh) -> Skeleton {
+    let pos = mesh.positions();
+    let (mut sum, mut area) = (DVec3::ZERO, 0.0);
+    for t in mesh.triangles() {
+        let [a, b, c] = t.map(|v| pos[v as usize]);
+        let w = 0.5 * (b - a).cross(c - a).length();
+        sum += w * (a + b + c) / 3.0;
+        area += w;
+    }
+    let centre = if area > 0.0 { sum / area } else { pos[0] };
+    let radius = pos.iter().map(|p| p.distance(centre)).fold(f64::INFINITY, f64::min);
+    Skeleton {
+        nodes: vec![centre],
+        edges: Vec::new(),
+        radius: vec![radius],
+        is_maximum: vec![true],
+        correspondence: vec![Some(0); mesh.n_vertices()],
+    }
+}
+
+/// Removes the nodes `gone` (sorted) and every edge at them, renumbering
+/// the rest; vertices mapped to a removed node map to none.
+fn remove_nodes(skel: &mut Skeleton, gone: &[u32]) {
+    if gone.is_empty() {
+        return;
+    }
+    let mut new = vec![u32::MAX; skel.nodes.len()];
+    let mut next = 0u32;
+    for (i, n) in new.iter_mut().enumerate() {
+        if gone.binary_search(&(i as u32)).is_err() {
+            *n = next;
+            next += 1;
+        }
+    }
+    let keep = |i: usize| new[i] != u32::MAX;
+    skel.nodes = kept(&skel.nodes, &keep);
+    skel.radius = kept(&skel.radius, &keep);
+    skel.is_maximum = kept(&skel.is_maximum, &keep);
+    skel.edges.retain(|e| keep(e[0] as usize) && keep(e[1] as usize));
+    for e in &mut skel.edges {
+        *e = e.map(|v| new[v as usize]);
+    }
+    for c in &mut skel.correspondence {
+        *c = c.and_then(|n| (new[n as usize] != u32::MAX).then_some(new[n as usize]));
+    }
+}
+
+/// The entries of `v` whose index `keep` accepts (an empty `v` stays
+/// empty).
+fn kept<T: Copy>(v: &[T], keep: &impl Fn(usize) -> bool) -> Vec<T> {
+    v.iter().enumerate().filter(|(i, _)| keep(*i)).map(|(_, &x)| x).collect()
+}
+
+/// Adds `own` (a body's skeleton in the cube's coordinates, its vertex map
+/// over the body's vertices, which are `vertices` of the cube mesh) to
+/// `skel` in the input's coordinates.
+fn append(skel: &mut Skeleton, own: Skeleton, vertices: &[u32], prepared: &CubeMesh) {
+    let base = skel.nodes.len() as u32;
+    let norm = &prepared.normalization;
+    skel.nodes.extend(own.nodes.iter().map(|&p| norm.from_cube(p)));
+    skel.radius.extend(own.radius.iter().map(|r| r * norm.scale));
+    skel.is_maximum.extend(&own.is_maximum);
+    skel.edges.extend(own.edges.iter().map(|e| e.map(|v| v + base)));
+    for (&v, c) in vertices.iter().zip(&own.correspondence) {
+        skel.correspondence[v as usize] = c.map(|c| c + base);
+    }
+}
