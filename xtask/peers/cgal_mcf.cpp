@@ -89,8 +89,8 @@ int main(int argc, char** argv) {
   }
   const double write_s = since(w);
 
-  std::printf("cgal_mcf vertices=%zu nodes=%zu edges=%zu read_s=%.4f skeleton_s=%.4f write_s=%.4f wall_s=%.4f\n",
-              static_cast<size_t>(mesh.number_of_vertices()), static_cast<size_t>(boost::num_vertices(skeleton)),
+  std::printf("cgal_mcf version=%s vertices=%zu nodes=%zu edges=%zu read_s=%.4f skeleton_s=%.4f write_s=%.4f wall_s=%.4f\n",
+              CGAL_VERSION_STR, static_cast<size_t>(mesh.number_of_vertices()), static_cast<size_t>(boost::num_vertices(skeleton)),
               static_cast<size_t>(boost::num_edges(skeleton)), read_s, skeleton_s, write_s, since(start));
   return 0;
 }

@@ -29,6 +29,17 @@ pub struct BenchArgs {
     /// Skip the shapes' tables
     #[arg(long)]
     pub no_shapes: bool,
+    /// Instead, run CGAL's mean-curvature-flow skeleton beside rbfskel on
+    /// the shipped shapes and the armadillo levels (needs libcgal-dev and
+    /// libeigen3-dev; without them rbfskel runs alone)
+    #[arg(long)]
+    pub peers: bool,
+    /// With --peers: runs per tool and mesh, alternating; medians reported
+    #[arg(long, value_name = "N", default_value_t = 3, value_parser = clap::value_parser!(u32).range(1..))]
+    pub repeat: u32,
+    /// With --peers: seconds before a run is stopped and reported as timed out
+    #[arg(long, value_name = "SECS", default_value_t = 900.0)]
+    pub peer_timeout: f64,
 }
 
 /// Runs the benchmark and prints a Markdown table (also written to
@@ -37,32 +48,20 @@ pub struct BenchArgs {
 /// scalable field, one table each (what `cargo xtask quality --solver S
 /// --vertices 2500 --shapes-only` prints).
 pub fn run(args: &BenchArgs) -> anyhow::Result<()> {
+    if args.peers {
+        return crate::peers::run(args);
+    }
     let root = crate::workspace_root();
-    let (levels, solver) = (args.levels, &args.solver);
-    // Passed through to the binary: the support of `--solver csrbf`.
-    let support = match args.csrbf_support {
-        Some(s) => vec!["--csrbf-support".to_string(), s.to_string()],
-        None => Vec::new(),
-    };
+    let levels = args.levels;
     let dir = root.join("target/bench");
-    std::fs::create_dir_all(&dir)?;
     let bin = rbfskel_binary(&root)?;
-    let (mut mesh, _) = rbfskel_mesh::read(&root.join("data/armadillo.off"))?;
     let mut rows = Vec::new();
-    for level in 0..=levels {
-        if level > 0 {
-            mesh = crate::subdivide::loop_once(&mesh);
-        }
-        let input = dir.join(format!("armadillo-{level}.ply"));
-        if !input.exists() {
-            crate::subdivide::write_by_extension(&mesh, &input)?;
-        }
+    for (level, input) in armadillo_inputs(&root, levels)?.iter().enumerate() {
         let output = dir.join(format!("armadillo-{level}.json"));
         let t = Instant::now();
         let status = Command::new(&bin)
             .args(["skeleton", input.to_str().context("utf-8 path")?, "-o", output.to_str().context("utf-8 path")?])
-            .args(["--quiet", "--solver", solver])
-            .args(&support)
+            .args(rbfskel_flags(args))
             .status()?;
         let wall = t.elapsed().as_secs_f64();
         anyhow::ensure!(status.success(), "rbfskel failed on {}", input.display());
@@ -136,6 +135,38 @@ pub fn run(args: &BenchArgs) -> anyhow::Result<()> {
         }
     }
     Ok(())
+}
+
+/// `target/bench/armadillo-{0..=levels}.ply`: the armadillo in `data/`
+/// Loop-subdivided 0..=levels times, each written only if missing so that
+/// every benchmark run reads the same files.
+pub fn armadillo_inputs(root: &Path, levels: usize) -> anyhow::Result<Vec<PathBuf>> {
+    let dir = root.join("target/bench");
+    std::fs::create_dir_all(&dir)?;
+    let paths: Vec<PathBuf> = (0..=levels).map(|l| dir.join(format!("armadillo-{l}.ply"))).collect();
+    if paths.iter().all(|p| p.exists()) {
+        return Ok(paths);
+    }
+    let (mut mesh, _) = rbfskel_mesh::read(&root.join("data/armadillo.off"))?;
+    for (level, path) in paths.iter().enumerate() {
+        if level > 0 {
+            mesh = crate::subdivide::loop_once(&mesh);
+        }
+        if !path.exists() {
+            crate::subdivide::write_by_extension(&mesh, path)?;
+        }
+    }
+    Ok(paths)
+}
+
+/// The `rbfskel skeleton` flags after the input and output: quiet, the
+/// solver and, for csrbf, its support.
+pub fn rbfskel_flags(args: &BenchArgs) -> Vec<String> {
+    let mut flags = vec!["--quiet".to_string(), "--solver".to_string(), args.solver.clone()];
+    if let Some(s) = args.csrbf_support {
+        flags.extend(["--csrbf-support".to_string(), s.to_string()]);
+    }
+    flags
 }
 
 /// Symmetric Hausdorff distance between two point sets, through kd-trees.

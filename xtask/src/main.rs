@@ -7,6 +7,7 @@
 mod bench;
 mod compare;
 mod dataset;
+mod peers;
 mod quality;
 mod shapes;
 mod subdivide;
@@ -51,6 +52,10 @@ enum Command {
     /// The armadillo Loop-subdivided up to 1.66M vertices, each run end to end
     /// by the release `rbfskel` binary, then the shapes with the dense and pou
     /// solvers (what `cargo xtask quality --shapes-only --vertices 2500` prints).
+    /// With --peers, instead, the shapes and the armadillo levels run by
+    /// rbfskel and by CGAL's mean-curvature-flow skeleton, alternating:
+    /// wall, CPU and peak memory of both, and both skeletons against the
+    /// truth (target/bench/peers.md).
     Bench(bench::BenchArgs),
     /// Issue 6's figures, one table with a verdict per row
     ///
