@@ -26,7 +26,7 @@ pub struct BenchArgs {
     /// Support of `--solver csrbf`, passed through
     #[arg(long, value_name = "S")]
     pub csrbf_support: Option<f64>,
-    /// Skip the shapes' tables
+    /// Skip the shapes' tables (with --peers, the shapes)
     #[arg(long)]
     pub no_shapes: bool,
     /// Instead, run CGAL's mean-curvature-flow skeleton beside rbfskel on

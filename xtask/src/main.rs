@@ -63,6 +63,9 @@ enum Command {
     /// ear, on topology only), the real meshes' topology, the armadillo at
     /// 26k..1.66M vertices against the 26k skeleton.
     Quality(quality::QualityArgs),
+    /// Internal: one measured run of `bench --peers`, from a fresh process
+    #[command(hide = true)]
+    PeerRun(peers::RunArgs),
     /// Loop-subdivide a mesh
     Subdivide(subdivide::SubdivideArgs),
 }
@@ -75,6 +78,7 @@ fn main() -> anyhow::Result<()> {
         Command::Compare(a) => exit_1_unless(compare::run(&a)?),
         Command::Bench(a) => bench::run(&a),
         Command::Quality(a) => quality::run(&a),
+        Command::PeerRun(a) => peers::run_one(&a),
         Command::Subdivide(a) => subdivide::run(&a),
     }
 }

@@ -20,7 +20,7 @@ use std::time::{Duration, Instant};
 pub const APT_LINE: &str = "apt-get update && apt-get install -y libcgal-dev libeigen3-dev";
 
 /// One finished process's cost, as the kernel accounted it.
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Usage {
     /// Wall time from spawn to exit, seconds.
     pub wall: f64,
@@ -31,7 +31,7 @@ pub struct Usage {
 }
 
 /// How one run ended.
-#[derive(Clone, Debug, PartialEq)]
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub enum Outcome {
     /// Exited with status 0.
     Done(Usage),
@@ -40,6 +40,59 @@ pub enum Outcome {
     Failed(String),
     /// Still running after the timeout (seconds) and killed.
     TimedOut(f64),
+}
+
+/// `cargo xtask peer-run` (hidden): one measured run, from a fresh process.
+#[derive(Debug, clap::Args)]
+pub struct RunArgs {
+    /// Seconds before the run is killed
+    #[arg(long)]
+    pub timeout: f64,
+    /// Where the run's stdout and stderr go (`.out`, `.err`)
+    #[arg(long)]
+    pub log: PathBuf,
+    /// The program and its arguments
+    #[arg(last = true, required = true)]
+    pub command: Vec<String>,
+}
+
+/// Runs [`RunArgs::command`] under [`measure`] and prints its [`Outcome`]
+/// as one JSON line.
+pub fn run_one(args: &RunArgs) -> anyhow::Result<()> {
+    let mut cmd = Command::new(&args.command[0]);
+    cmd.args(&args.command[1..]);
+    let outcome = measure(&mut cmd, Duration::from_secs_f64(args.timeout), &args.log)?;
+    println!("{}", serde_json::to_string(&outcome)?);
+    Ok(())
+}
+
+/// [`measure`] from a fresh `xtask peer-run` process. A child's peak RSS
+/// starts at its parent's: the kernel counts the spawning process's
+/// high-water mark, which for this process, having held the subdivided
+/// armadillo, would be the floor of every figure; a fresh process's is a
+/// few MiB (the table's header gives it).
+pub fn measure_fresh(
+    program: &Path,
+    args: &[&std::ffi::OsStr],
+    timeout: Duration,
+    log: &Path,
+) -> anyhow::Result<Outcome> {
+    let out = Command::new(std::env::current_exe()?)
+        .arg("peer-run")
+        .arg("--timeout")
+        .arg(timeout.as_secs_f64().to_string())
+        .arg("--log")
+        .arg(log)
+        .arg("--")
+        .arg(program)
+        .args(args)
+        .stderr(Stdio::inherit())
+        .output()?;
+    let text = String::from_utf8_lossy(&out.stdout);
+    match text.lines().last().and_then(|l| serde_json::from_str(l).ok()) {
+        Some(outcome) => Ok(outcome),
+        None => Ok(Outcome::Failed(format!("peer-run {}: {}", out.status, text.trim()))),
+    }
 }
 
 /// Runs `cmd` to its end or to `timeout`, with its stdout and stderr in
@@ -244,8 +297,13 @@ pub fn quality_row(mesh: &str, ours: Option<&TruthReport>, cgal: Option<&TruthRe
 /// The compiled driver, rebuilt only when the source is newer; `None`
 /// (after saying so) when the headers are not installed.
 fn cgal_driver(root: &Path) -> anyhow::Result<Option<PathBuf>> {
+    // A header the driver includes from each, rather than the folders:
+    // an empty or partial folder is not an installation.
     let missing: Vec<&str> =
-        ["/usr/include/CGAL", "/usr/include/eigen3"].into_iter().filter(|d| !Path::new(d).is_dir()).collect();
+        ["/usr/include/CGAL/Mean_curvature_flow_skeletonization.h", "/usr/include/eigen3/Eigen/Sparse"]
+            .into_iter()
+            .filter(|h| !Path::new(h).is_file())
+            .collect();
     if !missing.is_empty() {
         println!(
             "CGAL is not installed (no {}): running rbfskel alone; for the comparison: {APT_LINE}",
@@ -296,7 +354,7 @@ pub fn run(args: &BenchArgs) -> anyhow::Result<()> {
     let bin = crate::bench::rbfskel_binary(&root)?;
     let mut shapes: Vec<PathBuf> =
         std::fs::read_dir(root.join("data/shapes"))?.map(|e| e.map(|e| e.path())).collect::<Result<_, _>>()?;
-    shapes.retain(|p| p.extension().is_some_and(|e| e == "off"));
+    shapes.retain(|p| !args.no_shapes && p.extension().is_some_and(|e| e == "off"));
     shapes.sort();
     let mut cases: Vec<Case> = shapes
         .into_iter()
@@ -337,13 +395,13 @@ pub fn run(args: &BenchArgs) -> anyhow::Result<()> {
         let mut lines = Vec::new();
         for i in 0..args.repeat {
             if ours.problem.is_none() {
-                let mut cmd = Command::new(&bin);
-                cmd.arg("skeleton").arg(&case.input).arg("-o").arg(&ours_out).args(&flags);
-                ours.push(measure(&mut cmd, timeout, &work.join(format!("{stem}.rbfskel.log")))?);
+                let mut argv = vec!["skeleton".as_ref(), case.input.as_os_str(), "-o".as_ref(), ours_out.as_os_str()];
+                argv.extend(flags.iter().map(std::ffi::OsStr::new));
+                ours.push(measure_fresh(&bin, &argv, timeout, &work.join(format!("{stem}.rbfskel.log")))?);
             }
             if let (Some(driver), None, None) = (&driver, &cgal.problem, &cgal_note) {
                 let log = work.join(format!("{stem}.cgal.log"));
-                let outcome = measure(Command::new(driver).arg(&case.input).arg(&cgal_out), timeout, &log)?;
+                let outcome = measure_fresh(driver, &[case.input.as_os_str(), cgal_out.as_os_str()], timeout, &log)?;
                 if matches!(outcome, Outcome::Done(_)) {
                     lines.extend(parse_driver_line(&std::fs::read_to_string(log.with_extension("out"))?));
                 }
@@ -384,10 +442,20 @@ pub fn run(args: &BenchArgs) -> anyhow::Result<()> {
         }
     }
     let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
+    let floor = match measure_fresh(Path::new("true"), &[], timeout, &work.join("true.log"))? {
+        Outcome::Done(u) => format!("{:.1}", u.peak_bytes as f64 / (1u64 << 20) as f64),
+        o => format!("? ({o:?})"),
+    };
+    let peer = match (&driver, &version) {
+        (None, _) => format!("alone (CGAL is not installed: {APT_LINE})"),
+        (Some(_), v) => format!(
+            "beside CGAL {} mean curvature flow (default parameters)",
+            v.as_deref().unwrap_or("(no run finished)")
+        ),
+    };
     let mut text = format!(
-        "rbfskel `skeleton {}` beside CGAL {} mean curvature flow (default parameters), whole processes on {cores} cores, median of {} alternating runs; ratios are rbfskel / CGAL.\n\n{TIMING_HEADER}\n{}\n",
+        "rbfskel `skeleton {}` {peer}, whole processes on {cores} cores, median of {} alternating runs; ratios are rbfskel / CGAL; a process that exits at once peaks at {floor} MiB here.\n\n{TIMING_HEADER}\n{}\n",
         flags.join(" "),
-        version.as_deref().unwrap_or(if driver.is_some() { "(version unknown)" } else { "(not installed)" }),
         args.repeat,
         rows.join("\n")
     );
@@ -452,6 +520,17 @@ mod tests {
         assert!(row.contains("| 2.00 | timed out after 900 s | – |"), "{row}");
         let row = timing_row("m", "10", &ours, &Runs::default(), Some("not installed"));
         assert!(row.contains("| not installed | – |"), "{row}");
+    }
+
+    #[test]
+    fn outcome_survives_the_launcher_line() {
+        for o in [
+            Outcome::Done(Usage { wall: 1.5, cpu: 2.25, peak_bytes: 123 << 20 }),
+            Outcome::Failed("exit status: 1: no mesh".into()),
+            Outcome::TimedOut(900.0),
+        ] {
+            assert_eq!(serde_json::from_str::<Outcome>(&serde_json::to_string(&o).unwrap()).unwrap(), o);
+        }
     }
 
     #[test]
