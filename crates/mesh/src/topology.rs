@@ -2,7 +2,6 @@
 
 use crate::union_find::find;
 use crate::TriMesh;
-use glam::DVec3;
 
 /// The unique undirected edges of a mesh and how many faces share each.
 #[derive(Clone, Debug)]
@@ -168,49 +167,20 @@ impl Components {
         self.euler(edges).iter().map(|c| c.closed.then(|| c.genus() as usize)).collect()
     }
 
-    /// The genus of each component that is closed but for small holes:
-    /// every boundary loop shorter than `max_hole` times the component's
-    /// bounding-box diagonal. Such a hole is a scanner's missed spot, and
-    /// the solid a user sees is the surface with it capped, whose genus
-    /// this is. `None` for a component with a larger opening, whose
-    /// handles are a matter of judgement, or with edges on more than two
-    /// triangles. `mesh` is the mesh `self` and `edges` were made from.
-    pub fn capped_genus(&self, edges: &EdgeTopology, mesh: &TriMesh, max_hole: f64) -> Vec<Option<usize>> {
-        let n = self.vertex_label.len();
-        let pos = mesh.positions();
-        let mut parent: Vec<u32> = (0..n as u32).collect();
+    /// The genus of each component with its holes capped, whatever their
+    /// size: the handles of the solid a user sees. A hole is a missed spot
+    /// or a cut, and neither adds a handle; an opening that cuts through a
+    /// handle (a ring cut across) leaves none, which capping counts right.
+    /// `None` for a component with edges on more than two triangles, whose
+    /// Euler characteristic gives no genus.
+    pub fn capped_genus(&self, edges: &EdgeTopology) -> Vec<Option<usize>> {
         let mut manifold = vec![true; self.count];
         for (e, &c) in edges.edges.iter().zip(&edges.face_count) {
-            if c == 1 {
-                let (a, b) = (find(&mut parent, e[0]), find(&mut parent, e[1]));
-                parent[a.max(b) as usize] = a.min(b);
-            } else if c > 2 {
+            if c > 2 {
                 manifold[self.vertex_label[e[0] as usize] as usize] = false;
             }
         }
-        let mut perimeter = vec![0.0f64; n];
-        for (e, &c) in edges.edges.iter().zip(&edges.face_count) {
-            if c == 1 {
-                perimeter[find(&mut parent, e[0]) as usize] += pos[e[0] as usize].distance(pos[e[1] as usize]);
-            }
-        }
-        let mut largest = vec![0.0f64; self.count];
-        let mut bounds = vec![(DVec3::INFINITY, DVec3::NEG_INFINITY); self.count];
-        for (v, &l) in self.vertex_label.iter().enumerate() {
-            if l != u32::MAX {
-                let (c, b) = (l as usize, &mut bounds[l as usize]);
-                *b = (b.0.min(pos[v]), b.1.max(pos[v]));
-                largest[c] = largest[c].max(perimeter[v]);
-            }
-        }
-        self.euler(edges)
-            .iter()
-            .enumerate()
-            .map(|(c, e)| {
-                let small = largest[c] < max_hole * (bounds[c].1 - bounds[c].0).length();
-                (manifold[c] && (e.closed || small)).then(|| e.genus() as usize)
-            })
-            .collect()
+        self.euler(edges).iter().zip(manifold).map(|(e, m)| m.then(|| e.genus() as usize)).collect()
     }
 }
 

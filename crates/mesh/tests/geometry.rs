@@ -63,19 +63,19 @@ fn genus_of_an_open_surface_counts_its_boundary_loops() {
 }
 
 #[test]
-fn small_holes_count_as_closed_and_large_openings_do_not() {
+fn holes_are_capped_for_the_genus_however_large() {
     use rbfskel_mesh::{Components, EdgeTopology};
-    let capped = |m: &rbfskel_mesh::TriMesh| Components::of(m).capped_genus(&EdgeTopology::of(m), m, 0.1);
-    let t = torus(96, 48);
+    let capped = |m: &rbfskel_mesh::TriMesh| Components::of(m).capped_genus(&EdgeTopology::of(m));
+    let t = torus(48, 24);
     assert_eq!(capped(&t), [Some(1)]);
-    // One triangle out: a hole of perimeter 0.2, under a tenth of the
-    // diagonal (3.7).
     assert_eq!(capped(&punched(&t, |i| i == 5)), [Some(1)]);
-    // A whole ring of the tube cut out: the opening is the tube's
-    // circumference, larger than a tenth of the diagonal.
+    // Half the outer side cut away: a large opening, still one handle.
     let pos = t.positions();
-    let ring = |i: usize| t.triangles()[i].iter().all(|&v| pos[v as usize].x > 0.0 && pos[v as usize].y.abs() < 0.1);
+    let outer = |i: usize| t.triangles()[i].iter().all(|&v| pos[v as usize].truncate().length() > 1.1 && pos[v as usize].x > 0.0);
+    assert_eq!(capped(&punched(&t, outer)), [Some(1)]);
+    // A ring of the tube cut out: the handle is cut through, none is left.
+    let ring = |i: usize| t.triangles()[i].iter().all(|&v| pos[v as usize].x > 0.0 && pos[v as usize].y.abs() < 0.2);
     let cut = punched(&t, ring);
     assert!(!cut.topology().closed);
-    assert_eq!(capped(&cut), [None]);
+    assert_eq!(capped(&cut), [Some(0)]);
 }

@@ -8,7 +8,7 @@ use rayon::prelude::*;
 use rbfskel_field::Field;
 use rbfskel_mesh::bodies::Bodies;
 use rbfskel_mesh::spatial::SurfaceDistance;
-use rbfskel_mesh::{Components, CubeMesh, EdgeTopology, TriMesh};
+use rbfskel_mesh::{Components, CubeMesh, EdgeTopology};
 use rbfskel_skeleton::centre::{self, SurfaceSamples};
 use rbfskel_skeleton::cluster;
 use rbfskel_skeleton::prune::{PruneParams, PruneStats};
@@ -73,7 +73,7 @@ pub(crate) fn build(
         min_value,
     );
     let radius: Vec<f64> = clusters.centres.par_iter().map(|&c| distance(c)).collect();
-    let max_loops = loops_of_bodies(comps, bodies, &et, cube);
+    let max_loops = loops_of_bodies(comps, bodies, &et);
     let (kept, prune_stats) = prune_clusters(&clusters, &radius, &graph, bodies, &max_loops, &dist, params, resolved);
     let prune::Kept { centres: mut kept_centres, radius: mut kept_radius, links, cluster, node_of_cluster } = kept;
     if let Some(field_places) = &field_places {
@@ -101,13 +101,22 @@ pub(crate) fn build(
         kept_centres =
             connect::extend_leaves_inside(&kept_centres, &links, reach, step, &closest, &inside, &params.extend);
     }
-    // The winding tree is among the largest things alive here.
-    drop(inside);
     let snake_params = SnakeParams { spacing: resolved.snake_spacing, ..params.snake };
-    let (mut skel, on_straight) = connect::build_skeleton(field, &kept_centres, &links, &straight, &snake_params);
+    let (mut skel, on_straight) =
+        connect::build_skeleton(field, &kept_centres, &links, &straight, &snake_params, &inside);
     if let Some(samples) = &samples {
-        skel.nodes = centre::centre(&skel.nodes, &skel.edges, &on_straight, samples, &distance, &params.centre);
+        let moved = centre::centre(&skel.nodes, &skel.edges, &on_straight, samples, &distance, &params.centre);
+        // Centring climbs the unsigned distance to the surface, which
+        // outside a thin part rises away from it: a node it takes out of
+        // the solid stays where it was.
+        let ok = inside.flags(&moved);
+        for ((node, m), ok) in skel.nodes.iter_mut().zip(moved).zip(ok) {
+            if ok {
+                *node = m;
+            }
+        }
     }
+    drop(inside);
     into_input_coordinates(&mut skel, prepared);
     skel.correspondence = clusters.of_point.iter().map(|c| c.map(|c| node_of_cluster[c as usize])).collect();
     let n_mapped_by_neighbour = connect::map_every_vertex(&et.edges, &mut skel.correspondence);
@@ -152,17 +161,12 @@ fn prune_clusters(
     (prune::keep(&clusters.centres, radius, &pruned, &target), stats)
 }
 
-/// Holes whose perimeter is under this fraction of their component's
-/// bounding-box diagonal are taken for missed spots of a closed surface
-/// (docs/TUNING.md, "Small holes").
-pub const SMALL_HOLE: f64 = 0.1;
-
 /// The loops each body's skeleton may keep: the genus of a body of one
-/// component closed but for small holes ([`SMALL_HOLE`]); none known
-/// (`None`) for one with a larger opening, or for several shells passing
-/// through each other, whose union's genus the shells' own do not give.
-fn loops_of_bodies(comps: &Components, bodies: &Bodies, et: &EdgeTopology, cube: &TriMesh) -> Vec<Option<usize>> {
-    let genus = comps.capped_genus(et, cube, SMALL_HOLE);
+/// component with its holes capped (`Components::capped_genus`); none
+/// known (`None`) for several shells passing through each other, whose
+/// union's genus the shells' own do not give.
+fn loops_of_bodies(comps: &Components, bodies: &Bodies, et: &EdgeTopology) -> Vec<Option<usize>> {
+    let genus = comps.capped_genus(et);
     let mut out = vec![None; bodies.count];
     for (c, g) in genus.into_iter().enumerate() {
         let b = bodies.of_component[c] as usize;

@@ -110,14 +110,20 @@ pub fn remove_shortcuts(centres: &[DVec3], g: &ClusterGraph) -> ClusterGraph {
 /// [`straighten_attachments`]) is the limb's axis continued into the body,
 /// and a snake would bend it back onto the ridge the climbs followed.
 /// The second result flags the nodes drawn on such lines.
+///
+/// A snake point outside the solid (`inside`) goes back to its place on
+/// the straight link, which [`link_clusters`] found inside: the snake's
+/// energy knows the field, not the surface, and in a part thinner than the
+/// field resolves it can bend out.
 pub fn build_skeleton(
     field: &dyn Field,
     centres: &[DVec3],
     g: &ClusterGraph,
     straight: &[bool],
     params: &SnakeParams,
+    inside: &rbfskel_mesh::inside::InsideTest,
 ) -> (Skeleton, Vec<bool>) {
-    let snakes: Vec<Vec<DVec3>> = g
+    let mut snakes: Vec<Vec<DVec3>> = g
         .links
         .par_iter()
         .enumerate()
@@ -132,6 +138,7 @@ pub fn build_skeleton(
             }
         })
         .collect();
+    keep_snakes_inside(centres, g, &mut snakes, inside);
     let mut sk = Skeleton { nodes: centres.to_vec(), is_maximum: vec![true; centres.len()], ..Default::default() };
     let mut on_straight = vec![false; centres.len()];
     for (k, (&[a, b], pts)) in g.links.iter().zip(&snakes).enumerate() {
@@ -149,6 +156,40 @@ pub fn build_skeleton(
     sk.edges.sort_unstable();
     sk.edges.dedup();
     (sk, on_straight)
+}
+
+/// Moves each snake point outside the solid to the point of the straight
+/// link at the same share of the snake's length, where that is inside.
+fn keep_snakes_inside(
+    centres: &[DVec3],
+    g: &ClusterGraph,
+    snakes: &mut [Vec<DVec3>],
+    inside: &rbfskel_mesh::inside::InsideTest,
+) {
+    let all: Vec<DVec3> = snakes.iter().flatten().copied().collect();
+    let is_in = inside.flags(&all);
+    if is_in.iter().all(|&b| b) {
+        return;
+    }
+    let mut chord = Vec::new();
+    let mut at = Vec::new();
+    let mut i = 0;
+    for (k, pts) in snakes.iter().enumerate() {
+        let [a, b] = g.links[k].map(|c| centres[c as usize]);
+        for j in 0..pts.len() {
+            if !is_in[i] {
+                chord.push(a.lerp(b, (j + 1) as f64 / (pts.len() + 1) as f64));
+                at.push((k, j));
+            }
+            i += 1;
+        }
+    }
+    let chord_in = inside.flags(&chord);
+    for ((&(k, j), p), ok) in at.iter().zip(chord).zip(chord_in) {
+        if ok {
+            snakes[k][j] = p;
+        }
+    }
 }
 
 /// Points every `step` along each link (ends excluded), and the range of
