@@ -277,6 +277,10 @@ fn pipeline_failure(input: &std::path::Path, e: PipelineError) -> Failure {
     if let PipelineError::Param(p) = &e {
         return Failure::BadInput(anyhow::anyhow!("{}: {}", input.display(), param_message(p)));
     }
+    // Nothing to change but the input: it is a sheet, not a solid.
+    if let PipelineError::NoVolume { .. } = &e {
+        return Failure::BadInput(anyhow::anyhow!("{}: {e}", input.display()));
+    }
     let advice = match e.advice() {
         Advice::UseSolver(s) => format!("; use --solver {s} (or raise --max-memory)"),
         Advice::MoreMemory => "; raise --max-memory or decimate the mesh".into(),

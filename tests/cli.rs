@@ -90,6 +90,36 @@ fn cli_exit_code_2_on_bad_flag_value() {
 }
 
 #[test]
+fn cli_exit_code_2_on_an_open_sheet() {
+    // A flat square sheet of 40×40 cells: a surface that bounds nothing.
+    let dir = TempDir::new("cli");
+    let n = 40;
+    let mut off = format!("OFF\n{} {} 0\n", (n + 1) * (n + 1), 2 * n * n);
+    for j in 0..=n {
+        for i in 0..=n {
+            off += &format!("{} {} 0\n", i as f64 / n as f64, j as f64 / n as f64);
+        }
+    }
+    for j in 0..n {
+        for i in 0..n {
+            let a = j * (n + 1) + i;
+            off += &format!("3 {} {} {}\n3 {} {} {}\n", a, a + 1, a + n + 2, a, a + n + 2, a + n + 1);
+        }
+    }
+    let input = dir.join("sheet.off");
+    std::fs::write(&input, off).expect("writes");
+    let out = skeleton(&input, &dir.join("s.obj"), &[]);
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "stderr: {err}");
+    let last = err.trim_end().lines().last().unwrap_or_default();
+    assert!(
+        last.starts_with("rbfskel: error:") && last.contains("sheet.off") && last.contains("encloses no volume"),
+        "{err}"
+    );
+    assert_eq!(dir.files(), ["sheet.off"], "no output for a refused input");
+}
+
+#[test]
 fn cli_exit_code_1_on_runtime_failure() {
     let dir = TempDir::new("cli");
     let out = skeleton(&shape_path("capsule"), &dir.join("s.json"), &["--solver", "dense", "--max-memory", "1MB"]);

@@ -71,7 +71,9 @@ fn holes_are_capped_for_the_genus_however_large() {
     assert_eq!(capped(&punched(&t, |i| i == 5)), [Some(1)]);
     // Half the outer side cut away: a large opening, still one handle.
     let pos = t.positions();
-    let outer = |i: usize| t.triangles()[i].iter().all(|&v| pos[v as usize].truncate().length() > 1.1 && pos[v as usize].x > 0.0);
+    let outer = |i: usize| {
+        t.triangles()[i].iter().all(|&v| pos[v as usize].truncate().length() > 1.1 && pos[v as usize].x > 0.0)
+    };
     assert_eq!(capped(&punched(&t, outer)), [Some(1)]);
     // A ring of the tube cut out: the handle is cut through, none is left.
     let ring = |i: usize| t.triangles()[i].iter().all(|&v| pos[v as usize].x > 0.0 && pos[v as usize].y.abs() < 0.2);

@@ -81,8 +81,11 @@ pub struct Report {
     pub resolved: Resolved,
     /// Ascent outcomes.
     pub shrink: ShrinkStats,
-    /// Clusters (local maxima).
+    /// Clusters (local maxima) in the solid.
     pub n_clusters: usize,
+    /// Clusters dropped because they lay outside the solid (past an
+    /// opening, or beyond a part thinner than the field resolves).
+    pub n_clusters_outside: usize,
     /// Links from mesh edges before any was removed.
     pub n_links_raw: usize,
     /// Links kept.
@@ -120,6 +123,20 @@ pub enum PipelineError {
     /// The field could not be fitted.
     #[error(transparent)]
     Field(#[from] FieldError),
+    /// The surface is open and the field found no interior in it: an open
+    /// sheet (a mask, a one-sided scan) encloses no volume, and a curve
+    /// skeleton of it would be lines through empty space.
+    #[error(
+        "the surface is open ({boundary_edges} boundary edges) and encloses no volume the field can find: no \
+         vertex climbed to an interior maximum inside the solid it bounds by winding number. An open sheet, \
+         such as a mask or a one-sided scan, has no curve skeleton; close the surface or give the solid"
+    )]
+    NoVolume {
+        /// Edges on one triangle.
+        boundary_edges: usize,
+        /// Clusters of maxima found, all outside the solid.
+        clusters: usize,
+    },
     /// No vertex reached the interior.
     #[error(
         "no vertex converged to an interior maximum ({escaped} ended on or outside the surface, {stalled} stalled)"
@@ -157,6 +174,7 @@ impl PipelineError {
         match self {
             PipelineError::Param(_) => Advice::FixParam,
             PipelineError::NothingConverged { .. } => Advice::WiderField,
+            PipelineError::NoVolume { .. } => Advice::None,
             PipelineError::Field(f) => match f {
                 FieldError::NoNormals => Advice::None,
                 FieldError::MemoryLimit { solver: Solver::Dense, .. } | FieldError::TooLarge { .. } => {
@@ -313,22 +331,25 @@ pub fn run(input: &TriMesh, params: &Params, progress: &dyn Progress) -> Result<
     let stats = shrunk.stats();
     timings.shrinking = t.elapsed().as_secs_f64();
     if stats.converged == 0 {
+        let open = boundary_edges(cube);
+        if open > 0 {
+            return Err(PipelineError::NoVolume { boundary_edges: open, clusters: 0 });
+        }
         return Err(PipelineError::NothingConverged { escaped: stats.escaped, stalled: stats.stalled });
     }
-    let bad = stats.escaped + stats.stalled;
-    if bad * 20 > stats.converged + bad {
-        warnings.push(format!(
-            "{bad} of {} ascents did not converge inside ({} escaped, {} stalled); the field may be too rough",
-            stats.converged + bad,
-            stats.escaped,
-            stats.stalled
-        ));
-    }
+    warnings.extend(failed_ascents(&shrunk, &stats, &bodies, &prepared));
 
     let t = Instant::now();
     progress.start("building the skeleton", 1);
     let built =
         skeleton_stage::build(fitted.field.as_ref(), &prepared, &components, &bodies, &shrunk, params, &resolved);
+    if built.skeleton.nodes.is_empty() {
+        let open = boundary_edges(cube);
+        if open > 0 {
+            return Err(PipelineError::NoVolume { boundary_edges: open, clusters: built.n_clusters_outside });
+        }
+        return Err(PipelineError::NothingConverged { escaped: stats.escaped, stalled: stats.stalled });
+    }
     let mut skeleton = built.skeleton;
     let redone = own_scale::redo_small_bodies(&mut skeleton, &prepared, &components, &bodies, params);
     progress.finish();
@@ -358,6 +379,7 @@ pub fn run(input: &TriMesh, params: &Params, progress: &dyn Progress) -> Result<
         resolved,
         shrink: stats,
         n_clusters: built.n_clusters,
+        n_clusters_outside: built.n_clusters_outside,
         n_links_raw: built.n_links_raw,
         n_links: built.n_links,
         prune: built.prune,
@@ -368,6 +390,60 @@ pub fn run(input: &TriMesh, params: &Params, progress: &dyn Progress) -> Result<
         warnings,
     };
     Ok(Output { skeleton, report })
+}
+
+/// Ascents that fail above this share of the vertices are warned about.
+pub const ESCAPE_WARNING_SHARE: f64 = 0.01;
+
+/// A warning when more than [`ESCAPE_WARNING_SHARE`] of the ascents did
+/// not converge inside, saying where: the body with the most, and the
+/// place (a cell of a quarter cube unit, in the input's coordinates) where
+/// they crowd, which is where the field is too coarse for the shape.
+fn failed_ascents(
+    shrunk: &shrink::Shrunk,
+    stats: &ShrinkStats,
+    bodies: &Bodies,
+    prepared: &CubeMesh,
+) -> Option<String> {
+    let bad = stats.escaped + stats.stalled;
+    let total = stats.converged + bad;
+    if (bad as f64) <= ESCAPE_WARNING_SHARE * total as f64 {
+        return None;
+    }
+    let failed = |o: &shrink::Outcome| matches!(o, shrink::Outcome::Escaped | shrink::Outcome::Stalled);
+    let mut per_body = vec![(0usize, 0usize); bodies.count];
+    let mut cells: std::collections::BTreeMap<[i64; 3], usize> = std::collections::BTreeMap::new();
+    let pos = prepared.cube.positions();
+    for (v, o) in shrunk.outcome.iter().enumerate() {
+        let b = bodies.vertex_body[v];
+        if b == u32::MAX || *o == shrink::Outcome::Skipped {
+            continue;
+        }
+        per_body[b as usize].1 += 1;
+        if failed(o) {
+            per_body[b as usize].0 += 1;
+            *cells.entry((pos[v] * 4.0).floor().as_i64vec3().to_array()).or_default() += 1;
+        }
+    }
+    let (body, &(n_bad, n_all)) = per_body.iter().enumerate().max_by_key(|(b, c)| (c.0, std::cmp::Reverse(*b)))?;
+    let (cell, n_cell) = cells.iter().max_by_key(|(c, n)| (**n, std::cmp::Reverse(**c)))?;
+    let at = prepared.normalization.from_cube((glam::DVec3::from_array(cell.map(|c| c as f64)) + 0.5) / 4.0);
+    let which = if bodies.count > 1 {
+        format!("most in body {body} of {} ({n_bad} of its {n_all} vertices), ", bodies.count)
+    } else {
+        String::new()
+    };
+    Some(format!(
+        "{bad} of {total} ascents did not converge inside ({} escaped, {} stalled); {which}{n_cell} of them within a \
+         quarter cube unit of ({:.4}, {:.4}, {:.4}): the field is too coarse for the shape there",
+        stats.escaped, stats.stalled, at.x, at.y, at.z
+    ))
+}
+
+/// Boundary edges of the mesh: a run that finds no interior on a surface
+/// with any is refused as an open sheet ([`PipelineError::NoVolume`]).
+fn boundary_edges(cube: &TriMesh) -> usize {
+    rbfskel_mesh::EdgeTopology::of(cube).n_boundary()
 }
 
 /// A warning when some bodies got no skeleton node: no vertex of theirs

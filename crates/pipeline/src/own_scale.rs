@@ -55,8 +55,11 @@ pub(crate) fn redo_small_bodies(
         n.dedup();
     }
     let cube = &prepared.cube;
-    for b in 0..bodies.count {
-        if nodes_of[b].len() >= FEW_NODES {
+    // Removed at the end, in one renumbering: removing them body by body
+    // would shift the node numbers the later bodies' lists hold.
+    let mut gone = Vec::new();
+    for (b, old) in nodes_of.iter().enumerate() {
+        if old.len() >= FEW_NODES {
             continue;
         }
         let (sub, vertices) = body_mesh(cube, comps, bodies, b as u32);
@@ -69,9 +72,11 @@ pub(crate) fn redo_small_bodies(
                 single_node(&sub)
             }
         };
-        remove_nodes(skel, &nodes_of[b]);
+        gone.extend_from_slice(old);
         append(skel, own, &vertices, prepared);
     }
+    gone.sort_unstable();
+    remove_nodes(skel, &gone);
     done
 }
 
@@ -165,5 +170,29 @@ fn append(skel: &mut Skeleton, own: Skeleton, vertices: &[u32], prepared: &CubeM
     skel.edges.extend(own.edges.iter().map(|e| e.map(|v| v + base)));
     for (&v, c) in vertices.iter().zip(&own.correspondence) {
         skel.correspondence[v as usize] = c.map(|c| c + base);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn removing_old_nodes_after_appending_keeps_every_reference_right() {
+        let p = |x: f64| DVec3::new(x, 0.0, 0.0);
+        // Nodes 0-2 one body's, 3 a stray node of a second, 4 of a third;
+        // 5-6 the second body's own run, appended.
+        let mut skel = Skeleton {
+            nodes: (0..7).map(|i| p(i as f64)).collect(),
+            edges: vec![[0, 1], [1, 2], [5, 6]],
+            radius: (0..7).map(|i| i as f64).collect(),
+            is_maximum: vec![true; 7],
+            correspondence: vec![Some(0), Some(2), Some(5), Some(6), Some(4), None],
+        };
+        remove_nodes(&mut skel, &[3]);
+        assert_eq!(skel.nodes, [p(0.0), p(1.0), p(2.0), p(4.0), p(5.0), p(6.0)]);
+        assert_eq!(skel.radius, [0.0, 1.0, 2.0, 4.0, 5.0, 6.0]);
+        assert_eq!(skel.edges, [[0, 1], [1, 2], [4, 5]]);
+        assert_eq!(skel.correspondence, [Some(0), Some(2), Some(4), Some(5), Some(3), None]);
     }
 }

@@ -31,6 +31,8 @@ pub(crate) struct Built {
     /// Vertices whose ascent reached no cluster, mapped to their nearest
     /// neighbour's node.
     pub n_mapped_by_neighbour: usize,
+    /// Clusters dropped because they lay outside the solid.
+    pub n_clusters_outside: usize,
 }
 
 /// Builds the skeleton from the ascents `shrunk` of the vertices of
@@ -55,13 +57,14 @@ pub(crate) fn build(
     // The clusters climb to the inscribed balls' centres before they are
     // linked and pruned, so cycles, depth and spurs are judged on the
     // shape's own ridge, not where a thick part's plateau scattered them.
-    let field_places = samples.as_ref().filter(|_| params.centre.clusters).map(|samples| {
+    let mut field_places = samples.as_ref().filter(|_| params.centre.clusters).map(|samples| {
         let moved = centre::centre(&clusters.centres, &[], &[], samples, &distance, &params.centre);
         std::mem::replace(&mut clusters.centres, moved)
     });
     // The solid by winding number, indexed once for every inside test
     // below: it holds for open surfaces and overlapping bodies too.
     let inside = rbfskel_mesh::inside::InsideTest::new(cube);
+    let n_outside = keep_clusters_inside(&mut clusters, &mut field_places, &inside);
     let min_value = 0.5 * params.fit.constraints.inner_value;
     let (raw, graph) = connect::link_clusters(
         field,
@@ -127,7 +130,40 @@ pub(crate) fn build(
         n_links: links.links.len(),
         prune: prune_stats,
         n_mapped_by_neighbour,
+        n_clusters_outside: n_outside,
     }
+}
+
+/// Drops the clusters outside the solid: a maximum of the field past an
+/// opening of the surface, or beyond a part thinner than the field
+/// resolves, is not a point of the skeleton. A cluster that centring took
+/// outside goes back to its place in the field first, if that is inside.
+/// Their vertices map to their neighbours' nodes later. Returns how many
+/// were dropped.
+fn keep_clusters_inside(
+    clusters: &mut cluster::Clusters,
+    field_places: &mut Option<Vec<DVec3>>,
+    inside: &rbfskel_mesh::inside::InsideTest,
+) -> usize {
+    let mut ok = inside.flags(&clusters.centres);
+    if let Some(places) = field_places.as_ref() {
+        let back: Vec<usize> = (0..ok.len()).filter(|&c| !ok[c]).collect();
+        let back_ok = inside.flags(&back.iter().map(|&c| places[c]).collect::<Vec<_>>());
+        for (&c, b) in back.iter().zip(back_ok) {
+            if b {
+                clusters.centres[c] = places[c];
+                ok[c] = true;
+            }
+        }
+    }
+    let dropped = ok.iter().filter(|&&b| !b).count();
+    if dropped > 0 {
+        let old = clusters.retain(&ok);
+        if let Some(places) = field_places.as_mut() {
+            *places = old.iter().map(|&o| places[o as usize]).collect();
+        }
+    }
+    dropped
 }
 
 /// Prunes the cluster graph: each cluster judged in its component, with

@@ -23,6 +23,26 @@ pub struct Clusters {
     pub size: Vec<u32>,
 }
 
+impl Clusters {
+    /// Keeps the clusters with `keep[c]`, renumbered in order; the points
+    /// of the others are no longer clustered. Returns the old index of
+    /// each kept cluster.
+    pub fn retain(&mut self, keep: &[bool]) -> Vec<u32> {
+        let old: Vec<u32> = (0..self.centres.len() as u32).filter(|&c| keep[c as usize]).collect();
+        let mut new = vec![u32::MAX; self.centres.len()];
+        for (n, &o) in old.iter().enumerate() {
+            new[o as usize] = n as u32;
+        }
+        self.centres = old.iter().map(|&o| self.centres[o as usize]).collect();
+        self.peak_value = old.iter().map(|&o| self.peak_value[o as usize]).collect();
+        self.size = old.iter().map(|&o| self.size[o as usize]).collect();
+        for c in &mut self.of_point {
+            *c = c.and_then(|c| (new[c as usize] != u32::MAX).then_some(new[c as usize]));
+        }
+        old
+    }
+}
+
 /// Clusters the points with `keep[i]`; a point only joins a seed with the
 /// same `group` (the mesh component), so separate components never merge.
 pub fn cluster(points: &[DVec3], values: &[f64], keep: &[bool], group: &[u32], range: f64) -> Clusters {
