@@ -71,23 +71,25 @@ pub fn run(args: &BenchArgs) -> anyhow::Result<()> {
         let t = &r["timings"];
         let f = |v: &serde_json::Value| v.as_f64().unwrap_or(f64::NAN);
         // Iterative solvers only; "–" for the direct ones.
+        let fit = &r["fit"];
+        let details = &fit["details"];
         let or_dash = |v: &serde_json::Value, s: String| if v.is_null() { "–".to_string() } else { s };
-        let iters = or_dash(&r["solver_iterations"], r["solver_iterations"].to_string());
-        let resid = or_dash(&r["solver_residual"], format!("{:.1e}", f(&r["solver_residual"])));
-        let nnz = or_dash(&r["csrbf"], format!("{:.0}", f(&r["csrbf"]["nnz_per_row"])));
+        let iters = or_dash(&details["iterations"], details["iterations"].to_string());
+        let resid = or_dash(&details["rel_residual"], format!("{:.1e}", f(&details["rel_residual"])));
+        let nnz = or_dash(&details["nnz_per_row"], format!("{:.0}", f(&details["nnz_per_row"])));
         rows.push(format!(
             "| {} | {} | {} | {} | {} | {} | {:.2} | {:.2} | {:.2} | {:.2} | {:.2} | {:.0} | {} | {} | {}/{} |",
             r["n_vertices"],
-            r["solver"].as_str().unwrap_or("?"),
-            r["n_constraints"],
+            fit["solver"].as_str().unwrap_or("?"),
+            fit["n_constraints"],
             iters,
             resid,
             nnz,
             wall,
-            f(&t["constraints"]),
-            f(&t["construction"]),
+            f(&t["prepare"]),
+            f(&t["fit"]),
             f(&t["shrinking"]),
-            f(&t["skeleton_construction"]),
+            f(&t["skeleton"]),
             f(&meta["peak_rss_bytes"]) / (1u64 << 20) as f64,
             r["n_clusters"],
             meta["stats"]["nodes"],
@@ -97,7 +99,7 @@ pub fn run(args: &BenchArgs) -> anyhow::Result<()> {
         eprintln!("{}", rows.last().expect("pushed"));
     }
     let table = format!(
-        "| vertices | solver | constraints | solver iters | solver residual | nnz/row | wall s | constraints s | fit s | shrink s | skeleton s | peak MiB | clusters | nodes | leaves/loops |\n|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n{}\n",
+        "| vertices | solver | constraints | solver iters | solver residual | nnz/row | wall s | prepare s | fit s | shrink s | skeleton s | peak MiB | clusters | nodes | leaves/loops |\n|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n{}\n",
         rows.join("\n")
     );
     // Resolution invariance: every skeleton against the coarsest one.

@@ -17,9 +17,9 @@ pub struct ShapesArgs {
     /// Only this shape (also one of the extra shapes: eared); repeatable
     #[arg(long, value_name = "NAME")]
     pub only: Vec<String>,
-    /// Write the rough set instead (holes, openings, many bodies, soups:
-    /// `rbfskel_shapes::rough`), with each mesh's expected topology in
-    /// `<name>.expect.json`
+    /// Write the rough set instead (holes, openings, many bodies, soups, and
+    /// the cases not yet met: `rbfskel_shapes::rough`), with each mesh's
+    /// expected topology in `<name>.expect.json`
     #[arg(long)]
     pub rough: bool,
 }
@@ -70,7 +70,7 @@ pub fn run(args: &ShapesArgs) -> anyhow::Result<()> {
 /// Writes the rough set: each mesh, its clean shape's truth and what a user
 /// expects of the skeleton.
 fn write_rough(vertices: usize, out: &std::path::Path) -> anyhow::Result<()> {
-    let set = shapes::rough::all(vertices);
+    let set: Vec<_> = shapes::rough::all(vertices).into_iter().chain(shapes::rough::unmet(vertices)).collect();
     for r in &set {
         let off = out.join(format!("{}.off", r.name));
         shapes::write_off(&r.mesh, &off).with_context(|| format!("writing {}", off.display()))?;

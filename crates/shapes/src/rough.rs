@@ -111,6 +111,17 @@ pub fn cross() -> Shape {
     }
 }
 
+/// [`crate::quadruped`] with a tail a fifth as thick as the field's
+/// default resolution (radius 0.02 in a 2-unit animal): thin parts a scan
+/// of a real animal has. Skeleton: the quadruped's, 6 leaves.
+pub fn thin_tailed() -> Shape {
+    let mut q = crate::quadruped();
+    q.name = "thin_tailed";
+    *q.primitives.last_mut().expect("the quadruped has a tail") =
+        Primitive::capsule(v(-0.5, 0.0, 0.0), v(-1.0, 0.2, 0.0), 0.02);
+    q
+}
+
 /// The rough set at about `vertices` vertices per mesh, in a fixed order.
 pub fn all(vertices: usize) -> Vec<Rough> {
     let octopus = crate::octopus();
@@ -186,4 +197,20 @@ pub fn all(vertices: usize) -> Vec<Rough> {
             leaves: 4,
         },
     ]
+}
+
+/// Meshes as they come that the method does not yet meet, for `cargo xtask
+/// shapes --rough` to write beside [`all`] (and not in its tests): each is
+/// what the next piece of work is measured on.
+pub fn unmet(vertices: usize) -> Vec<Rough> {
+    let tailed = thin_tailed();
+    vec![Rough {
+        name: "thin_tailed".into(),
+        what: "a tail a fifth of the field's resolution thick",
+        mesh: tailed.mesh(vertices),
+        shape: tailed,
+        components: 1,
+        loops: 0,
+        leaves: 6,
+    }]
 }
