@@ -1,5 +1,6 @@
 //! Criterion benchmarks of the stages on a shipped shape: the dense and the
-//! partition-of-unity fits, field evaluation, and the whole pipeline. The
+//! partition-of-unity fits, field evaluation, the winding-number inside
+//! test, and the whole pipeline. The
 //! scale benchmark over the subdivided armadillo is `cargo xtask bench`
 //! (it needs files too large to time in-process repeatedly).
 
@@ -44,6 +45,9 @@ fn stages(c: &mut Criterion) {
     g.bench_function("dense value+gradient x2500", |b| {
         b.iter(|| pts.iter().map(|&p| dense.value_gradient(p).0).sum::<f64>())
     });
+    g.bench_function("winding tree build", |b| b.iter(|| rbfskel_mesh::inside::InsideTest::new(black_box(&cube))));
+    let inside = rbfskel_mesh::inside::InsideTest::new(&cube);
+    g.bench_function("inside test x2500 (near the surface)", |b| b.iter(|| inside.flags(black_box(&pts))));
     g.bench_function("pipeline pou", |b| {
         b.iter(|| run(black_box(&mesh), &Params::with_solver(Solver::Pou), &NoProgress).unwrap())
     });

@@ -48,12 +48,22 @@ pub(crate) fn build(
 ) -> Built {
     let cube = &prepared.cube;
     let et = EdgeTopology::of(cube);
-    let dist = SurfaceDistance::new(cube);
+    // Distances are to the solid's surface: without the faces buried in
+    // another part of a body, which are inside it.
+    let boundary = solid_surface(cube, bodies);
+    let surface = boundary.as_ref().unwrap_or(cube);
+    let dist = SurfaceDistance::new(surface);
     let distance = |p: DVec3| dist.distance(p);
     let converged: Vec<bool> = shrunk.outcome.iter().map(|o| *o == shrink::Outcome::Converged).collect();
     let mut clusters =
         cluster::cluster(&shrunk.positions, &shrunk.values, &converged, &bodies.vertex_body, resolved.cluster_range);
-    let samples = params.centre.enabled.then(|| SurfaceSamples::new(cube.positions(), params.centre.sample_spacing));
+    let samples = params.centre.enabled.then(|| {
+        let on_surface: Vec<DVec3> = match &boundary {
+            None => cube.positions().to_vec(),
+            Some(_) => (0..cube.n_vertices()).filter(|&v| !bodies.buried[v]).map(|v| cube.positions()[v]).collect(),
+        };
+        SurfaceSamples::new(&on_surface, params.centre.sample_spacing)
+    });
     // The clusters climb to the inscribed balls' centres before they are
     // linked and pruned, so cycles, depth and spurs are judged on the
     // shape's own ridge, not where a thick part's plateau scattered them.
@@ -120,7 +130,16 @@ pub(crate) fn build(
         }
     }
     drop(inside);
-    into_input_coordinates(&mut skel, prepared);
+    match &boundary {
+        None => into_input_coordinates(&mut skel, prepared),
+        Some(_) => {
+            // A similarity: cube distances scale to the input's.
+            skel.radius = skel.nodes.par_iter().map(|&p| dist.distance(p) * prepared.normalization.scale).collect();
+            for p in &mut skel.nodes {
+                *p = prepared.normalization.from_cube(*p);
+            }
+        }
+    }
     skel.correspondence = clusters.of_point.iter().map(|c| c.map(|c| node_of_cluster[c as usize])).collect();
     let n_mapped_by_neighbour = connect::map_every_vertex(&et.edges, &mut skel.correspondence);
     Built {
@@ -211,6 +230,22 @@ fn loops_of_bodies(comps: &Components, bodies: &Bodies, et: &EdgeTopology) -> Ve
         }
     }
     out
+}
+
+/// The cube mesh without the triangles all of whose vertices are buried in
+/// another part of their body; `None` when nothing is buried (the mesh is
+/// its solid's surface).
+fn solid_surface(cube: &rbfskel_mesh::TriMesh, bodies: &Bodies) -> Option<rbfskel_mesh::TriMesh> {
+    if bodies.n_buried() == 0 {
+        return None;
+    }
+    let tris: Vec<[u64; 3]> = cube
+        .triangles()
+        .iter()
+        .filter(|t| !t.iter().all(|&v| bodies.buried[v as usize]))
+        .map(|t| t.map(u64::from))
+        .collect();
+    rbfskel_mesh::TriMesh::new(cube.positions().to_vec(), tris).ok().map(|m| m.0)
 }
 
 /// Maps the skeleton from the cube back into the input's coordinates and
