@@ -66,6 +66,60 @@ pub fn soup(shape: &Shape, vertices: usize) -> TriMesh {
     TriMesh::new(pos, tris).expect("meshed parts are valid").0
 }
 
+/// Splits every edge with both ends where `dense` holds at its midpoint,
+/// moved onto the shape's exact surface, `times` times over: a patch up to
+/// 4^times as dense as the rest, joined to it without cracks (a triangle
+/// with one or two edges split is cut into two or three), as a scan that
+/// lingered over one side gives.
+pub fn densified(shape: &Shape, mesh: &TriMesh, dense: impl Fn(DVec3) -> bool, times: usize) -> TriMesh {
+    let mut mesh = mesh.clone();
+    for _ in 0..times {
+        let mut pos = mesh.positions().to_vec();
+        let mut mid: std::collections::HashMap<[u32; 2], u32> = std::collections::HashMap::new();
+        let mut split = |a: u32, b: u32, pos: &mut Vec<DVec3>| -> Option<u32> {
+            let (pa, pb) = (pos[a as usize], pos[b as usize]);
+            if !(dense(pa) && dense(pb)) {
+                return None;
+            }
+            let key = [a.min(b), a.max(b)];
+            Some(*mid.entry(key).or_insert_with(|| {
+                let m = 0.5 * (pa + pb);
+                let (d, g) = shape.sdf_grad(m);
+                pos.push(m - d * g);
+                pos.len() as u32 - 1
+            }))
+        };
+        let mut tris: Vec<[u64; 3]> = Vec::new();
+        for t in mesh.triangles() {
+            let m = [0, 1, 2].map(|k| split(t[k], t[(k + 1) % 3], &mut pos));
+            let v = |x: u32| u64::from(x);
+            match m.iter().filter(|x| x.is_some()).count() {
+                0 => tris.push(t.map(v)),
+                3 => {
+                    let [ab, bc, ca] = m.map(|x| v(x.expect("split")));
+                    let [a, b, c] = t.map(v);
+                    tris.extend([[a, ab, ca], [ab, b, bc], [ca, bc, c], [ab, bc, ca]]);
+                }
+                _ => {
+                    // Rotate so that the edge from corner 0 to 1 is split.
+                    let k = (0..3).find(|&k| m[k].is_some() && (m[(k + 2) % 3].is_none())).unwrap_or(0);
+                    let (a, b, c) = (v(t[k]), v(t[(k + 1) % 3]), v(t[(k + 2) % 3]));
+                    let ab = v(m[k].expect("split"));
+                    match m[(k + 1) % 3] {
+                        None => tris.extend([[a, ab, c], [ab, b, c]]),
+                        Some(bc) => {
+                            let bc = v(bc);
+                            tris.extend([[a, ab, c], [ab, b, bc], [ab, bc, c]]);
+                        }
+                    }
+                }
+            }
+        }
+        mesh = TriMesh::new(pos, tris).expect("splitting keeps a valid mesh valid").0;
+    }
+    mesh
+}
+
 fn rebuild(pos: &[DVec3], tris: impl Iterator<Item = [u32; 3]>) -> TriMesh {
     let tris: Vec<[u64; 3]> = tris.map(|t| t.map(u64::from)).collect();
     TriMesh::new(pos.to_vec(), tris).expect("a subset of a valid mesh's triangles is valid").0
@@ -141,6 +195,8 @@ pub fn all(vertices: usize) -> Vec<Rough> {
     let quad_open = cut_open(&quad.mesh(vertices), v(0.0, -0.6, 0.0), -DVec3::Y);
     let bones = bones();
     let cross = cross();
+    // Half the quadruped (its front, x > 0) 16 times as dense as the rest.
+    let uneven = densified(&quad, &quad.mesh(vertices / 4), |p| p.x > 0.0, 2);
     vec![
         Rough {
             name: "octopus_holed".into(),
@@ -173,6 +229,15 @@ pub fn all(vertices: usize) -> Vec<Rough> {
             name: "quadruped_feet_cut".into(),
             what: "all four feet cut off",
             mesh: quad_open,
+            shape: quad.clone(),
+            components: 1,
+            loops: 0,
+            leaves: 6,
+        },
+        Rough {
+            name: "quadruped_uneven".into(),
+            what: "its front half 16 times as densely tessellated as its back",
+            mesh: uneven,
             shape: quad,
             components: 1,
             loops: 0,
