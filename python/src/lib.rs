@@ -216,11 +216,15 @@ fn reshape<'py, T: numpy::Element>(a: Bound<'py, PyArray1<T>>, cols: usize) -> B
     a.reshape([rows, cols]).expect("a flat array of rows × cols elements")
 }
 
-/// A failed run in keyword terms: bad parameters are a `ValueError`, the
-/// rest `RuntimeError`s with the advice worded as keywords.
+/// A failed run in keyword terms: bad parameters and an open sheet (the
+/// input, not the run, is at fault) are a `ValueError`, the rest
+/// `RuntimeError`s with the advice worded as keywords.
 fn pipeline_error(e: PipelineError) -> PyErr {
     if let PipelineError::Param(p) = &e {
         return PyValueError::new_err(params::param_message(p));
+    }
+    if let PipelineError::NoVolume { .. } = &e {
+        return PyValueError::new_err(e.to_string());
     }
     let advice = match e.advice() {
         Advice::UseSolver(s) => format!("; use solver={:?} (or raise max_memory)", s.name()),

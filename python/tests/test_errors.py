@@ -102,3 +102,14 @@ def test_save_refuses_an_unknown_extension(py_capsule, tmp_path):
 def test_evaluate_refuses_bad_samples(py_capsule):
     with pytest.raises(ValueError, match="samples"):
         rbfskel.evaluate(str(CAPSULE), py_capsule, samples=0)
+
+
+def test_an_open_sheet_is_a_value_error():
+    # A flat 20×20 sheet: a surface that bounds no volume.
+    n = 20
+    g = np.stack(np.meshgrid(np.arange(n + 1), np.arange(n + 1), indexing="xy"), -1).reshape(-1, 2) / n
+    vertices = np.column_stack([g, np.zeros(len(g))])
+    a = (np.arange(n)[None, :] + (n + 1) * np.arange(n)[:, None]).ravel()
+    faces = np.concatenate([np.column_stack([a, a + 1, a + n + 2]), np.column_stack([a, a + n + 2, a + n + 1])])
+    with pytest.raises(ValueError, match="encloses no volume"):
+        rbfskel.skeletonize(vertices, faces)
