@@ -216,6 +216,28 @@ fn sample(prim: &Primitive, t0: f64, t1: f64, pa: DVec3, pb: DVec3) -> Vec<DVec3
         .collect()
 }
 
+/// The point where the straight axes of two capsules (or slabs) meet, if
+/// they meet at a point inside both (not at an end, which the ends' nodes
+/// already cover).
+fn crossing(p: &Primitive, q: &Primitive) -> Option<DVec3> {
+    let seg = |p: &Primitive| match *p {
+        Primitive::Capsule { a, b, .. } | Primitive::Slab { a, b, .. } => (a != b).then_some((a, b)),
+        Primitive::Arc { .. } => None,
+    };
+    let ((a, b), (c, d)) = (seg(p)?, seg(q)?);
+    // Closest points of the two lines, then whether they coincide.
+    let (u, v, w) = (b - a, d - c, a - c);
+    let (uu, uv, vv, uw, vw) = (u.dot(u), u.dot(v), v.dot(v), u.dot(w), v.dot(w));
+    let den = uu * vv - uv * uv;
+    if den <= 1e-12 * uu * vv {
+        return None;
+    }
+    let (s, t) = ((uv * vw - vv * uw) / den, (uu * vw - uv * uw) / den);
+    let inside = |x: f64| x > 1e-9 && x < 1.0 - 1e-9;
+    let (x, y) = (a + s * u, c + t * v);
+    (inside(s) && inside(t) && x.distance(y) <= WELD).then_some(x)
+}
+
 pub(crate) fn truth_of(shape: &Shape) -> Truth {
     let prims = &shape.primitives;
     // Nodes: axis ends and ball centres. Where an end lies inside another
@@ -225,6 +247,15 @@ pub(crate) fn truth_of(shape: &Shape) -> Truth {
         if !p.is_closed() {
             find_or_add(&mut nodes, p.axis_point(0.0));
             find_or_add(&mut nodes, p.axis_point(1.0));
+        }
+    }
+    // Where two straight axes cross in their interiors (a plus sign), the
+    // crossing is a node of both: the skeleton of the union branches there.
+    for (i, p) in prims.iter().enumerate() {
+        for q in &prims[i + 1..] {
+            if let Some(x) = crossing(p, q) {
+                find_or_add(&mut nodes, x);
+            }
         }
     }
     let mut pieces: Vec<Piece> = Vec::new();

@@ -308,3 +308,19 @@ fn large_targets_are_split_onto_the_surface() {
     let worst = m.positions().iter().map(|&p| s.sdf(p).abs()).fold(0.0, f64::max);
     assert!(worst < 1e-9, "{worst}");
 }
+
+#[test]
+fn axes_that_cross_join_at_the_crossing() {
+    let t = rbfskel_shapes::rough::cross().truth();
+    assert_eq!((t.components, t.loops, t.leaves, t.junctions), (1, 0, 4, 1));
+    // Parallel and skew axes do not meet.
+    let apart = rbfskel_shapes::Shape {
+        name: "apart",
+        primitives: vec![
+            rbfskel_shapes::Primitive::capsule(glam::DVec3::new(-1.0, 0.0, 0.0), glam::DVec3::new(1.0, 0.0, 0.0), 0.1),
+            rbfskel_shapes::Primitive::capsule(glam::DVec3::new(0.0, -1.0, 0.5), glam::DVec3::new(0.0, 1.0, 0.5), 0.1),
+        ],
+        noise: None,
+    };
+    assert_eq!(apart.truth().components, 2);
+}
