@@ -462,7 +462,9 @@ fn skeleton(a: &SkeletonArgs, quiet: bool) -> Result<(), Failure> {
     let params = a.params();
     params.validate().map_err(|e| bad(param_message(&e)))?;
     rbfskel_mesh::check_output(&a.output, &[&a.input]).map_err(bad)?;
+    let t_read = std::time::Instant::now();
     let (read, mut warnings) = read_mesh_warned(&a.input)?;
+    let read_seconds = t_read.elapsed().as_secs_f64();
     let mesh = read.mesh;
     let bars = Bars { bar: Mutex::new(None), quiet };
     let mut out = pipeline::run(&mesh, &params, &bars).map_err(|e| pipeline_failure(&a.input, e))?;
@@ -497,10 +499,15 @@ fn skeleton(a: &SkeletonArgs, quiet: bool) -> Result<(), Failure> {
         "warnings": warnings,
         "stats": out.skeleton.stats(),
         "peak_rss_bytes": pipeline::system::peak_rss_bytes(),
+        // The pipeline's timings leave out reading the file (a 144 MB OBJ
+        // takes seconds); writing cannot be timed inside what is written.
+        "read_seconds": read_seconds,
     });
+    let t_write = std::time::Instant::now();
     rbfskel_skeleton::io::write(&out.skeleton, &meta, &a.output)
         .with_context(|| format!("writing {}", a.output.display()))
         .map_err(Failure::Runtime)?;
+    let write_seconds = t_write.elapsed().as_secs_f64();
     if !quiet {
         let r = &out.report;
         let t = &r.timings;
@@ -519,18 +526,21 @@ fn skeleton(a: &SkeletonArgs, quiet: bool) -> Result<(), Failure> {
             "shrinking: {} converged, {} escaped, {} stalled, {} skipped; {} clusters, {} links",
             r.shrink.converged, r.shrink.escaped, r.shrink.stalled, r.shrink.skipped, r.n_clusters, r.n_links
         );
+        // Within 80 columns: the paper's Table 1 with reading and writing.
         eprintln!(
-            "{:>12} {:>10} {:>14} {:>10} {:>10} {:>10} {:>8}",
-            "constraints", "RBF radius", "construction", "shrinking", "skeleton", "total", "solver"
+            "{:>8} {:>6} {:>7} {:>9} {:>7} {:>7} {:>7} {:>7} {:>6}",
+            "constr.", "radius", "read", "construct", "shrink", "skel.", "write", "total", "solver"
         );
         eprintln!(
-            "{:>12} {:>10.4} {:>13.3}s {:>9.3}s {:>9.3}s {:>9.3}s {:>8}",
+            "{:>8} {:>6.3} {:>6.2}s {:>8.2}s {:>6.2}s {:>6.2}s {:>6.2}s {:>6.2}s {:>6}",
             r.fit.n_constraints,
             r.fit.rbf_radius,
+            read_seconds,
             t.prepare + t.fit,
             t.shrinking,
             t.skeleton,
-            t.total,
+            write_seconds,
+            read_seconds + t.total + write_seconds,
             r.fit.solver
         );
     }
