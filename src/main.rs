@@ -499,9 +499,6 @@ fn skeleton(a: &SkeletonArgs, quiet: bool) -> Result<(), Failure> {
         "warnings": warnings,
         "stats": out.skeleton.stats(),
         "peak_rss_bytes": pipeline::system::peak_rss_bytes(),
-        // The pipeline's timings leave out reading the file (a 144 MB OBJ
-        // takes seconds); writing cannot be timed inside what is written.
-        "read_seconds": read_seconds,
     });
     let t_write = std::time::Instant::now();
     rbfskel_skeleton::io::write(&out.skeleton, &meta, &a.output)
@@ -526,7 +523,9 @@ fn skeleton(a: &SkeletonArgs, quiet: bool) -> Result<(), Failure> {
             "shrinking: {} converged, {} escaped, {} stalled, {} skipped; {} clusters, {} links",
             r.shrink.converged, r.shrink.escaped, r.shrink.stalled, r.shrink.skipped, r.n_clusters, r.n_links
         );
-        // Within 80 columns: the paper's Table 1 with reading and writing.
+        // Within 80 columns: the paper's Table 1 with reading and writing,
+        // which the pipeline's timings leave out (a 144 MB OBJ takes
+        // seconds to read).
         eprintln!(
             "{:>8} {:>6} {:>7} {:>9} {:>7} {:>7} {:>7} {:>7} {:>6}",
             "constr.", "radius", "read", "construct", "shrink", "skel.", "write", "total", "solver"
