@@ -161,12 +161,6 @@ impl Components {
         (0..n).map(|c| ComponentEuler { chi: chi[c], boundary_loops: loops[c], closed: closed[c] }).collect()
     }
 
-    /// The genus of each closed component, `None` for an open one (whose
-    /// Euler characteristic alone does not give a genus).
-    pub fn closed_genus(&self, edges: &EdgeTopology) -> Vec<Option<usize>> {
-        self.euler(edges).iter().map(|c| c.closed.then(|| c.genus() as usize)).collect()
-    }
-
     /// The genus of each component with its holes capped, whatever their
     /// size: the handles of the solid a user sees. A hole is a missed spot
     /// or a cut, and neither adds a handle; an opening that cuts through a

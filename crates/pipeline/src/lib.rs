@@ -95,8 +95,8 @@ pub struct Report {
     /// Vertices whose own ascent reached no cluster, given the node of
     /// their nearest vertex (in mesh edges) that has one.
     pub n_mapped_by_neighbour: usize,
-    /// Vertices that map to no node: on no triangle, or in a body that got
-    /// no skeleton (both also warned about).
+    /// Vertices that map to no node: those on no triangle (also warned
+    /// about); every body gets a node.
     pub n_unmapped: usize,
     /// Stage times.
     pub timings: Timings,
@@ -360,7 +360,6 @@ pub fn run(input: &TriMesh, params: &Params, progress: &dyn Progress) -> Result<
             redone.single_nodes
         ));
     }
-    warnings.extend(bodies_without_skeleton(&bodies, &skeleton));
     // The vertex map of the input's own vertices: those a split added
     // come after them.
     skeleton.correspondence.truncate(input.n_vertices());
@@ -444,24 +443,4 @@ fn failed_ascents(
 /// with any is refused as an open sheet ([`PipelineError::NoVolume`]).
 fn boundary_edges(cube: &TriMesh) -> usize {
     rbfskel_mesh::EdgeTopology::of(cube).n_boundary()
-}
-
-/// A warning when some bodies got no skeleton node: no vertex of theirs
-/// maps to one.
-fn bodies_without_skeleton(bodies: &Bodies, skeleton: &Skeleton) -> Option<String> {
-    let mut mapped = vec![false; bodies.count];
-    let mut size = vec![0usize; bodies.count];
-    for (c, node) in bodies.vertex_body.iter().zip(&skeleton.correspondence) {
-        if let Some(c) = (*c != u32::MAX).then_some(*c as usize) {
-            size[c] += 1;
-            mapped[c] |= node.is_some();
-        }
-    }
-    let missing: Vec<usize> = (0..bodies.count).filter(|&c| !mapped[c]).collect();
-    let largest = missing.iter().map(|&c| size[c]).max()?;
-    Some(format!(
-        "{} of {} bodies got no skeleton (the largest of them has {largest} vertices): parts below the field's resolution",
-        missing.len(),
-        bodies.count
-    ))
 }

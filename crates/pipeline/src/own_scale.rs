@@ -31,7 +31,8 @@ pub(crate) struct Redone {
 }
 
 /// Runs each body that got fewer than [`FEW_NODES`] nodes again in its own
-/// cube and puts its skeleton in place of the old nodes. `skel` is in the
+/// cube and puts its skeleton in place of the old nodes, so that every body
+/// ends with at least one node. `skel` is in the
 /// input's coordinates with its vertex map over `prepared.cube`'s vertices.
 pub(crate) fn redo_small_bodies(
     skel: &mut Skeleton,
@@ -55,6 +56,14 @@ pub(crate) fn redo_small_bodies(
         n.dedup();
     }
     let cube = &prepared.cube;
+    // Each body's triangles, gathered in one pass: scanning the whole mesh
+    // per small body would make a scene of many small parts quadratic.
+    let mut tris_of: Vec<Vec<[u32; 3]>> = vec![Vec::new(); bodies.count];
+    for (t, &c) in cube.triangles().iter().zip(&comps.triangle_label) {
+        if nodes_of[bodies.of_component[c as usize] as usize].len() < FEW_NODES {
+            tris_of[bodies.of_component[c as usize] as usize].push(*t);
+        }
+    }
     // Removed at the end, in one renumbering: removing them body by body
     // would shift the node numbers the later bodies' lists hold.
     let mut gone = Vec::new();
@@ -62,7 +71,7 @@ pub(crate) fn redo_small_bodies(
         if old.len() >= FEW_NODES {
             continue;
         }
-        let (sub, vertices) = body_mesh(cube, comps, bodies, b as u32);
+        let (sub, vertices) = body_mesh(cube, &tris_of[b]);
         let Some(sub) = sub else { continue };
         done.own_runs += 1;
         let own = match run(&sub, params, &NoProgress) {
@@ -80,25 +89,23 @@ pub(crate) fn redo_small_bodies(
     done
 }
 
-/// The triangles of body `b` as a mesh of their own (in the cube's
-/// coordinates), and each of its vertices' index in `cube`. `None` when the
-/// body has no triangle.
-fn body_mesh(cube: &TriMesh, comps: &Components, bodies: &Bodies, b: u32) -> (Option<TriMesh>, Vec<u32>) {
-    let mut index = vec![u32::MAX; cube.n_vertices()];
+/// A body's triangles `tris` (of `cube`) as a mesh of their own, in the
+/// cube's coordinates, and each of its vertices' index in `cube`. `None`
+/// when the body has no triangle.
+fn body_mesh(cube: &TriMesh, tris: &[[u32; 3]]) -> (Option<TriMesh>, Vec<u32>) {
+    let mut index: std::collections::HashMap<u32, u32> = std::collections::HashMap::new();
     let mut vertices = Vec::new();
-    let mut tris = Vec::new();
-    for (t, &c) in cube.triangles().iter().zip(&comps.triangle_label) {
-        if bodies.of_component[c as usize] != b {
-            continue;
-        }
-        tris.push(t.map(|v| {
-            if index[v as usize] == u32::MAX {
-                index[v as usize] = vertices.len() as u32;
-                vertices.push(v);
-            }
-            u64::from(index[v as usize])
-        }));
-    }
+    let tris: Vec<[u64; 3]> = tris
+        .iter()
+        .map(|t| {
+            t.map(|v| {
+                u64::from(*index.entry(v).or_insert_with(|| {
+                    vertices.push(v);
+                    vertices.len() as u32 - 1
+                }))
+            })
+        })
+        .collect();
     let pos = vertices.iter().map(|&v| cube.positions()[v as usize]).collect();
     (TriMesh::new(pos, tris).ok().map(|m| m.0), vertices)
 }

@@ -159,7 +159,7 @@ pub fn build_skeleton(
 }
 
 /// Moves each snake point outside the solid to the point of the straight
-/// link at the same share of the snake's length, where that is inside.
+/// link at the same share of the snake's points, where that is inside.
 fn keep_snakes_inside(
     centres: &[DVec3],
     g: &ClusterGraph,
