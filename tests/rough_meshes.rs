@@ -85,3 +85,47 @@ fn an_open_sheet_is_refused_as_enclosing_no_volume() {
         }
     }
 }
+
+/// A body under the minimum size (here a chip a two-hundredth of the
+/// scene across, as a scanner's debris) gets one node at its centroid and
+/// is counted; a larger one beside it gets a skeleton of its own.
+#[test]
+fn a_body_below_the_minimum_size_is_one_node_at_its_centroid() {
+    use glam::DVec3;
+    use rbfskel_shapes::{Primitive, Shape};
+    let scene = Shape {
+        name: "capsules",
+        primitives: vec![
+            Primitive::capsule(DVec3::new(-0.8, 0.0, 0.0), DVec3::new(0.2, 0.0, 0.0), 0.15),
+            Primitive::capsule(DVec3::new(0.5, 0.3, 0.0), DVec3::new(0.8, 0.3, 0.0), 0.05),
+        ],
+        noise: None,
+    }
+    .mesh(VERTICES);
+    let (chip_centre, half) = (DVec3::new(0.6, -0.4, 0.1), 0.004);
+    let mut pos = scene.positions().to_vec();
+    let mut tris: Vec<[u64; 3]> = scene.triangles().iter().map(|t| t.map(u64::from)).collect();
+    let base = pos.len() as u64;
+    for k in 0..8 {
+        let s = |bit: usize| if k >> bit & 1 == 1 { half } else { -half };
+        pos.push(chip_centre + DVec3::new(s(0), s(1), s(2)));
+    }
+    // The cube's faces, outward: corners by bits (x, y, z).
+    let faces = [[0, 2, 3, 1], [4, 5, 7, 6], [0, 1, 5, 4], [2, 6, 7, 3], [0, 4, 6, 2], [1, 3, 7, 5]];
+    for [a, b, c, d] in faces {
+        tris.push([base + a, base + b, base + c]);
+        tris.push([base + a, base + c, base + d]);
+    }
+    let mesh = rbfskel_mesh::TriMesh::new(pos, tris).expect("a valid scene").0;
+    let out = run(&mesh, &Params::default(), &NoProgress).expect("the scene skeletonizes");
+    assert_eq!(out.report.n_bodies, 3);
+    assert_eq!(out.report.n_bodies_below_minimum, 1);
+    let s = out.skeleton.stats();
+    assert_eq!((s.components, s.loops, s.leaves), (3, 0, 4), "{s:?}");
+    let chip: Vec<_> = out.skeleton.correspondence[base as usize..].to_vec();
+    let node = chip[0].expect("the chip's vertices are mapped");
+    assert!(chip.iter().all(|&c| c == Some(node)), "{chip:?}");
+    assert!(out.skeleton.edges.iter().all(|e| !e.contains(&node)), "the chip's node stands alone");
+    let at = out.skeleton.nodes[node as usize];
+    assert!(at.distance(chip_centre) < 1e-9, "the chip's node at {at}, its centroid at {chip_centre}");
+}

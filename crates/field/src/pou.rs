@@ -52,6 +52,10 @@ pub struct PouParams {
     /// Largest medial-ball radius considered (a vertex whose ball does not
     /// close, on an open mesh, is capped here).
     pub max_ball: f64,
+    /// RBF radius of a patch on a tube or a small blob over its medial
+    /// radius (dimensionless; 0 keeps `rbf_radius` everywhere). See
+    /// [`tube_radius`].
+    pub thin_share: f64,
 }
 
 impl Default for PouParams {
@@ -65,6 +69,7 @@ impl Default for PouParams {
             min_radius: 0.05,
             min_patch_points: 10,
             max_ball: 1.0,
+            thin_share: 3.0,
         }
     }
 }
@@ -80,6 +85,9 @@ pub struct PouInfo {
     pub max_patch_constraints: usize,
     /// Vertices outside every patch after construction (0 unless broken).
     pub uncovered_vertices: usize,
+    /// Patches on a tube or blob thinner than the RBF radius allows, fitted
+    /// with a kernel that follows its thickness ([`PouParams::thin_share`]).
+    pub thin_patches: usize,
 }
 
 struct Level {
@@ -92,6 +100,7 @@ struct Patch {
     centre: DVec3,
     radius: f64,
     fit: DenseField,
+    thin: bool,
 }
 
 /// A fitted partition-of-unity field.
@@ -275,11 +284,19 @@ impl PouField {
                 let pts: Vec<DVec3> = chosen.iter().map(|&i| points[i]).collect();
                 let ns: Vec<DVec3> = chosen.iter().map(|&i| normals[i]).collect();
                 let cons = Constraints::from_vertices(&pts, &ns, constraint_params);
+                // A part thinner than the kernel in both directions across it
+                // (a tail, a finger) gets a kernel that follows its
+                // thickness: with the global one its cross-section has no
+                // maximum of its own and its points climb to the body.
+                let thin = params.thin_share > 0.0
+                    && params.thin_share * r < dense.rbf_radius
+                    && is_tube(points, &vindex, c, r);
+                let c_thin = if thin { params.thin_share * r } else { dense.rbf_radius };
                 // The kernel must span the thinned sample, not the input's spacing:
                 // a narrow kernel over sparse samples makes a bumpy field.
-                let local = DenseParams { rbf_radius: dense.rbf_radius.max(1.5 * cell), ..dense };
+                let local = DenseParams { rbf_radius: c_thin.max(1.5 * cell), ..dense };
                 let fit = DenseField::fit(&cons, &local)?;
-                Ok((Patch { centre: c, radius, fit }, cons.len()))
+                Ok((Patch { centre: c, radius, fit, thin }, cons.len()))
             })
             .collect();
         let mut patches = Vec::with_capacity(fits.len());
@@ -308,9 +325,67 @@ impl PouField {
             mean_patch_constraints: total as f64 / patches.len().max(1) as f64,
             max_patch_constraints: largest,
             uncovered_vertices: uncovered,
+            thin_patches: patches.iter().filter(|p| p.thin).count(),
         };
         Ok(Self { patches, levels, info })
     }
+}
+
+/// Radius of the ball, in medial radii, whose sample points tell a tube
+/// from a sheet (dimensionless): wide enough that a sheet's points spread
+/// well beyond its thickness in two directions.
+const TUBE_BALL: f64 = 4.0;
+
+/// Largest middle spread (square root of the middle eigenvalue of the
+/// points' covariance), in medial radii, of a tube or blob. A cylinder's
+/// surface points spread 0.71 r across it and a ball's 0.58 r; a sheet's
+/// within [`TUBE_BALL`] radii spread about 1.9 r in its plane.
+const TUBE_SPREAD: f64 = 1.2;
+
+/// Whether the medial ball at `centre` of radius `r` sits in a part thin
+/// in both directions across it (a tube or a small blob), and not in a
+/// sheet, whose width is its reach and needs no finer kernel: from the
+/// covariance of the sample points within [`TUBE_BALL`] radii.
+fn is_tube(points: &[DVec3], index: &PointIndex, centre: DVec3, r: f64) -> bool {
+    let near = index.within(centre, TUBE_BALL * r);
+    if near.len() < 4 {
+        return false;
+    }
+    let mean = near.iter().map(|&(i, _)| points[i]).sum::<DVec3>() / near.len() as f64;
+    let mut m = [[0.0f64; 3]; 3];
+    for &(i, _) in &near {
+        let d = (points[i] - mean).to_array();
+        for a in 0..3 {
+            for b in 0..3 {
+                m[a][b] += d[a] * d[b];
+            }
+        }
+    }
+    let k = 1.0 / near.len() as f64;
+    let e = symmetric_eigenvalues(m.map(|row| row.map(|x| x * k)));
+    e[1].max(0.0).sqrt() < TUBE_SPREAD * r
+}
+
+/// Eigenvalues of a symmetric 3×3 matrix, ascending, by the trigonometric
+/// solution of its characteristic cubic (Smith 1961): three values are all
+/// that is needed here, not a linear-algebra crate's decomposition.
+fn symmetric_eigenvalues(a: [[f64; 3]; 3]) -> [f64; 3] {
+    let p1 = a[0][1] * a[0][1] + a[0][2] * a[0][2] + a[1][2] * a[1][2];
+    let q = (a[0][0] + a[1][1] + a[2][2]) / 3.0;
+    if p1 <= 1e-300 {
+        let mut d = [a[0][0], a[1][1], a[2][2]];
+        d.sort_by(f64::total_cmp);
+        return d;
+    }
+    let p2 = (a[0][0] - q).powi(2) + (a[1][1] - q).powi(2) + (a[2][2] - q).powi(2) + 2.0 * p1;
+    let p = (p2 / 6.0).sqrt();
+    let b = |i: usize, j: usize| (a[i][j] - if i == j { q } else { 0.0 }) / p;
+    let det = b(0, 0) * (b(1, 1) * b(2, 2) - b(1, 2) * b(2, 1)) - b(0, 1) * (b(1, 0) * b(2, 2) - b(1, 2) * b(2, 0))
+        + b(0, 2) * (b(1, 0) * b(2, 1) - b(1, 1) * b(2, 0));
+    let phi = (det / 2.0).clamp(-1.0, 1.0).acos() / 3.0;
+    let hi = q + 2.0 * p * phi.cos();
+    let lo = q + 2.0 * p * (phi + 2.0 * std::f64::consts::FRAC_PI_3).cos();
+    [lo, 3.0 * q - hi - lo, hi]
 }
 
 /// At most `max` of the given vertices, spread evenly: one per cell of a
@@ -444,6 +519,90 @@ mod tests {
             assert!(g.y < 0.0, "gradient {g} does not point to the axis");
         }
         assert_eq!(f.value(DVec3::new(0.0, 3.0, 0.0)), f64::NEG_INFINITY);
+    }
+
+    /// Surface points of a cylinder along x of radius `r` and length
+    /// `len`, about `spacing` apart, with outward normals.
+    fn thin_cylinder(r: f64, len: f64, spacing: f64) -> (Vec<DVec3>, Vec<DVec3>) {
+        let ring = ((std::f64::consts::TAU * r / spacing).ceil() as usize).max(8);
+        let rows = (len / spacing).ceil() as usize + 1;
+        let (mut p, mut n) = (Vec::new(), Vec::new());
+        for i in 0..rows {
+            let x = -0.5 * len + len * i as f64 / (rows - 1) as f64;
+            for k in 0..ring {
+                let t = (k as f64 + 0.5 * (i % 2) as f64) / ring as f64 * std::f64::consts::TAU;
+                p.push(DVec3::new(x, r * t.cos(), r * t.sin()));
+                n.push(DVec3::new(0.0, t.cos(), t.sin()));
+            }
+        }
+        (p, n)
+    }
+
+    #[test]
+    fn eigenvalues_of_a_rotated_diagonal_matrix() {
+        // R diag(1, 4, 9) Rᵀ for a rotation about (1, 2, 2)/3.
+        let q = glam::DQuat::from_axis_angle(DVec3::new(1.0, 2.0, 2.0) / 3.0, 0.7);
+        let m = glam::DMat3::from_quat(q);
+        let a = m * glam::DMat3::from_diagonal(DVec3::new(4.0, 1.0, 9.0)) * m.transpose();
+        let rows = [a.row(0).to_array(), a.row(1).to_array(), a.row(2).to_array()];
+        let e = symmetric_eigenvalues(rows);
+        for (got, want) in e.iter().zip([1.0, 4.0, 9.0]) {
+            assert!((got - want).abs() < 1e-9, "{e:?}");
+        }
+        assert_eq!(symmetric_eigenvalues([[2.0, 0.0, 0.0], [0.0, -1.0, 0.0], [0.0, 0.0, 3.0]]), [-1.0, 2.0, 3.0]);
+    }
+
+    #[test]
+    fn tubes_and_blobs_are_told_from_sheets() {
+        let r = 0.02;
+        let (tube, _) = thin_cylinder(r, 0.6, 0.005);
+        let ix = PointIndex::new(&tube);
+        assert!(is_tube(&tube, &ix, DVec3::ZERO, r), "a cylinder's middle");
+        // A plate of half-thickness r: both faces, 0.6 wide.
+        let mut plate = Vec::new();
+        for i in 0..120 {
+            for j in 0..120 {
+                for z in [-r, r] {
+                    plate.push(DVec3::new(-0.3 + i as f64 * 0.005, -0.3 + j as f64 * 0.005, z));
+                }
+            }
+        }
+        let ix = PointIndex::new(&plate);
+        assert!(!is_tube(&plate, &ix, DVec3::ZERO, r), "a plate's middle");
+        let (ball, _) = crate::fibonacci_sphere(400, r);
+        let ix = PointIndex::new(&ball);
+        assert!(is_tube(&ball, &ix, DVec3::ZERO, r), "a small ball");
+    }
+
+    #[test]
+    fn a_tail_far_thinner_than_the_kernel_peaks_on_its_own_axis() {
+        // A ball of radius 0.3 with a tail of radius 0.02 (a fifth of the
+        // default RBF radius) along x, sampled as coarsely as a 4k-vertex
+        // mesh samples it: a handful of points around.
+        let (tail, tail_n) = thin_cylinder(0.02, 0.6, 0.02);
+        let (ball, ball_n) = crate::fibonacci_sphere(2800, 0.3);
+        let shift = DVec3::new(0.58, 0.0, 0.0);
+        let off_tail = |q: DVec3| q.x < 0.2 || q.y.hypot(q.z) > 0.03;
+        let (mut p, mut n): (Vec<DVec3>, Vec<DVec3>) =
+            ball.into_iter().zip(ball_n).filter(|&(q, _)| off_tail(q)).unzip();
+        for (q, m) in tail.into_iter().zip(tail_n) {
+            if (q + shift).length() > 0.3 {
+                p.push(q + shift);
+                n.push(m);
+            }
+        }
+        let f = PouField::fit(&p, &n, &Default::default(), &Default::default()).unwrap();
+        for k in 0..=6 {
+            let x = 0.45 + 0.05 * k as f64;
+            let axis = f.value(DVec3::new(x, 0.0, 0.0));
+            // Above the inward constraints' value, where an ascent counts
+            // as converged inside.
+            assert!(axis > 1.0, "f = {axis} on the tail's axis at x = {x}");
+            for (y, z) in [(0.012, 0.0), (0.0, -0.012), (0.008, 0.008)] {
+                let off = f.value(DVec3::new(x, y, z));
+                assert!(off < axis, "f = {off} at ({x}, {y}, {z}) ≥ the axis's {axis}");
+            }
+        }
     }
 
     #[test]

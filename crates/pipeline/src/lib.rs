@@ -68,6 +68,10 @@ pub struct Report {
     /// Bodies too small for the shared field, skeletonised again each in
     /// its own cube.
     pub n_bodies_on_own_scale: usize,
+    /// Bodies smaller than the minimum for a skeleton of their own (a box
+    /// diagonal under 1% of the mesh's), each given a single node at its
+    /// centroid.
+    pub n_bodies_below_minimum: usize,
     /// Faces reversed because their winding disagreed with their
     /// neighbours'.
     pub n_reoriented_faces: usize,
@@ -371,6 +375,7 @@ pub fn run(input: &TriMesh, params: &Params, progress: &dyn Progress) -> Result<
         n_bodies: bodies.count,
         n_buried: bodies.n_buried(),
         n_bodies_on_own_scale: redone.own_runs,
+        n_bodies_below_minimum: redone.below_minimum,
         n_reoriented_faces: prepared.n_reoriented,
         n_flipped_components: prepared.n_flipped,
         scale: prepared.normalization.scale,

@@ -8,6 +8,11 @@
 //! skeleton, or one stray node. Such a body is skeletonised again on its
 //! own, mapped into its own cube, where the field's resolution follows its
 //! size; its skeleton replaces whatever the shared run gave it.
+//!
+//! A body below [`MIN_BODY_SHARE`] of the mesh's size (scanner debris, a
+//! stray chip of a CAD export) is not worth a skeleton of its own and
+//! would cost a whole run each: it gets one node at its centroid, and the
+//! report counts it.
 
 use crate::{run, NoProgress, Params};
 use glam::DVec3;
@@ -20,6 +25,11 @@ use rbfskel_skeleton::Skeleton;
 /// blob. A body that is truly a blob (a ball) gives one node again.
 const FEW_NODES: usize = 2;
 
+/// Smallest body that gets a skeleton of its own, as a share of the
+/// bounding-box diagonal of the whole mesh (dimensionless): a body whose
+/// box diagonal is shorter gets a single node at its centroid.
+pub const MIN_BODY_SHARE: f64 = 0.01;
+
 /// What [`redo_small_bodies`] did.
 #[derive(Clone, Copy, Debug, Default)]
 pub(crate) struct Redone {
@@ -28,11 +38,15 @@ pub(crate) struct Redone {
     /// Of those, bodies whose own run found nothing either, given one
     /// node at their centroid.
     pub single_nodes: usize,
+    /// Bodies below [`MIN_BODY_SHARE`], given one node at their centroid
+    /// without a run of their own.
+    pub below_minimum: usize,
 }
 
 /// Runs each body that got fewer than [`FEW_NODES`] nodes again in its own
 /// cube and puts its skeleton in place of the old nodes, so that every body
-/// ends with at least one node. `skel` is in the
+/// ends with at least one node; a body below [`MIN_BODY_SHARE`] gets one
+/// node at its centroid instead, whatever the shared run gave it. `skel` is in the
 /// input's coordinates with its vertex map over `prepared.cube`'s vertices.
 pub(crate) fn redo_small_bodies(
     skel: &mut Skeleton,
@@ -56,29 +70,37 @@ pub(crate) fn redo_small_bodies(
         n.dedup();
     }
     let cube = &prepared.cube;
+    let tiny = below_minimum(cube, bodies);
+    let redo = |b: usize| tiny[b] || nodes_of[b].len() < FEW_NODES;
     // Each body's triangles, gathered in one pass: scanning the whole mesh
     // per small body would make a scene of many small parts quadratic.
     let mut tris_of: Vec<Vec<[u32; 3]>> = vec![Vec::new(); bodies.count];
     for (t, &c) in cube.triangles().iter().zip(&comps.triangle_label) {
-        if nodes_of[bodies.of_component[c as usize] as usize].len() < FEW_NODES {
-            tris_of[bodies.of_component[c as usize] as usize].push(*t);
+        let b = bodies.of_component[c as usize] as usize;
+        if redo(b) {
+            tris_of[b].push(*t);
         }
     }
     // Removed at the end, in one renumbering: removing them body by body
     // would shift the node numbers the later bodies' lists hold.
     let mut gone = Vec::new();
     for (b, old) in nodes_of.iter().enumerate() {
-        if old.len() >= FEW_NODES {
+        if !redo(b) {
             continue;
         }
         let (sub, vertices) = body_mesh(cube, &tris_of[b]);
         let Some(sub) = sub else { continue };
-        done.own_runs += 1;
-        let own = match run(&sub, params, &NoProgress) {
-            Ok(out) if !out.skeleton.nodes.is_empty() => out.skeleton,
-            _ => {
-                done.single_nodes += 1;
-                single_node(&sub)
+        let own = if tiny[b] {
+            done.below_minimum += 1;
+            single_node(&sub)
+        } else {
+            done.own_runs += 1;
+            match run(&sub, params, &NoProgress) {
+                Ok(out) if !out.skeleton.nodes.is_empty() => out.skeleton,
+                _ => {
+                    done.single_nodes += 1;
+                    single_node(&sub)
+                }
             }
         };
         gone.extend_from_slice(old);
@@ -87,6 +109,21 @@ pub(crate) fn redo_small_bodies(
     gone.sort_unstable();
     remove_nodes(skel, &gone);
     done
+}
+
+/// Whether each body's bounding box has a diagonal under
+/// [`MIN_BODY_SHARE`] of the whole mesh's.
+fn below_minimum(cube: &TriMesh, bodies: &Bodies) -> Vec<bool> {
+    let mut boxes = vec![(DVec3::INFINITY, DVec3::NEG_INFINITY); bodies.count];
+    let (mut lo, mut hi) = (DVec3::INFINITY, DVec3::NEG_INFINITY);
+    for (&p, &b) in cube.positions().iter().zip(&bodies.vertex_body) {
+        if let Some(bx) = boxes.get_mut(b as usize) {
+            *bx = (bx.0.min(p), bx.1.max(p));
+            (lo, hi) = (lo.min(p), hi.max(p));
+        }
+    }
+    let whole = (hi - lo).length();
+    boxes.iter().map(|&(l, h)| (h - l).length() < MIN_BODY_SHARE * whole).collect()
 }
 
 /// A body's triangles `tris` (of `cube`) as a mesh of their own, in the

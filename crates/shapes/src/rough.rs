@@ -197,6 +197,7 @@ pub fn all(vertices: usize) -> Vec<Rough> {
     let cross = cross();
     // Half the quadruped (its front, x > 0) 16 times as dense as the rest.
     let uneven = densified(&quad, &quad.mesh(vertices / 4), |p| p.x > 0.0, 2);
+    let tailed = thin_tailed();
     vec![
         Rough {
             name: "octopus_holed".into(),
@@ -261,21 +262,21 @@ pub fn all(vertices: usize) -> Vec<Rough> {
             loops: 0,
             leaves: 4,
         },
+        Rough {
+            name: "thin_tailed".into(),
+            what: "a tail a fifth of the field's resolution thick",
+            mesh: tailed.mesh(vertices),
+            shape: tailed,
+            components: 1,
+            loops: 0,
+            leaves: 6,
+        },
     ]
 }
 
 /// Meshes as they come that the method does not yet meet, for `cargo xtask
 /// shapes --rough` to write beside [`all`] (and not in its tests): each is
-/// what the next piece of work is measured on.
-pub fn unmet(vertices: usize) -> Vec<Rough> {
-    let tailed = thin_tailed();
-    vec![Rough {
-        name: "thin_tailed".into(),
-        what: "a tail a fifth of the field's resolution thick",
-        mesh: tailed.mesh(vertices),
-        shape: tailed,
-        components: 1,
-        loops: 0,
-        leaves: 6,
-    }]
+/// what the next piece of work is measured on. None at present.
+pub fn unmet(_vertices: usize) -> Vec<Rough> {
+    Vec::new()
 }
