@@ -36,9 +36,9 @@ fn every_rough_mesh_gives_the_skeleton_of_its_solid() {
             failures.push(format!("{}: {unmapped} vertices unmapped, {loose} on no triangle", r.name));
         }
         // Holes and overlaps leave the solid as it was: its truth holds.
-        if !r.what.contains("cut") {
+        if let (true, Some(shape)) = (r.same_solid, &r.shape) {
             // The eval reads truths as files do, from their JSON.
-            let truth = rbfskel_eval::Truth::from_json(&r.shape.truth().to_json()).expect("a shape's truth parses");
+            let truth = rbfskel_eval::Truth::from_json(&shape.truth().to_json()).expect("a shape's truth parses");
             let t = compare_truth(&out.skeleton, &truth);
             if t.mean_dist_r > 0.08 || t.coverage < 0.95 {
                 failures.push(format!(

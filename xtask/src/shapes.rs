@@ -17,9 +17,11 @@ pub struct ShapesArgs {
     /// Only this shape (also one of the extra shapes: eared); repeatable
     #[arg(long, value_name = "NAME")]
     pub only: Vec<String>,
-    /// Write the rough set instead (holes, openings, many bodies, soups, and
-    /// the cases not yet met: `rbfskel_shapes::rough`), with each mesh's
-    /// expected topology in `<name>.expect.json`
+    /// Write the rough set instead (holes, openings, many bodies, soups,
+    /// noise, stretched and sliver tessellations, low-poly solids, and the
+    /// cases not yet met: `rbfskel_shapes::rough`), with each mesh's
+    /// expected topology in `<name>.expect.json` and, where the solid is
+    /// the clean shape's, its truth in `<name>.truth.json`
     #[arg(long)]
     pub rough: bool,
 }
@@ -70,15 +72,23 @@ pub fn run(args: &ShapesArgs) -> anyhow::Result<()> {
 /// Writes the rough set: each mesh, its clean shape's truth and what a user
 /// expects of the skeleton.
 fn write_rough(vertices: usize, out: &std::path::Path) -> anyhow::Result<()> {
-    let set: Vec<_> = shapes::rough::all(vertices).into_iter().chain(shapes::rough::unmet(vertices)).collect();
+    let set: Vec<_> = shapes::rough::all(vertices)
+        .into_iter()
+        .chain(shapes::rough::unmet(vertices))
+        .chain(shapes::rough::low_poly())
+        .collect();
     for r in &set {
         let off = out.join(format!("{}.off", r.name));
         shapes::write_off(&r.mesh, &off).with_context(|| format!("writing {}", off.display()))?;
-        let json = out.join(format!("{}.truth.json", r.name));
-        shapes::write_atomic(&json, r.shape.truth().to_json().as_bytes())
-            .with_context(|| format!("writing {}", json.display()))?;
+        // The low-poly solids have no exact skeleton: no truth file.
+        if let Some(shape) = &r.shape {
+            let json = out.join(format!("{}.truth.json", r.name));
+            shapes::write_atomic(&json, shape.truth().to_json().as_bytes())
+                .with_context(|| format!("writing {}", json.display()))?;
+        }
         let expect = serde_json::json!({
             "what": r.what, "components": r.components, "loops": r.loops, "leaves": r.leaves,
+            "same_solid": r.same_solid,
         });
         let json = out.join(format!("{}.expect.json", r.name));
         shapes::write_atomic(&json, expect.to_string().as_bytes())

@@ -20,10 +20,16 @@ pub struct Rough {
     pub what: &'static str,
     /// The mesh.
     pub mesh: TriMesh,
-    /// The shape it came from, whose truth holds where the damage leaves
-    /// the solid as it was (holes, soups, remeshing), and for the
-    /// topology where it does not (an opening moves a tip).
-    pub shape: Shape,
+    /// The shape it came from, whose truth holds for the topology always
+    /// and for distances where [`Rough::same_solid`] says so; `None` for
+    /// the low-poly solids, which are not unions of swept spheres and have
+    /// no exact skeleton here.
+    pub shape: Option<Shape>,
+    /// Whether the damage leaves the solid as it was (holes, soups,
+    /// retessellation, noise far below the thickness), so that the clean
+    /// shape's axis is the one to measure distances and coverage against;
+    /// an opening moves a tip, and its distances would measure the cut.
+    pub same_solid: bool,
     /// Skeleton components a user expects.
     pub components: usize,
     /// Independent loops a user expects.
@@ -176,6 +182,277 @@ pub fn thin_tailed() -> Shape {
     q
 }
 
+/// Punches `count` holes into `mesh`, their radii taken in turn from
+/// `radii`, at vertices drawn from `seed`: many small holes of varied
+/// sizes, as a scan with missed spots all over gives. A hole is only put
+/// where the part it is on is at least twice as thick as the hole is wide
+/// and no other part is within its diameter (so it opens one patch of one
+/// limb, never a limb's whole cross-section or a crease between parts), and
+/// apart from every other hole by their radii and three mean edges (so no
+/// two merge). Each hole removes the triangles with a vertex within its
+/// radius of its centre, so it is at least the centre's one-ring.
+///
+/// # Panics
+/// If `radii` is empty or the mesh has no room for `count` such holes.
+pub fn with_holes(shape: &Shape, mesh: &TriMesh, count: usize, radii: &[f64], seed: u64) -> TriMesh {
+    assert!(!radii.is_empty(), "with_holes needs hole radii");
+    let pos = mesh.positions();
+    let edge = mean_edge(mesh);
+    let mut state = seed;
+    let mut holes: Vec<(DVec3, f64)> = Vec::with_capacity(count);
+    for i in 0..count {
+        let rho = radii[i % radii.len()];
+        let fits = |p: DVec3, holes: &[(DVec3, f64)]| {
+            // The part the point is on is the primitive nearest to it.
+            let mut sdf: Vec<(f64, f64)> = shape.primitives.iter().map(|q| (q.sdf(p), q.radius())).collect();
+            sdf.sort_by(|a, b| a.0.abs().total_cmp(&b.0.abs()));
+            let thick = sdf[0].1 >= 2.0 * rho;
+            let alone = sdf.iter().skip(1).all(|&(d, _)| d > 2.0 * rho);
+            thick && alone && holes.iter().all(|&(c, r)| c.distance(p) > rho + r + 3.0 * edge)
+        };
+        let at = (0..100_000)
+            .map(|_| pos[(crate::rng::next_u64(&mut state) % pos.len() as u64) as usize])
+            .find(|&p| fits(p, &holes))
+            .unwrap_or_else(|| panic!("no room for hole {} of radius {rho}", i + 1));
+        holes.push((at, rho));
+    }
+    let keep = mesh
+        .triangles()
+        .iter()
+        .filter(|t| t.iter().all(|&v| holes.iter().all(|&(c, r)| pos[v as usize].distance(c) > r)));
+    rebuild(pos, keep.copied())
+}
+
+fn mean_edge(mesh: &TriMesh) -> f64 {
+    let pos = mesh.positions();
+    let sum: f64 = mesh
+        .triangles()
+        .iter()
+        .map(|t| (0..3).map(|k| pos[t[k] as usize].distance(pos[t[(k + 1) % 3] as usize])).sum::<f64>())
+        .sum();
+    sum / (3 * mesh.triangles().len()).max(1) as f64
+}
+
+/// Thirty separate bodies on a 6 × 5 grid, none touching: spheres,
+/// capsules in five directions and tori in three planes, in turn, each
+/// scaled by 0.6 to 1 (so the thinnest are a quarter of the thickest): a
+/// scene of parts, as an assembly exported whole gives. Skeleton: 30
+/// components; a point per sphere, a segment per capsule (20 leaves), a
+/// circle per torus (10 loops).
+pub fn scene() -> Shape {
+    let dirs = [DVec3::X, DVec3::Y, DVec3::Z, v(1.0, 1.0, 0.0).normalize(), v(1.0, 0.0, 1.0).normalize()];
+    let planes = [(DVec3::X, DVec3::Y), (DVec3::X, DVec3::Z), (DVec3::Y, DVec3::Z)];
+    let mut primitives = Vec::with_capacity(30);
+    for k in 0..30usize {
+        let (row, col) = (k / 6, k % 6);
+        // Every body fits in a ball of radius 0.145 about its centre, and
+        // centres are 0.36 apart: gaps of at least 0.07.
+        let c = v(-0.9 + 0.36 * col as f64, -0.72 + 0.36 * row as f64, 0.08 * ((k * 5 % 3) as f64 - 1.0));
+        let s = 0.6 + 0.4 * ((k * 7 % 10) as f64 / 9.0);
+        primitives.push(match k % 3 {
+            0 => Primitive::sphere(c, 0.13 * s),
+            1 => {
+                let d = dirs[(k / 3) % dirs.len()] * 0.1 * s;
+                Primitive::capsule(c - d, c + d, 0.045 * s)
+            }
+            _ => {
+                let (a, b) = planes[(k / 3) % planes.len()];
+                Primitive::circle(c, a, b, 0.095 * s, 0.04 * s)
+            }
+        });
+    }
+    Shape { name: "scene", primitives, noise: None }
+}
+
+/// [`crate::hand`] with every vertex moved along its normal by up to 0.2%
+/// of the bounding-box diagonal (about a tenth of a finger's radius): a
+/// scan's noise on a shape with thin parts. The solid and truth are the
+/// clean hand's.
+pub fn noisy_hand() -> Shape {
+    Shape { name: "noisy_hand", noise: Some(crate::Noise { seed: 1, amplitude: 0.002 }), ..crate::hand() }
+}
+
+/// Meshes `shape` with about `vertices` vertices whose triangles are
+/// stretched by `stretch` (per axis) against an even mesh: the surface is
+/// meshed evenly in coordinates divided by `stretch` and mapped back, then
+/// every vertex is put onto the exact surface. A stretch of (10, 1, 1)
+/// gives triangles ten times as long along x as across, as a scanner that
+/// sweeps one way or a lattice-based mesher gives; the solid is the
+/// shape's.
+///
+/// # Panics
+/// If a stretch is not positive or the shape has no primitives.
+pub fn stretched(shape: &Shape, vertices: usize, stretch: DVec3) -> TriMesh {
+    assert!(stretch.min_element() > 0.0, "stretches must be positive");
+    let target = vertices.max(16);
+    // In the squeezed coordinates q = p / stretch, the shape's distance
+    // over its gradient's length is a distance to first order, which is all
+    // the remesher's projection and normal checks need.
+    let field = |q: DVec3| {
+        let (d, g) = shape.sdf_grad(q * stretch);
+        let gq = g * stretch;
+        let l = gq.length();
+        if l > 0.0 {
+            (d / l, gq / l)
+        } else {
+            (d, DVec3::ZERO)
+        }
+    };
+    let f = |q: DVec3| field(q).0;
+    let (lo, hi) = shape.bounds();
+    let (lo, hi) = (lo / stretch - 0.01, hi / stretch + 0.01);
+    // The thinnest part in the squeezed coordinates needs three cells.
+    let r_min = shape.primitives.iter().map(Primitive::radius).fold(f64::INFINITY, f64::min);
+    let mut h = r_min / stretch.max_element() / 3.0;
+    let genus = shape.truth().loops as i64;
+    loop {
+        let (pos, tris) = crate::tetra::extract(&f, lo, hi, h);
+        if pos.len() < target + target / 2 && h > 1e-4 {
+            h *= 0.7;
+            continue;
+        }
+        let mut r = crate::remesh::Remesher::new(&field, pos, tris);
+        r.decimate(target);
+        r.improve(6);
+        let (pos, tris) = r.finish();
+        let pos: Vec<DVec3> = pos
+            .into_iter()
+            .map(|q| {
+                let mut p = q * stretch;
+                for _ in 0..3 {
+                    let (d, g) = shape.sdf_grad(p);
+                    p -= d * g;
+                }
+                p
+            })
+            .collect();
+        let tris: Vec<[u64; 3]> = tris.iter().map(|t| t.map(u64::from)).collect();
+        let mesh = TriMesh::new(pos, tris).expect("remeshing keeps triangles valid").0;
+        if mesh.topology().genus == genus || h < 1e-4 {
+            return mesh;
+        }
+        h *= 0.7;
+    }
+}
+
+/// A capsule along x from `−half_length` to `half_length` of radius
+/// `radius` as CAD exports tessellate it: `around` vertices on each of the
+/// two rings where the cylinder meets the caps and nothing between them, so
+/// the cylinder is one band of slivers as long as the capsule and
+/// `2π·radius/around` wide; each cap is rings of latitude about as far
+/// apart as their vertices, closed by a fan at the pole. Every vertex is on
+/// the exact surface.
+///
+/// # Panics
+/// If `around` is below 3.
+pub fn sliver_capsule(half_length: f64, radius: f64, around: usize) -> TriMesh {
+    assert!(around >= 3, "a ring needs three vertices");
+    let rings = (around / 4).max(2);
+    let mut pos = Vec::new();
+    // Ring j of a cap, j = 0 at the equator; the pole alone at j = rings.
+    let mut cap = |side: f64| -> Vec<Vec<u64>> {
+        (0..=rings)
+            .map(|j| {
+                let phi = std::f64::consts::FRAC_PI_2 * j as f64 / rings as f64;
+                let n = if j == rings { 1 } else { around };
+                (0..n)
+                    .map(|k| {
+                        let a = std::f64::consts::TAU * k as f64 / around as f64;
+                        let (s, c) = (phi.sin(), phi.cos());
+                        pos.push(v(side * (half_length + radius * s), radius * c * a.cos(), radius * c * a.sin()));
+                        pos.len() as u64 - 1
+                    })
+                    .collect()
+            })
+            .collect()
+    };
+    let (east, west) = (cap(1.0), cap(-1.0));
+    let mut tris = Vec::new();
+    // Outward for the +x cap and the cylinder with rings counterclockwise
+    // about +x; the −x cap is its mirror image, so its triangles turn over.
+    let band = |inner: &[u64], outer: &[u64], flip: bool, tris: &mut Vec<[u64; 3]>| {
+        let n = inner.len();
+        for k in 0..n {
+            let k2 = (k + 1) % n;
+            let mut quad = if outer.len() == 1 {
+                vec![[inner[k], inner[k2], outer[0]]]
+            } else {
+                vec![[inner[k], inner[k2], outer[k2]], [inner[k], outer[k2], outer[k]]]
+            };
+            if flip {
+                quad.iter_mut().for_each(|t| t.swap(1, 2));
+            }
+            tris.extend(quad);
+        }
+    };
+    for j in 0..rings {
+        band(&east[j], &east[j + 1], false, &mut tris);
+        band(&west[j], &west[j + 1], true, &mut tris);
+    }
+    band(&west[0], &east[0], false, &mut tris);
+    TriMesh::new(pos, tris).expect("a sliver capsule is valid").0
+}
+
+/// An `n`-sided prism along x from `−half_length` to `half_length` with
+/// circumradius `radius`, its ends fans from one corner: the fewest
+/// triangles that make the solid, as a low-poly model has.
+///
+/// # Panics
+/// If `n` is below 3.
+pub fn prism(n: usize, radius: f64, half_length: f64) -> TriMesh {
+    assert!(n >= 3, "a prism needs three sides");
+    let mut p = Vec::new();
+    for x in [-half_length, half_length] {
+        for k in 0..n {
+            let a = std::f64::consts::TAU * k as f64 / n as f64;
+            p.push(v(x, radius * a.cos(), radius * a.sin()));
+        }
+    }
+    let n = n as u64;
+    let mut t = Vec::new();
+    for k in 0..n {
+        let k2 = (k + 1) % n;
+        t.push([k, k2, n + k]);
+        t.push([k2, n + k2, n + k]);
+    }
+    for k in 1..n - 1 {
+        t.push([0, k + 1, k]);
+        t.push([n, n + k, n + k + 1]);
+    }
+    TriMesh::new(p, t).expect("a prism is valid").0
+}
+
+/// Low-poly solids as rough members (an 8-vertex box, an 8-sided
+/// cylinder, a triangular prism, a tetrahedron), so that the quality table
+/// has their rows; `tests/low_poly.rs` checks their skeletons' geometry.
+/// They are not unions of swept spheres, so they carry no truth: a user
+/// expects one component without loops, a segment along the long axis of
+/// the elongated ones and a point for the tetrahedron.
+pub fn low_poly() -> Vec<Rough> {
+    let tetra = TriMesh::new(
+        vec![v(1.0, 1.0, 1.0), v(1.0, -1.0, -1.0), v(-1.0, 1.0, -1.0), v(-1.0, -1.0, 1.0)],
+        vec![[0, 1, 2], [0, 3, 1], [0, 2, 3], [1, 3, 2]],
+    )
+    .expect("a tetrahedron is valid")
+    .0;
+    let member = |name: &str, what, mesh, leaves| Rough {
+        name: name.into(),
+        what,
+        mesh,
+        shape: None,
+        same_solid: true,
+        components: 1,
+        loops: 0,
+        leaves,
+    };
+    vec![
+        member("box_8", "a box of 8 vertices, 2 × 1 × 0.5", TriMesh::cuboid(v(1.0, 0.5, 0.25)), 2),
+        member("cylinder_8", "an 8-sided cylinder of 16 vertices", prism(8, 0.3, 1.0), 2),
+        member("prism_3", "a triangular prism of 6 vertices", prism(3, 0.35, 1.0), 2),
+        member("tetrahedron", "a regular tetrahedron of 4 vertices", tetra, 0),
+    ]
+}
+
 /// The rough set at about `vertices` vertices per mesh, in a fixed order.
 pub fn all(vertices: usize) -> Vec<Rough> {
     let octopus = crate::octopus();
@@ -197,12 +474,21 @@ pub fn all(vertices: usize) -> Vec<Rough> {
     let cross = cross();
     // Half the quadruped (its front, x > 0) 16 times as dense as the rest.
     let uneven = densified(&quad, &quad.mesh(vertices / 4), |p| p.x > 0.0, 2);
+    // Twenty holes, the widest three times the narrowest, spread over the
+    // body and the arms.
+    let many = with_holes(&octopus, &octopus.mesh(vertices), 20, &HOLE_RADII, 7);
+    let noisy = noisy_hand();
+    let torus = crate::torus();
+    // The capsule's own dimensions, with about `vertices` vertices on its
+    // caps: a ring of n vertices per cap row and n/4 rows per cap.
+    let around = ((2 * vertices) as f64).sqrt().round() as usize;
     vec![
         Rough {
             name: "octopus_holed".into(),
             what: "three small holes",
             mesh: holed,
-            shape: octopus,
+            shape: Some(octopus.clone()),
+            same_solid: true,
             components: 1,
             loops: 0,
             leaves: 8,
@@ -211,7 +497,8 @@ pub fn all(vertices: usize) -> Vec<Rough> {
             name: "genus2_holed".into(),
             what: "a small hole on a bar",
             mesh: g2,
-            shape: genus2,
+            shape: Some(genus2),
+            same_solid: true,
             components: 1,
             loops: 2,
             leaves: 0,
@@ -220,7 +507,8 @@ pub fn all(vertices: usize) -> Vec<Rough> {
             name: "capsule_open".into(),
             what: "one end cut off",
             mesh: open,
-            shape: capsule,
+            shape: Some(capsule.clone()),
+            same_solid: false,
             components: 1,
             loops: 0,
             leaves: 2,
@@ -229,7 +517,8 @@ pub fn all(vertices: usize) -> Vec<Rough> {
             name: "quadruped_feet_cut".into(),
             what: "all four feet cut off",
             mesh: quad_open,
-            shape: quad.clone(),
+            shape: Some(quad.clone()),
+            same_solid: false,
             components: 1,
             loops: 0,
             leaves: 6,
@@ -238,7 +527,8 @@ pub fn all(vertices: usize) -> Vec<Rough> {
             name: "quadruped_uneven".into(),
             what: "its front half 16 times as densely tessellated as its back",
             mesh: uneven,
-            shape: quad,
+            shape: Some(quad),
+            same_solid: true,
             components: 1,
             loops: 0,
             leaves: 6,
@@ -247,7 +537,8 @@ pub fn all(vertices: usize) -> Vec<Rough> {
             name: "bones".into(),
             what: "eight separate bodies, three of them small",
             mesh: bones.mesh(vertices),
-            shape: bones,
+            shape: Some(bones),
+            same_solid: true,
             components: 8,
             loops: 0,
             leaves: 14,
@@ -256,26 +547,93 @@ pub fn all(vertices: usize) -> Vec<Rough> {
             name: "cross_soup".into(),
             what: "two shells passing through each other",
             mesh: soup(&cross, vertices),
-            shape: cross,
+            shape: Some(cross),
+            same_solid: true,
             components: 1,
             loops: 0,
             leaves: 4,
         },
+        Rough {
+            name: "octopus_many_holes".into(),
+            what: "twenty holes of varied sizes on the body and arms",
+            mesh: many,
+            shape: Some(octopus),
+            same_solid: true,
+            components: 1,
+            loops: 0,
+            leaves: 8,
+        },
+        Rough {
+            name: "noisy_hand".into(),
+            what: "surface noise up to 0.2% of the diagonal",
+            mesh: noisy.mesh(vertices),
+            shape: Some(noisy),
+            same_solid: true,
+            components: 1,
+            loops: 0,
+            leaves: 6,
+        },
+        Rough {
+            name: "torus_stretched".into(),
+            what: "triangles ten times as long along x as across",
+            mesh: stretched(&torus, vertices, v(10.0, 1.0, 1.0)),
+            shape: Some(torus),
+            same_solid: true,
+            components: 1,
+            loops: 1,
+            leaves: 0,
+        },
+        Rough {
+            name: "capsule_slivers".into(),
+            what: "a cylinder of slivers as long as the capsule, as CAD exports give",
+            mesh: sliver_capsule(0.75, 0.25, around),
+            shape: Some(capsule),
+            same_solid: true,
+            components: 1,
+            loops: 0,
+            leaves: 2,
+        },
     ]
 }
+
+/// Radii of [`with_holes`]'s holes in the rough set: from about one mean
+/// edge at 4,000 vertices (a hole of one vertex's triangles) to a few.
+const HOLE_RADII: [f64; 5] = [0.015, 0.025, 0.035, 0.045, 0.03];
 
 /// Meshes as they come that the method does not yet meet, for `cargo xtask
 /// shapes --rough` to write beside [`all`] (and not in its tests): each is
 /// what the next piece of work is measured on.
+///
+/// - `thin_tailed`: the tail gets no branch of its own.
+/// - `scene`: every body gets its component, but a small torus loses its
+///   loop and small spheres become short segments (one loop too few and
+///   two leaves too many at 4,000 vertices, where the smallest bodies
+///   have under a hundred vertices and all their ascents escape the
+///   shared field), the mean distance to the axes is above the bar, and
+///   the skeleton stage takes about a minute (`docs/TUNING.md`).
 pub fn unmet(vertices: usize) -> Vec<Rough> {
     let tailed = thin_tailed();
-    vec![Rough {
-        name: "thin_tailed".into(),
-        what: "a tail a fifth of the field's resolution thick",
-        mesh: tailed.mesh(vertices),
-        shape: tailed,
-        components: 1,
-        loops: 0,
-        leaves: 6,
-    }]
+    let scene = scene();
+    vec![
+        Rough {
+            name: "thin_tailed".into(),
+            what: "a tail a fifth of the field's resolution thick",
+            mesh: tailed.mesh(vertices),
+            shape: Some(tailed),
+            same_solid: true,
+            components: 1,
+            loops: 0,
+            leaves: 6,
+        },
+        Rough {
+            name: "scene".into(),
+            what: "thirty separate spheres, capsules and tori of varied size",
+            mesh: scene.mesh(vertices),
+            shape: Some(scene),
+            same_solid: true,
+            components: 30,
+            loops: 10,
+            leaves: 20,
+        },
+    ]
 }

@@ -324,3 +324,116 @@ fn axes_that_cross_join_at_the_crossing() {
     };
     assert_eq!(apart.truth().components, 2);
 }
+
+/// Boundary loops of a mesh, over all its components.
+fn holes(m: &rbfskel_mesh::TriMesh) -> i64 {
+    let et = rbfskel_mesh::EdgeTopology::of(m);
+    rbfskel_mesh::Components::of(m).euler(&et).iter().map(|c| c.boundary_loops).sum()
+}
+
+#[test]
+fn many_holes_are_separate_and_of_the_issues_sizes() {
+    let octopus = shapes::octopus();
+    for vertices in [4000, 40000] {
+        let clean = octopus.mesh(vertices);
+        let holed = shapes::rough::with_holes(&octopus, &clean, 20, &[0.015, 0.025, 0.035, 0.045, 0.03], 7);
+        assert_eq!(holes(&holed), 20, "{vertices}: one boundary loop per hole");
+        // Issue 14: 0.5% to 10% of the area in all.
+        let lost = 1.0 - holed.area() / clean.area();
+        assert!((0.005..=0.1).contains(&lost), "{vertices}: {:.2}% of the area removed", 100.0 * lost);
+        let topo = holed.topology();
+        assert_eq!((topo.components, topo.genus), (1, 0));
+    }
+}
+
+#[test]
+fn the_scene_is_thirty_bodies_none_touching() {
+    let scene = shapes::rough::scene();
+    let t = scene.truth();
+    assert_eq!((t.components, t.loops, t.leaves), (30, 10, 20));
+    // Every point of a primitive is within its radius of its axis and the
+    // distance is 1-Lipschitz, so the least distance of another's surface
+    // from its axis, less its radius, bounds the gap between them.
+    for (i, p) in scene.primitives.iter().enumerate() {
+        for (j, q) in scene.primitives.iter().enumerate().filter(|&(j, _)| j != i) {
+            let axis = (0..=100).map(|k| q.sdf(p.axis_point(k as f64 / 100.0)));
+            let gap = axis.fold(f64::INFINITY, f64::min) - p.radius();
+            assert!(gap > 0.05, "bodies {i} and {j} are {gap} apart");
+        }
+    }
+    let m = scene.mesh(4000);
+    assert_eq!(m.topology().components, 30);
+}
+
+#[test]
+fn a_stretched_mesh_is_on_the_surface_with_long_triangles() {
+    let torus = shapes::torus();
+    let mesh = shapes::rough::stretched(&torus, 4000, DVec3::new(10.0, 1.0, 1.0));
+    let topo = mesh.topology();
+    assert!(topo.closed);
+    assert_eq!((topo.components, topo.genus), (1, 1));
+    let worst = mesh.positions().iter().map(|&p| torus.sdf(p).abs()).fold(0.0, f64::max);
+    assert!(worst < 1e-9, "{worst}");
+    // Where the surface runs along x (its normal across x), edges run
+    // along x far more than in an even mesh of the same torus.
+    let along = |m: &rbfskel_mesh::TriMesh| {
+        let p = m.positions();
+        let (mut x, mut yz) = (0.0, 0.0);
+        for t in m.triangles() {
+            let [a, b, c] = t.map(|v| p[v as usize]);
+            if (b - a).cross(c - a).normalize().x.abs() > 0.2 {
+                continue;
+            }
+            for k in 0..3 {
+                let d = p[t[k] as usize] - p[t[(k + 1) % 3] as usize];
+                x += d.x.abs();
+                yz += d.y.hypot(d.z);
+            }
+        }
+        x / yz
+    };
+    let (stretched, even) = (along(&mesh), along(&torus.mesh(4000)));
+    assert!(stretched > 5.0 * even, "x over yz edge extent {stretched} against {even} evenly");
+}
+
+#[test]
+fn a_sliver_capsule_is_closed_on_the_surface_and_made_of_slivers() {
+    let mesh = shapes::rough::sliver_capsule(0.75, 0.25, 89);
+    let topo = mesh.topology();
+    assert!(topo.closed);
+    assert_eq!((topo.components, topo.genus), (1, 0));
+    let capsule = shapes::capsule();
+    let worst = mesh.positions().iter().map(|&p| capsule.sdf(p).abs()).fold(0.0, f64::max);
+    assert!(worst < 1e-12, "{worst}");
+    // Outward: the divergence theorem gives the capsule's volume.
+    let p = mesh.positions();
+    let vol: f64 =
+        mesh.triangles().iter().map(|t| p[t[0] as usize].dot(p[t[1] as usize].cross(p[t[2] as usize])) / 6.0).sum();
+    let exact = std::f64::consts::PI * 0.25f64.powi(2) * (1.5 + 4.0 / 3.0 * 0.25);
+    assert!((vol - exact).abs() < 0.01 * exact, "{vol} against {exact}");
+    let longest = mesh
+        .triangles()
+        .iter()
+        .map(|t| {
+            let [a, b, c] = t.map(|v| p[v as usize]);
+            let l = (b - a).length().max((c - b).length()).max((a - c).length());
+            l * l / (b - a).cross(c - a).length()
+        })
+        .fold(0.0, f64::max);
+    assert!(longest > 50.0, "longest edge over height {longest}");
+}
+
+#[test]
+fn every_rough_member_has_the_expected_topology_of_its_truth() {
+    use shapes::rough;
+    for r in rough::all(1500).into_iter().chain(rough::unmet(1500)) {
+        let t = r.shape.as_ref().expect("a rough member from a shape has it").truth();
+        assert_eq!((t.components, t.loops), (r.components, r.loops), "{}", r.name);
+        if r.same_solid {
+            assert_eq!(t.leaves, r.leaves, "{}", r.name);
+        }
+    }
+    for r in rough::low_poly() {
+        assert!(r.shape.is_none() && r.mesh.topology().closed, "{}", r.name);
+    }
+}
