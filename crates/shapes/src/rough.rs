@@ -393,6 +393,41 @@ pub fn sliver_capsule(half_length: f64, radius: f64, around: usize) -> TriMesh {
     TriMesh::new(pos, tris).expect("a sliver capsule is valid").0
 }
 
+/// A torus around the z axis (radii `big` and `small`) as CAD exports
+/// tessellate a revolved part: `rings` rings of `around` vertices each,
+/// evenly round the big circle, joined by bands of slivers as long as a
+/// `1/rings` turn. Every vertex is on the exact surface; the flat bands cut
+/// inside it by at most `big·(1 − cos(π/rings))`, so the solid is the
+/// torus to within that. Unlike [`sliver_capsule`]'s straight band, these
+/// follow a curved axis, which no two far-apart rings pin down alone.
+///
+/// # Panics
+/// If `rings` or `around` is below 3.
+pub fn sliver_torus(big: f64, small: f64, rings: usize, around: usize) -> TriMesh {
+    assert!(rings >= 3 && around >= 3, "rings of three vertices, three rings at least");
+    let tau = std::f64::consts::TAU;
+    let mut pos = Vec::with_capacity(rings * around);
+    for i in 0..rings {
+        let a = tau * i as f64 / rings as f64;
+        let radial = v(a.cos(), a.sin(), 0.0);
+        for k in 0..around {
+            let b = tau * k as f64 / around as f64;
+            pos.push(radial * (big + small * b.cos()) + DVec3::Z * small * b.sin());
+        }
+    }
+    let id = |i: usize, k: usize| ((i % rings) * around + k % around) as u64;
+    let mut tris = Vec::with_capacity(2 * rings * around);
+    for i in 0..rings {
+        for k in 0..around {
+            // Outward: the ring's direction (up the outside) crossed with the
+            // way round the big circle.
+            tris.push([id(i, k), id(i + 1, k), id(i + 1, k + 1)]);
+            tris.push([id(i, k), id(i + 1, k + 1), id(i, k + 1)]);
+        }
+    }
+    TriMesh::new(pos, tris).expect("a sliver torus is valid").0
+}
+
 /// An `n`-sided prism along x from `−half_length` to `half_length` with
 /// circumradius `radius`, its ends fans from one corner: the fewest
 /// triangles that make the solid, as a low-poly model has.
@@ -457,6 +492,9 @@ pub fn low_poly() -> Vec<Rough> {
 pub fn all(vertices: usize) -> Vec<Rough> {
     let octopus = crate::octopus();
     let octo = octopus.mesh(vertices);
+    // Twenty holes, the widest three times the narrowest, spread over the
+    // body and the arms.
+    let many = with_holes(&octopus, &octo, 20, &HOLE_RADII, 7);
     // Small holes where arms meet the body and on the body's top: each
     // perimeter a few percent of the diagonal, as a scanner's missed spots.
     let holed = [v(0.0, 0.35, 0.0), v(0.3, -0.12, 0.0), v(-0.2, -0.1, 0.25)]
@@ -474,9 +512,6 @@ pub fn all(vertices: usize) -> Vec<Rough> {
     let cross = cross();
     // Half the quadruped (its front, x > 0) 16 times as dense as the rest.
     let uneven = densified(&quad, &quad.mesh(vertices / 4), |p| p.x > 0.0, 2);
-    // Twenty holes, the widest three times the narrowest, spread over the
-    // body and the arms.
-    let many = with_holes(&octopus, &octopus.mesh(vertices), 20, &HOLE_RADII, 7);
     let noisy = noisy_hand();
     let torus = crate::torus();
     // The capsule's own dimensions, with about `vertices` vertices on its
@@ -578,6 +613,16 @@ pub fn all(vertices: usize) -> Vec<Rough> {
             what: "triangles ten times as long along x as across",
             mesh: stretched(&torus, vertices, v(10.0, 1.0, 1.0)),
             shape: Some(torus),
+            same_solid: true,
+            components: 1,
+            loops: 1,
+            leaves: 0,
+        },
+        Rough {
+            name: "torus_slivers".into(),
+            what: "sixteen rings round the torus joined by slivers, as CAD exports of a revolved part give",
+            mesh: sliver_torus(0.75, 0.25, 16, vertices / 16),
+            shape: Some(crate::torus()),
             same_solid: true,
             components: 1,
             loops: 1,

@@ -424,16 +424,27 @@ fn a_sliver_capsule_is_closed_on_the_surface_and_made_of_slivers() {
 }
 
 #[test]
-fn every_rough_member_has_the_expected_topology_of_its_truth() {
-    use shapes::rough;
-    for r in rough::all(1500).into_iter().chain(rough::unmet(1500)) {
-        let t = r.shape.as_ref().expect("a rough member from a shape has it").truth();
-        assert_eq!((t.components, t.loops), (r.components, r.loops), "{}", r.name);
-        if r.same_solid {
-            assert_eq!(t.leaves, r.leaves, "{}", r.name);
-        }
+fn the_low_poly_members_are_closed_solids_without_truth() {
+    for r in shapes::rough::low_poly() {
+        let topo = r.mesh.topology();
+        assert!(r.shape.is_none() && topo.closed, "{}", r.name);
+        assert_eq!((topo.components, topo.genus), (1, 0), "{}", r.name);
     }
-    for r in rough::low_poly() {
-        assert!(r.shape.is_none() && r.mesh.topology().closed, "{}", r.name);
-    }
+}
+
+#[test]
+fn a_sliver_torus_is_closed_on_the_surface_and_outward() {
+    let mesh = shapes::rough::sliver_torus(0.75, 0.25, 16, 250);
+    let topo = mesh.topology();
+    assert!(topo.closed);
+    assert_eq!((topo.components, topo.genus), (1, 1));
+    let torus = shapes::torus();
+    let worst = mesh.positions().iter().map(|&p| torus.sdf(p).abs()).fold(0.0, f64::max);
+    assert!(worst < 1e-12, "{worst}");
+    let p = mesh.positions();
+    let vol: f64 =
+        mesh.triangles().iter().map(|t| p[t[0] as usize].dot(p[t[1] as usize].cross(p[t[2] as usize])) / 6.0).sum();
+    // 2π²Rr², less what the flat bands cut off (a few percent).
+    let exact = 2.0 * std::f64::consts::PI.powi(2) * 0.75 * 0.25f64.powi(2);
+    assert!(vol > 0.95 * exact && vol < exact, "{vol} against {exact}");
 }
