@@ -1,6 +1,7 @@
-//! Meshes as they come (issue 14): the test shapes with holes, openings,
-//! many bodies of very different sizes, and shells that pass through each
-//! other (`rbfskel_shapes::rough`). Each must give the skeleton a user
+//! Meshes as they come (issue 14): the test shapes with holes (a few and
+//! twenty), openings, many bodies of very different sizes, shells that pass
+//! through each other, surface noise, and uneven, stretched and sliver
+//! tessellations of the same solids (`rbfskel_shapes::rough::all`). Each must give the skeleton a user
 //! expects of the solid, not of the surface's defects: one component per
 //! body, no loop the solid does not have, a branch per limb, every point
 //! inside, every input vertex mapped.

@@ -133,6 +133,9 @@ pub fn run(args: &BenchArgs) -> anyhow::Result<()> {
                 no_depth: false,
                 levels: 0,
                 shapes_only: true,
+                // The clean shapes per solver; the rough set is quality's.
+                rough_vertices: Vec::new(),
+                no_rough: true,
             })?;
         }
     }

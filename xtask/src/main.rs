@@ -51,7 +51,8 @@ enum Command {
     ///
     /// The armadillo Loop-subdivided up to 1.66M vertices, each run end to end
     /// by the release `rbfskel` binary, then the shapes with the dense and pou
-    /// solvers (what `cargo xtask quality --shapes-only --vertices 2500` prints).
+    /// solvers (what `cargo xtask quality --shapes-only --no-rough --vertices 2500`
+    /// prints).
     /// With --peers, instead, the shapes and the armadillo levels run by
     /// rbfskel and by CGAL's mean-curvature-flow skeleton, alternating:
     /// wall, CPU and peak memory of both, and both skeletons against the

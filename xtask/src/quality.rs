@@ -3,8 +3,11 @@
 //! topology bars only, the extra ones such as the thin ear) at several
 //! resolutions measured against its truth (shapes are generated in memory,
 //! so resolutions other than the shipped 2,500 vertices need no files);
-//! the closed meshes in `data/`, their skeletons' topology against the
-//! mesh's; and the armadillo Loop-subdivided up to 1.66M vertices, its
+//! the rough set (`rbfskel_shapes::rough`: holes, many bodies, noise,
+//! uneven, stretched and sliver tessellations, low-poly solids), each
+//! against what a user expects of it, with the members not yet met
+//! reported apart; the closed meshes in `data/`, their skeletons' topology
+//! against the mesh's; and the armadillo Loop-subdivided up to 1.66M vertices, its
 //! skeletons compared with the 26k one.
 
 use crate::dataset::args::solver_arg;
@@ -33,9 +36,17 @@ pub struct QualityArgs {
     /// Armadillo subdivision levels (0 keeps the 26k mesh only)
     #[arg(long, value_name = "N", default_value_t = 3)]
     pub levels: usize,
-    /// Only the test shapes, not the real meshes
+    /// Only the test shapes (clean and, unless --no-rough, rough), not the
+    /// real meshes
     #[arg(long)]
     pub shapes_only: bool,
+    /// Rough set resolutions, vertices, comma-separated (the low-poly solids
+    /// have a row once, at their own few vertices)
+    #[arg(long, value_name = "N,N,...", value_delimiter = ',', default_value = "4000,40000")]
+    pub rough_vertices: Vec<usize>,
+    /// Leave out the rough set's rows
+    #[arg(long)]
+    pub no_rough: bool,
 }
 
 /// Prints the quality table.
@@ -135,15 +146,122 @@ pub fn run(args: &QualityArgs) -> anyhow::Result<()> {
             );
         }
     }
-    if args.shapes_only {
-        summary(failed, extra_failed);
-        return Ok(());
+    let rough = if args.no_rough { RoughFailed::default() } else { rough_rows(&args.rough_vertices, solver)? };
+    if !args.shapes_only {
+        let root = crate::workspace_root();
+        failed += real_meshes(&root, solver, args.levels)?;
     }
-    let levels = args.levels;
-    let root = crate::workspace_root();
-    failed += real_meshes(&root, solver, levels)?;
-    summary(failed, extra_failed);
+    summary(failed, extra_failed, rough);
     Ok(())
+}
+
+/// Rows of the rough set that miss a bar, apart for the members the
+/// method meets and those it does not yet.
+#[derive(Clone, Copy, Debug, Default)]
+struct RoughFailed {
+    met: usize,
+    unmet: usize,
+}
+
+/// Rows for the rough set (`rbfskel_shapes::rough`, issue 14): each member
+/// at every size in `sizes` (the low-poly solids once), against what a user
+/// expects of it (components, loops, leaves, every point inside) and,
+/// where the damage leaves the solid as it was, against the clean shape's
+/// axis with the bars of `tests/rough_meshes.rs` (mean distance ≤ 0.08 r,
+/// coverage ≥ 95%). The unmet members are measured the same way and say
+/// so; a run that fails is a row, not the end of the table.
+fn rough_rows(sizes: &[usize], solver: Solver) -> anyhow::Result<RoughFailed> {
+    use rbfskel_shapes::rough;
+    let mut failed = RoughFailed::default();
+    let mut sets: Vec<(Vec<rough::Rough>, bool)> = Vec::new();
+    for (i, &n) in sizes.iter().enumerate() {
+        sets.push((rough::all(n), false));
+        sets.push((rough::unmet(n), true));
+        if i == 0 {
+            sets.push((rough::low_poly(), false));
+        }
+    }
+    for (set, unmet) in sets {
+        for r in set {
+            let missed = rough_row(&r, solver, unmet)?;
+            match (missed, unmet) {
+                (false, _) => {}
+                (true, false) => failed.met += 1,
+                (true, true) => failed.unmet += 1,
+            }
+        }
+    }
+    Ok(failed)
+}
+
+/// Prints one rough member's row; returns whether it misses a bar.
+fn rough_row(r: &rbfskel_shapes::rough::Rough, solver: Solver, unmet: bool) -> anyhow::Result<bool> {
+    let name = if unmet { format!("{} (unmet)", r.name) } else { r.name.clone() };
+    let truth = match (&r.shape, r.same_solid) {
+        (Some(shape), true) => {
+            Some(Truth::from_json(&shape.truth().to_json()).map_err(|e| anyhow::anyhow!("{}: {}", r.name, e.0))?)
+        }
+        _ => None,
+    };
+    let t = Instant::now();
+    let out = match skeletonize(&r.mesh, &Params::with_solver(solver), &NoProgress) {
+        Ok(out) => out,
+        Err(e) => {
+            let secs = t.elapsed().as_secs_f64();
+            println!(
+                "| {name} | {} | {} | – | – | – | – | – | – | – | – | – | – | – | {secs:.2} | ✗ run failed: {e} |",
+                r.mesh.n_vertices(),
+                solver.name(),
+            );
+            return Ok(true);
+        }
+    };
+    let secs = t.elapsed().as_secs_f64();
+    let rep = evaluate(&r.mesh, &out.skeleton, EvalParams::default(), truth.as_ref());
+    let s = out.skeleton.stats();
+    let inside = rep.inside.as_ref().map_or(0.0, |i| i.fraction);
+    let mut bars = Vec::new();
+    let mut bar = |ok: bool, name: &'static str| {
+        if !ok {
+            bars.push(name);
+        }
+    };
+    bar(s.components == r.components, "comps");
+    bar(s.loops == r.loops, "loops");
+    bar(s.leaves == r.leaves, "leaves");
+    bar(inside >= 1.0, "inside");
+    let (mut mean, mut max, mut coverage) = ("–".to_string(), "–".to_string(), "–".to_string());
+    if let Some(tr) = &rep.truth {
+        bar(tr.mean_dist_r <= 0.08, "mean");
+        bar(tr.coverage >= 0.95, "coverage");
+        (mean, max, coverage) =
+            (format!("{:.3}", tr.mean_dist_r), format!("{:.3}", tr.max_dist_r), format!("{:.1}%", 100.0 * tr.coverage));
+    }
+    // Shown beside the clean shape's count, not a bar: a user's
+    // expectation here is components, loops and leaves.
+    let junctions = r.shape.as_ref().map(|shape| shape.truth().junctions);
+    let missed = !bars.is_empty();
+    let mut verdict = verdict(&bars);
+    if unmet {
+        verdict.push_str(" (unmet)");
+    }
+    println!(
+        "| {name} | {} | {} | {mean} | {max} | {coverage} | {:.1}% | {}/{} | {}/{} | {}/{} | {}/{} | – | {:.3} | {} | {secs:.2} | {verdict} |",
+        r.mesh.n_vertices(),
+        out.report.fit.solver,
+        100.0 * inside,
+        s.components,
+        r.components,
+        s.loops,
+        r.loops,
+        s.leaves,
+        r.leaves,
+        s.junctions,
+        junctions.map_or("?".into(), |j| j.to_string()),
+        rep.appendix_b.as_ref().map_or(f64::NAN, |a| a.deviation),
+        out.report.n_clusters,
+    );
+    Ok(missed)
 }
 
 /// "✓", or the bars a row misses.
@@ -155,7 +273,7 @@ fn verdict(missed: &[&str]) -> String {
     }
 }
 
-fn summary(failed: usize, extra_failed: usize) {
+fn summary(failed: usize, extra_failed: usize, rough: RoughFailed) {
     println!();
     if failed == 0 {
         println!("every row of the test shapes and real meshes meets its bars");
@@ -164,6 +282,12 @@ fn summary(failed: usize, extra_failed: usize) {
     }
     if extra_failed > 0 {
         println!("{extra_failed} row(s) of the extra shapes miss a topology bar");
+    }
+    if rough.met > 0 {
+        println!("{} row(s) of the rough set miss a bar", rough.met);
+    }
+    if rough.unmet > 0 {
+        println!("{} row(s) of the rough members not yet met miss a bar, as they are known to", rough.unmet);
     }
 }
 
