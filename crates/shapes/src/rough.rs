@@ -641,21 +641,25 @@ pub fn all(vertices: usize) -> Vec<Rough> {
     ]
 }
 
-/// Radii of [`with_holes`]'s holes in the rough set: from about one mean
-/// edge at 4,000 vertices (a hole of one vertex's triangles) to a few.
+/// Radii of [`with_holes`]'s holes in the rough set, the widest three
+/// times the narrowest: the narrowest is under a mean edge at 4,000
+/// vertices (a hole of one vertex's triangles), and twenty of them take
+/// 2–3% of the octopus's area at 4,000 to 40,000 vertices, inside the
+/// issue's 0.5–10%.
 const HOLE_RADII: [f64; 5] = [0.015, 0.025, 0.035, 0.045, 0.03];
 
 /// Meshes as they come that the method does not yet meet, for `cargo xtask
 /// shapes --rough` to write beside [`all`] (and not in its tests): each is
 /// what the next piece of work is measured on.
 ///
-/// - `thin_tailed`: the tail gets no branch of its own.
-/// - `scene`: every body gets its component, but a small torus loses its
-///   loop and small spheres become short segments (one loop too few and
-///   two leaves too many at 4,000 vertices, where the smallest bodies
-///   have under a hundred vertices and all their ascents escape the
-///   shared field), the mean distance to the axes is above the bar, and
-///   the skeleton stage takes about a minute (`docs/TUNING.md`).
+/// - `thin_tailed`: at 4,000 vertices the tail gets no branch of its own
+///   (met at 40,000).
+/// - `scene`: every body gets its component, but at 4,000 vertices the
+///   second smallest torus (68 vertices, every ascent escaping the shared field)
+///   becomes a segment, one loop too few and two leaves too many, and the
+///   mean distance to the axes is above the bar (met at 40,000); and
+///   the skeleton stage takes about a minute at 4,000 and 40,000
+///   vertices (`docs/TUNING.md`).
 pub fn unmet(vertices: usize) -> Vec<Rough> {
     let tailed = thin_tailed();
     let scene = scene();
