@@ -1,10 +1,10 @@
 //! Meshes as they come (issue 14): the test shapes with holes (a few and
 //! twenty), openings, many bodies of very different sizes, shells that pass
 //! through each other, surface noise, and uneven, stretched and sliver
-//! tessellations of the same solids (`rbfskel_shapes::rough::all`). Each must give the skeleton a user
-//! expects of the solid, not of the surface's defects: one component per
-//! body, no loop the solid does not have, a branch per limb, every point
-//! inside, every input vertex mapped.
+//! tessellations of the same solids (`rbfskel_shapes::rough::all`). Each
+//! must give the skeleton a user expects of the solid, not of the surface's
+//! defects: one component per body, no loop the solid does not have, a
+//! branch per limb, every point inside, every input vertex mapped.
 
 use rbfskel_eval::{compare_truth, evaluate, EvalParams};
 use rbfskel_pipeline::{run, NoProgress, Params};
