@@ -1,9 +1,10 @@
-//! Meshes as they come (issue 14): the test shapes with holes, openings,
-//! many bodies of very different sizes, and shells that pass through each
-//! other (`rbfskel_shapes::rough`). Each must give the skeleton a user
-//! expects of the solid, not of the surface's defects: one component per
-//! body, no loop the solid does not have, a branch per limb, every point
-//! inside, every input vertex mapped.
+//! Meshes as they come (issue 14): the test shapes with holes (a few and
+//! twenty), openings, many bodies of very different sizes, shells that pass
+//! through each other, surface noise, and uneven, stretched and sliver
+//! tessellations of the same solids (`rbfskel_shapes::rough::all`). Each
+//! must give the skeleton a user expects of the solid, not of the surface's
+//! defects: one component per body, no loop the solid does not have, a
+//! branch per limb, every point inside, every input vertex mapped.
 
 use rbfskel_eval::{compare_truth, evaluate, EvalParams};
 use rbfskel_pipeline::{run, NoProgress, Params};
@@ -36,9 +37,9 @@ fn every_rough_mesh_gives_the_skeleton_of_its_solid() {
             failures.push(format!("{}: {unmapped} vertices unmapped, {loose} on no triangle", r.name));
         }
         // Holes and overlaps leave the solid as it was: its truth holds.
-        if !r.what.contains("cut") {
+        if let (true, Some(shape)) = (r.same_solid, &r.shape) {
             // The eval reads truths as files do, from their JSON.
-            let truth = rbfskel_eval::Truth::from_json(&r.shape.truth().to_json()).expect("a shape's truth parses");
+            let truth = rbfskel_eval::Truth::from_json(&shape.truth().to_json()).expect("a shape's truth parses");
             let t = compare_truth(&out.skeleton, &truth);
             if t.mean_dist_r > 0.08 || t.coverage < 0.95 {
                 failures.push(format!(
