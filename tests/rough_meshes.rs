@@ -130,3 +130,18 @@ fn a_body_below_the_minimum_size_is_one_node_at_its_centroid() {
     let at = out.skeleton.nodes[node as usize];
     assert!(at.distance(chip_centre) < 1e-9, "the chip's node at {at}, its centroid at {chip_centre}");
 }
+
+/// Appendix B measures the solid's surface: the faces of a soup buried
+/// inside another part are not on it. The crossing capsules as two shells
+/// and as one surface give about the same deviation.
+#[test]
+fn a_soups_deviation_is_measured_on_its_solids_surface() {
+    let cross = rbfskel_shapes::rough::cross();
+    let deviation = |mesh: &rbfskel_mesh::TriMesh| {
+        let out = run(mesh, &Params::default(), &NoProgress).expect("the cross skeletonizes");
+        let eval = evaluate(mesh, &out.skeleton, EvalParams { n_samples: 4000, seed: 1 }, None);
+        eval.appendix_b.expect("samples reach the skeleton").deviation
+    };
+    let (soup, whole) = (deviation(&rough::soup(&cross, VERTICES)), deviation(&cross.mesh(VERTICES)));
+    assert!(soup < 0.2 && (soup - whole).abs() < 0.1, "deviation {soup} as a soup, {whole} as one surface");
+}

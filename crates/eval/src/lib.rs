@@ -136,16 +136,22 @@ pub fn evaluate(mesh: &TriMesh, skel: &Skeleton, params: EvalParams, truth: Opti
     // mesh, as the pipeline computes them: the junction regions are judged
     // by the radii, so the same skeleton must count the same whatever file
     // it came from.
+    // Appendix B measures the solid's surface: where parts pass through
+    // each other (a soup), the faces buried inside another part are not on
+    // it, and a sample there is far from every inscribed ball.
+    let bodies = rbfskel_mesh::bodies::Bodies::of(mesh, &rbfskel_mesh::Components::of(mesh));
+    let solid = bodies.solid_surface(mesh);
+    let surface = solid.as_ref().unwrap_or(mesh);
     let with_radii;
     let skel = if skel.radius.len() == skel.nodes.len() {
         skel
     } else {
-        let dist = rbfskel_mesh::spatial::SurfaceDistance::new(mesh);
+        let dist = rbfskel_mesh::spatial::SurfaceDistance::new(surface);
         with_radii = Skeleton { radius: skel.nodes.iter().map(|&p| dist.distance(p)).collect(), ..skel.clone() };
         &with_radii
     };
     let diagonal = mesh.diagonal();
-    let samples = sample_surface(mesh, params.n_samples, params.seed);
+    let samples = sample_surface(surface, params.n_samples, params.seed);
     let appendix_b = appendix_b(skel, &samples, diagonal);
     let topology = topology(mesh, skel);
     let inside = if skel.nodes.is_empty() {

@@ -42,6 +42,23 @@ pub struct Bodies {
 }
 
 impl Bodies {
+    /// The solid's own surface: `mesh` (the mesh these bodies are of)
+    /// without the triangles all of whose vertices are buried, which lie
+    /// inside another part. `None` when nothing is buried (the surface is
+    /// the mesh).
+    pub fn solid_surface(&self, mesh: &TriMesh) -> Option<TriMesh> {
+        if self.n_buried() == 0 {
+            return None;
+        }
+        let tris: Vec<[u64; 3]> = mesh
+            .triangles()
+            .iter()
+            .filter(|t| !t.iter().all(|&v| self.buried[v as usize]))
+            .map(|t| t.map(u64::from))
+            .collect();
+        TriMesh::new(mesh.positions().to_vec(), tris).ok().map(|m| m.0)
+    }
+
     /// Finds the bodies of `mesh`, whose components are `comps`. Labels
     /// are in order of each body's lowest component, so deterministic.
     pub fn of(mesh: &TriMesh, comps: &Components) -> Self {

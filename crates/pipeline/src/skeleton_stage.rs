@@ -50,7 +50,7 @@ pub(crate) fn build(
     let et = EdgeTopology::of(cube);
     // Distances are to the solid's surface: without the faces buried in
     // another part of a body, which are inside it.
-    let boundary = solid_surface(cube, bodies);
+    let boundary = bodies.solid_surface(cube);
     let surface = boundary.as_ref().unwrap_or(cube);
     let dist = SurfaceDistance::new(surface);
     let distance = |p: DVec3| dist.distance(p);
@@ -230,22 +230,6 @@ fn loops_of_bodies(comps: &Components, bodies: &Bodies, et: &EdgeTopology) -> Ve
         }
     }
     out
-}
-
-/// The cube mesh without the triangles all of whose vertices are buried in
-/// another part of their body; `None` when nothing is buried (the mesh is
-/// its solid's surface).
-fn solid_surface(cube: &rbfskel_mesh::TriMesh, bodies: &Bodies) -> Option<rbfskel_mesh::TriMesh> {
-    if bodies.n_buried() == 0 {
-        return None;
-    }
-    let tris: Vec<[u64; 3]> = cube
-        .triangles()
-        .iter()
-        .filter(|t| !t.iter().all(|&v| bodies.buried[v as usize]))
-        .map(|t| t.map(u64::from))
-        .collect();
-    rbfskel_mesh::TriMesh::new(cube.positions().to_vec(), tris).ok().map(|m| m.0)
 }
 
 /// Maps the skeleton from the cube back into the input's coordinates and
