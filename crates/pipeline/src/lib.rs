@@ -355,7 +355,7 @@ pub fn run(input: &TriMesh, params: &Params, progress: &dyn Progress) -> Result<
         return Err(PipelineError::NothingConverged { escaped: stats.escaped, stalled: stats.stalled });
     }
     let mut skeleton = built.skeleton;
-    let redone = own_scale::redo_small_bodies(&mut skeleton, &prepared, &components, &bodies, params);
+    let redone = own_scale::redo_small_bodies(&mut skeleton, &prepared, &components, &bodies, &shrunk.outcome, params);
     progress.finish();
     timings.skeleton = t.elapsed().as_secs_f64();
     if redone.single_nodes > 0 {

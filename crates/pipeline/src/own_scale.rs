@@ -18,12 +18,19 @@ use crate::{run, NoProgress, Params};
 use glam::DVec3;
 use rbfskel_mesh::bodies::Bodies;
 use rbfskel_mesh::{Components, CubeMesh, TriMesh};
+use rbfskel_skeleton::shrink::Outcome;
 use rbfskel_skeleton::Skeleton;
 
 /// Bodies with fewer nodes than this in the shared run are run again on
 /// their own: none means the field missed the body, one that it saw only a
 /// blob. A body that is truly a blob (a ball) gives one node again.
 const FEW_NODES: usize = 2;
+
+/// Bodies where more than this share of the ascents that started failed
+/// (escaped or stalled) in the shared field are run again on their own,
+/// whatever they got: the field was too coarse for them, and what it gave
+/// them (a torus drawn as a segment) is not their shape.
+const FAILED_SHARE: f64 = 0.25;
 
 /// Smallest body that gets a skeleton of its own, as a share of the
 /// bounding-box diagonal of the whole mesh (dimensionless): a body whose
@@ -43,9 +50,10 @@ pub(crate) struct Redone {
     pub below_minimum: usize,
 }
 
-/// Runs each body that got fewer than [`FEW_NODES`] nodes again in its own
-/// cube and puts its skeleton in place of the old nodes, so that every body
-/// ends with at least one node; a body below [`MIN_BODY_SHARE`] gets one
+/// Runs each body that got fewer than [`FEW_NODES`] nodes, or whose
+/// ascents largely failed ([`FAILED_SHARE`]; `outcome` per vertex of
+/// `prepared.cube`), again in its own cube and puts its skeleton in place
+/// of the old nodes, so that every body ends with at least one node; a body below [`MIN_BODY_SHARE`] gets one
 /// node at its centroid instead, whatever the shared run gave it. `skel` is in the
 /// input's coordinates with its vertex map over `prepared.cube`'s vertices.
 pub(crate) fn redo_small_bodies(
@@ -53,6 +61,7 @@ pub(crate) fn redo_small_bodies(
     prepared: &CubeMesh,
     comps: &Components,
     bodies: &Bodies,
+    outcome: &[Outcome],
     params: &Params,
 ) -> Redone {
     let mut done = Redone::default();
@@ -69,9 +78,18 @@ pub(crate) fn redo_small_bodies(
         n.sort_unstable();
         n.dedup();
     }
+    // Ascents started and failed, per body.
+    let mut tried = vec![(0usize, 0usize); bodies.count];
+    for (&b, o) in bodies.vertex_body.iter().zip(outcome) {
+        if let (Some(t), false) = (tried.get_mut(b as usize), *o == Outcome::Skipped) {
+            t.0 += 1;
+            t.1 += usize::from(*o != Outcome::Converged);
+        }
+    }
+    let failed = |b: usize| tried[b].1 as f64 > FAILED_SHARE * tried[b].0 as f64;
     let cube = &prepared.cube;
     let tiny = below_minimum(cube, bodies);
-    let redo = |b: usize| tiny[b] || nodes_of[b].len() < FEW_NODES;
+    let redo = |b: usize| tiny[b] || nodes_of[b].len() < FEW_NODES || failed(b);
     // Each body's triangles, gathered in one pass: scanning the whole mesh
     // per small body would make a scene of many small parts quadratic.
     let mut tris_of: Vec<Vec<[u32; 3]>> = vec![Vec::new(); bodies.count];
@@ -81,13 +99,24 @@ pub(crate) fn redo_small_bodies(
             tris_of[b].push(*t);
         }
     }
+    // A body's skeleton is every node of the components its vertices map
+    // to: the snake points between its clusters are mapped to by none.
+    let label = component_labels(skel);
+    let mut members: Vec<Vec<u32>> = vec![Vec::new(); label.iter().map(|&l| l as usize + 1).max().unwrap_or(0)];
+    for (n, &l) in label.iter().enumerate() {
+        members[l as usize].push(n as u32);
+    }
     // Removed at the end, in one renumbering: removing them body by body
     // would shift the node numbers the later bodies' lists hold.
     let mut gone = Vec::new();
-    for (b, old) in nodes_of.iter().enumerate() {
+    for (b, mapped) in nodes_of.iter().enumerate() {
         if !redo(b) {
             continue;
         }
+        let mut labels: Vec<u32> = mapped.iter().map(|&n| label[n as usize]).collect();
+        labels.sort_unstable();
+        labels.dedup();
+        let old: Vec<u32> = labels.iter().flat_map(|&l| members[l as usize].iter().copied()).collect();
         let (sub, vertices) = body_mesh(cube, &tris_of[b]);
         let Some(sub) = sub else { continue };
         let own = if tiny[b] {
@@ -103,12 +132,37 @@ pub(crate) fn redo_small_bodies(
                 }
             }
         };
-        gone.extend_from_slice(old);
+        gone.extend_from_slice(&old);
         append(skel, own, &vertices, prepared);
     }
     gone.sort_unstable();
     remove_nodes(skel, &gone);
     done
+}
+
+/// The connected component of each node of `skel`, labelled from 0 in
+/// order of each component's lowest node.
+fn component_labels(skel: &Skeleton) -> Vec<u32> {
+    let adj = rbfskel_skeleton::neighbours(skel.nodes.len(), &skel.edges);
+    let mut label = vec![u32::MAX; skel.nodes.len()];
+    let mut next = 0;
+    for start in 0..skel.nodes.len() {
+        if label[start] != u32::MAX {
+            continue;
+        }
+        label[start] = next;
+        let mut stack = vec![start];
+        while let Some(v) = stack.pop() {
+            for &w in &adj[v] {
+                if label[w as usize] == u32::MAX {
+                    label[w as usize] = next;
+                    stack.push(w as usize);
+                }
+            }
+        }
+        next += 1;
+    }
+    label
 }
 
 /// Whether each body's bounding box has a diagonal under
@@ -220,6 +274,19 @@ fn append(skel: &mut Skeleton, own: Skeleton, vertices: &[u32], prepared: &CubeM
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_bodys_old_skeleton_includes_the_nodes_no_vertex_maps_to() {
+        // Two chains: 0-1-2 (node 1 a snake point no vertex maps to) and 3-4.
+        let skel = Skeleton {
+            nodes: vec![DVec3::ZERO; 5],
+            edges: vec![[0, 1], [1, 2], [3, 4]],
+            radius: vec![1.0; 5],
+            is_maximum: vec![true; 5],
+            correspondence: vec![Some(0), Some(2), Some(3)],
+        };
+        assert_eq!(component_labels(&skel), [0, 0, 0, 1, 1]);
+    }
 
     #[test]
     fn removing_old_nodes_after_appending_keeps_every_reference_right() {

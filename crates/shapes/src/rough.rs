@@ -663,12 +663,11 @@ const HOLE_RADII: [f64; 5] = [0.015, 0.025, 0.035, 0.045, 0.03];
 /// shapes --rough` to write beside [`all`] (and not in its tests): each is
 /// what the next piece of work is measured on.
 ///
-/// - `scene`: every body gets its component, but at 4,000 vertices the
-///   second smallest torus (68 vertices, every ascent escaping the shared field)
-///   becomes a segment, one loop too few and two leaves too many, and the
-///   mean distance to the axes is above the bar (met at 40,000); and
-///   the skeleton stage takes about a minute at 4,000 and 40,000
-///   vertices (`docs/TUNING.md`).
+/// - `scene`: every body gets its component and the topology is met, but
+///   at 4,000 vertices the mean distance to the axes is above the bar
+///   (0.100 r; met at 40,000), and the skeleton stage takes about a
+///   minute at 4,000 and 40,000 vertices: a dozen small bodies are each
+///   run on their own scale with a dense field (`docs/TUNING.md`).
 pub fn unmet(vertices: usize) -> Vec<Rough> {
     let scene = scene();
     vec![Rough {
