@@ -12,29 +12,6 @@ fn skeletonize(mesh: &TriMesh) -> Output {
     run(mesh, &Params::default(), &NoProgress).expect("a low-poly solid skeletonizes")
 }
 
-/// An n-sided prism along x from -half_len to half_len, circumradius r.
-fn prism(n: usize, r: f64, half_len: f64) -> TriMesh {
-    let mut p = Vec::new();
-    for x in [-half_len, half_len] {
-        for k in 0..n {
-            let a = std::f64::consts::TAU * k as f64 / n as f64;
-            p.push(DVec3::new(x, r * a.cos(), r * a.sin()));
-        }
-    }
-    let n64 = n as u64;
-    let mut t = Vec::new();
-    for k in 0..n64 {
-        let k2 = (k + 1) % n64;
-        t.push([k, k2, n64 + k]);
-        t.push([k2, n64 + k2, n64 + k]);
-    }
-    for k in 1..n64 - 1 {
-        t.push([0, k + 1, k]);
-        t.push([n64, n64 + k, n64 + k + 1]);
-    }
-    TriMesh::new(p, t).expect("valid prism").0
-}
-
 /// Checks what every solid's skeleton must satisfy and returns it.
 fn sane(what: &str, mesh: &TriMesh, out: &Output) {
     let s = out.skeleton.stats();
@@ -65,7 +42,7 @@ fn a_tetrahedron_gives_a_point_at_its_centre() {
 #[test]
 fn low_poly_prisms_give_their_axis() {
     for (what, n, r) in [("8-sided cylinder", 8, 0.3), ("triangular prism", 3, 0.35)] {
-        let m = prism(n, r, 1.0);
+        let m = rbfskel_shapes::rough::prism(n, r, 1.0);
         let out = skeletonize(&m);
         sane(what, &m, &out);
         assert_eq!(out.skeleton.stats().leaves, 2, "{what}: a segment");

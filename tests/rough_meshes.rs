@@ -107,16 +107,9 @@ fn a_body_below_the_minimum_size_is_one_node_at_its_centroid() {
     let mut pos = scene.positions().to_vec();
     let mut tris: Vec<[u64; 3]> = scene.triangles().iter().map(|t| t.map(u64::from)).collect();
     let base = pos.len() as u64;
-    for k in 0..8 {
-        let s = |bit: usize| if k >> bit & 1 == 1 { half } else { -half };
-        pos.push(chip_centre + DVec3::new(s(0), s(1), s(2)));
-    }
-    // The cube's faces, outward: corners by bits (x, y, z).
-    let faces = [[0, 2, 3, 1], [4, 5, 7, 6], [0, 1, 5, 4], [2, 6, 7, 3], [0, 4, 6, 2], [1, 3, 7, 5]];
-    for [a, b, c, d] in faces {
-        tris.push([base + a, base + b, base + c]);
-        tris.push([base + a, base + c, base + d]);
-    }
+    let chip = rbfskel_mesh::TriMesh::cuboid(DVec3::splat(half));
+    pos.extend(chip.positions().iter().map(|&p| chip_centre + p));
+    tris.extend(chip.triangles().iter().map(|t| t.map(|v| base + u64::from(v))));
     let mesh = rbfskel_mesh::TriMesh::new(pos, tris).expect("a valid scene").0;
     let out = run(&mesh, &Params::default(), &NoProgress).expect("the scene skeletonizes");
     assert_eq!(out.report.n_bodies, 3);

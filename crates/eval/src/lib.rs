@@ -132,16 +132,16 @@ pub struct EvalReport {
 /// Measures `skel` (in `mesh`'s coordinates) against `mesh`, and against
 /// `truth` when given. Deterministic for given inputs and `params`.
 pub fn evaluate(mesh: &TriMesh, skel: &Skeleton, params: EvalParams, truth: Option<&Truth>) -> EvalReport {
-    // A skeleton read from a format without radii (OBJ) gets them from the
-    // mesh, as the pipeline computes them: the junction regions are judged
-    // by the radii, so the same skeleton must count the same whatever file
-    // it came from.
     // Appendix B measures the solid's surface: where parts pass through
     // each other (a soup), the faces buried inside another part are not on
     // it, and a sample there is far from every inscribed ball.
     let bodies = rbfskel_mesh::bodies::Bodies::of(mesh, &rbfskel_mesh::Components::of(mesh));
     let solid = bodies.solid_surface(mesh);
     let surface = solid.as_ref().unwrap_or(mesh);
+    // A skeleton read from a format without radii (OBJ) gets them from the
+    // solid's surface, as the pipeline computes them: the junction regions
+    // are judged by the radii, so the same skeleton must count the same
+    // whatever file it came from.
     let with_radii;
     let skel = if skel.radius.len() == skel.nodes.len() {
         skel

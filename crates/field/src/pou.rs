@@ -53,8 +53,9 @@ pub struct PouParams {
     /// close, on an open mesh, is capped here).
     pub max_ball: f64,
     /// RBF radius of a patch on a tube or a small blob over its medial
-    /// radius (dimensionless; 0 keeps `rbf_radius` everywhere). See
-    /// [`tube_radius`].
+    /// radius (dimensionless; 0 keeps `rbf_radius` everywhere): a patch
+    /// is on one when its sample points spread little across it in both
+    /// directions (not a sheet).
     pub thin_share: f64,
 }
 

@@ -53,9 +53,10 @@ pub(crate) struct Redone {
 /// Runs each body that got fewer than [`FEW_NODES`] nodes, or whose
 /// ascents largely failed ([`FAILED_SHARE`]; `outcome` per vertex of
 /// `prepared.cube`), again in its own cube and puts its skeleton in place
-/// of the old nodes, so that every body ends with at least one node; a body below [`MIN_BODY_SHARE`] gets one
-/// node at its centroid instead, whatever the shared run gave it. `skel` is in the
-/// input's coordinates with its vertex map over `prepared.cube`'s vertices.
+/// of the old one, so that every body ends with at least one node; a body
+/// below [`MIN_BODY_SHARE`] gets one node at its centroid instead, whatever
+/// the shared run gave it. `skel` is in the input's coordinates with its
+/// vertex map over `prepared.cube`'s vertices.
 pub(crate) fn redo_small_bodies(
     skel: &mut Skeleton,
     prepared: &CubeMesh,
@@ -101,8 +102,8 @@ pub(crate) fn redo_small_bodies(
     }
     // A body's skeleton is every node of the components its vertices map
     // to: the snake points between its clusters are mapped to by none.
-    let label = component_labels(skel);
-    let mut members: Vec<Vec<u32>> = vec![Vec::new(); label.iter().map(|&l| l as usize + 1).max().unwrap_or(0)];
+    let (label, n_labels) = skel.component_labels();
+    let mut members: Vec<Vec<u32>> = vec![Vec::new(); n_labels];
     for (n, &l) in label.iter().enumerate() {
         members[l as usize].push(n as u32);
     }
@@ -138,31 +139,6 @@ pub(crate) fn redo_small_bodies(
     gone.sort_unstable();
     remove_nodes(skel, &gone);
     done
-}
-
-/// The connected component of each node of `skel`, labelled from 0 in
-/// order of each component's lowest node.
-fn component_labels(skel: &Skeleton) -> Vec<u32> {
-    let adj = rbfskel_skeleton::neighbours(skel.nodes.len(), &skel.edges);
-    let mut label = vec![u32::MAX; skel.nodes.len()];
-    let mut next = 0;
-    for start in 0..skel.nodes.len() {
-        if label[start] != u32::MAX {
-            continue;
-        }
-        label[start] = next;
-        let mut stack = vec![start];
-        while let Some(v) = stack.pop() {
-            for &w in &adj[v] {
-                if label[w as usize] == u32::MAX {
-                    label[w as usize] = next;
-                    stack.push(w as usize);
-                }
-            }
-        }
-        next += 1;
-    }
-    label
 }
 
 /// Whether each body's bounding box has a diagonal under
@@ -274,19 +250,6 @@ fn append(skel: &mut Skeleton, own: Skeleton, vertices: &[u32], prepared: &CubeM
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    #[test]
-    fn a_bodys_old_skeleton_includes_the_nodes_no_vertex_maps_to() {
-        // Two chains: 0-1-2 (node 1 a snake point no vertex maps to) and 3-4.
-        let skel = Skeleton {
-            nodes: vec![DVec3::ZERO; 5],
-            edges: vec![[0, 1], [1, 2], [3, 4]],
-            radius: vec![1.0; 5],
-            is_maximum: vec![true; 5],
-            correspondence: vec![Some(0), Some(2), Some(3)],
-        };
-        assert_eq!(component_labels(&skel), [0, 0, 0, 1, 1]);
-    }
 
     #[test]
     fn removing_old_nodes_after_appending_keeps_every_reference_right() {

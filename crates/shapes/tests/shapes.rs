@@ -406,9 +406,8 @@ fn a_sliver_capsule_is_closed_on_the_surface_and_made_of_slivers() {
     let worst = mesh.positions().iter().map(|&p| capsule.sdf(p).abs()).fold(0.0, f64::max);
     assert!(worst < 1e-12, "{worst}");
     // Outward: the divergence theorem gives the capsule's volume.
+    let vol = mesh.signed_volume_of(0..mesh.triangles().len());
     let p = mesh.positions();
-    let vol: f64 =
-        mesh.triangles().iter().map(|t| p[t[0] as usize].dot(p[t[1] as usize].cross(p[t[2] as usize])) / 6.0).sum();
     let exact = std::f64::consts::PI * 0.25f64.powi(2) * (1.5 + 4.0 / 3.0 * 0.25);
     assert!((vol - exact).abs() < 0.01 * exact, "{vol} against {exact}");
     let longest = mesh
@@ -441,9 +440,7 @@ fn a_sliver_torus_is_closed_on_the_surface_and_outward() {
     let torus = shapes::torus();
     let worst = mesh.positions().iter().map(|&p| torus.sdf(p).abs()).fold(0.0, f64::max);
     assert!(worst < 1e-12, "{worst}");
-    let p = mesh.positions();
-    let vol: f64 =
-        mesh.triangles().iter().map(|t| p[t[0] as usize].dot(p[t[1] as usize].cross(p[t[2] as usize])) / 6.0).sum();
+    let vol = mesh.signed_volume_of(0..mesh.triangles().len());
     // 2π²Rr², less what the flat bands cut off (a few percent).
     let exact = 2.0 * std::f64::consts::PI.powi(2) * 0.75 * 0.25f64.powi(2);
     assert!(vol > 0.95 * exact && vol < exact, "{vol} against {exact}");
