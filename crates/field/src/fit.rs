@@ -64,7 +64,7 @@ impl std::fmt::Display for Solver {
 }
 
 /// Above this many constraints `auto` leaves the dense solver: its O(n³)
-/// factorisation passes about ten seconds there on two cores.
+/// factorisation passes two seconds there on two cores (docs/TUNING.md).
 pub const DENSE_AUTO_MAX_CONSTRAINTS: usize = 6000;
 
 /// How to fit the field. Lengths in cube units.
