@@ -54,6 +54,23 @@ fn every_rough_mesh_gives_the_skeleton_of_its_solid() {
     assert!(failures.is_empty(), "{}", failures.join("\n"));
 }
 
+/// In the dense solver's range too: a tail a fifth of the kernel thick gets
+/// no maximum of its own in one global field, so `auto` takes the
+/// partition of unity, whose patch on the tail follows its thickness.
+#[test]
+fn a_thin_tail_below_the_scalable_range_gets_its_own_branch() {
+    let shape = rough::thin_tailed();
+    for vertices in [1500, 2500] {
+        let out = run(&shape.mesh(vertices), &Params::default(), &NoProgress).expect("runs");
+        assert_eq!(out.report.fit.solver, rbfskel_field::Solver::Pou, "at {vertices} vertices");
+        assert!(out.report.warnings.iter().all(|w| !w.contains("memory")), "{:?}", out.report.warnings);
+        let truth = rbfskel_eval::Truth::from_json(&shape.truth().to_json()).expect("a shape's truth parses");
+        let t = compare_truth(&out.skeleton, &truth);
+        assert_eq!(out.skeleton.stats().leaves, 6, "at {vertices} vertices");
+        assert!(t.coverage >= 0.99, "coverage {:.3} at {vertices} vertices", t.coverage);
+    }
+}
+
 fn referenced(mesh: &rbfskel_mesh::TriMesh) -> usize {
     let mut used = vec![false; mesh.n_vertices()];
     for t in mesh.triangles() {

@@ -16,7 +16,8 @@ use serde::Serialize;
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
 #[serde(rename_all = "lowercase")]
 pub enum Solver {
-    /// Dense where it is cheap, the scalable field above that.
+    /// Dense where it is cheap and the shape has no part too thin for its
+    /// one kernel, the scalable field otherwise.
     Auto,
     /// The paper's dense solve: the reference, O(n³).
     Dense,
@@ -170,7 +171,8 @@ pub struct MemoryBudget {
 }
 
 impl MemoryBudget {
-    fn left(&self) -> u64 {
+    /// What the limit leaves for the field.
+    pub fn left(&self) -> u64 {
         self.limit.saturating_sub(self.other)
     }
 }
@@ -193,16 +195,40 @@ pub fn pou_memory_bytes(threads: usize) -> u64 {
 
 /// The construction `params.solver` names, `Auto` resolved: dense up to
 /// [`DENSE_AUTO_MAX_CONSTRAINTS`] constraints where its matrix fits the
-/// budget, the partition of unity otherwise.
+/// budget and the shape has no part too thin for its one kernel
+/// ([`has_thin_parts`]), the partition of unity otherwise.
 pub fn choose_solver(sample: &SurfaceSample, params: &FitParams, budget: &MemoryBudget) -> Solver {
     let n_dense = 2 * sample.n_oriented();
     match params.solver {
-        Solver::Auto if n_dense <= DENSE_AUTO_MAX_CONSTRAINTS && dense_memory_bytes(n_dense) <= budget.left() => {
+        Solver::Auto
+            if n_dense <= DENSE_AUTO_MAX_CONSTRAINTS
+                && dense_memory_bytes(n_dense) <= budget.left()
+                && !has_thin_parts(sample, params) =>
+        {
             Solver::Dense
         }
         Solver::Auto => Solver::Pou,
         s => s,
     }
+}
+
+/// Share of the sample points on thin parts from which a shape counts as
+/// having them (docs/TUNING.md): the clean shapes have at most 0.12% (a
+/// stray point or two), a tail the dense kernel misses 1.2–1.5%.
+pub const THIN_PARTS_SHARE: f64 = 0.005;
+
+/// Whether the sample has parts too thin for one global kernel: tubes or
+/// blobs the surface surrounds whose medial radius is under
+/// 1/[`PouParams::thin_share`] of the RBF radius, on at least
+/// [`THIN_PARTS_SHARE`] of the points. The dense field has one kernel for
+/// the whole shape, and a tail a fifth of it thick gets no maximum of its
+/// own there; the partition of unity fits such a part with a kernel that
+/// follows its thickness.
+pub fn has_thin_parts(sample: &SurfaceSample, params: &FitParams) -> bool {
+    let rbf_radius = params.rbf_radius.unwrap_or_else(|| default_rbf_radius(sample.mean_edge));
+    let pou = PouParams { rbf_radius, ..Default::default() };
+    let thin = crate::pou::count_thin_points(&sample.points, &sample.normals, &params.constraints, &pou);
+    thin > 0 && thin as f64 >= THIN_PARTS_SHARE * sample.n_oriented() as f64
 }
 
 /// Fits the field `params` asks for to the surface sample (every vertex of

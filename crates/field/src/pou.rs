@@ -337,6 +337,51 @@ impl PouField {
 /// well beyond its thickness in two directions.
 const TUBE_BALL: f64 = 4.0;
 
+/// How many sample points have their medial ball in a tube or blob too
+/// thin for the kernel `params.rbf_radius` (under 1/[`PouParams::thin_share`]
+/// of it) that the surface surrounds: the parts a single global kernel
+/// cannot resolve. Stricter than the patches' own test, which also takes
+/// sharp edges and corners (harmless there: they get a finer kernel).
+pub fn count_thin_points(
+    points: &[DVec3],
+    normals: &[DVec3],
+    constraint_params: &ConstraintParams,
+    params: &PouParams,
+) -> usize {
+    if params.thin_share <= 0.0 {
+        return 0;
+    }
+    let index = PointIndex::new(points);
+    let radii = medial_radii(points, normals, &index, params.max_ball);
+    (0..points.len())
+        .into_par_iter()
+        .filter(|&i| {
+            let r = radii[i].max(constraint_params.offset * 2.0);
+            normals[i] != DVec3::ZERO
+                && params.thin_share * r < params.rbf_radius
+                && is_tube(points, &index, points[i] - r * normals[i], r)
+                && surrounded(normals, &index, points[i] - r * normals[i], r)
+        })
+        .count()
+}
+
+/// Whether the surface within [`TUBE_BALL`] radii of `centre` surrounds
+/// it: its normals cancel (a ring round a tube, a ball's sphere) rather
+/// than share a side (a sharp edge's two faces, the bumps of a noisy scan
+/// seen from a tiny ball under them).
+fn surrounded(normals: &[DVec3], index: &PointIndex, centre: DVec3, r: f64) -> bool {
+    let near = index.within(centre, TUBE_BALL * r);
+    let sum: DVec3 = near.iter().map(|&(i, _)| normals[i]).sum();
+    let v = sum.length() / near.len().max(1) as f64;
+    v < SURROUND_MAX
+}
+
+/// Largest mean normal (length of the mean unit normal) of a surface that
+/// surrounds a ball: 0 for a ring or a sphere sampled evenly, 0.33 at a
+/// regular tetrahedron's corner and 0.58 at a cube's, so corners and edges
+/// do not count; a tube's points near its tip read up to about 0.45.
+const SURROUND_MAX: f64 = 0.25;
+
 /// Largest middle spread (square root of the middle eigenvalue of the
 /// points' covariance), in medial radii, of a tube or blob. A cylinder's
 /// surface points spread 0.71 r across it and a ball's 0.58 r; a sheet's
@@ -573,6 +618,29 @@ mod tests {
         let (ball, _) = crate::fibonacci_sphere(400, r);
         let ix = PointIndex::new(&ball);
         assert!(is_tube(&ball, &ix, DVec3::ZERO, r), "a small ball");
+    }
+
+    #[test]
+    fn only_a_surrounding_surface_counts_as_a_thin_part() {
+        let r = 0.02;
+        let (tube, tube_n) = thin_cylinder(r, 0.6, 0.005);
+        let ix = PointIndex::new(&tube);
+        assert!(surrounded(&tube_n, &ix, DVec3::ZERO, r), "a cylinder's middle");
+        // A right-angled edge: two faces meeting along z, normals +x and +y.
+        let (mut edge, mut edge_n) = (Vec::new(), Vec::new());
+        for i in 0..40 {
+            for k in 0..40 {
+                let (a, z) = (i as f64 * 0.005, -0.1 + k as f64 * 0.005);
+                edge.extend([DVec3::new(0.0, -a, z), DVec3::new(-a, 0.0, z)]);
+                edge_n.extend([DVec3::X, DVec3::Y]);
+            }
+        }
+        let ix = PointIndex::new(&edge);
+        assert!(!surrounded(&edge_n, &ix, DVec3::new(-r, -r, 0.0), r), "a sharp edge");
+        let n = count_thin_points(&tube, &tube_n, &Default::default(), &Default::default());
+        assert!(n > tube.len() / 2, "{n} of {} points of a thin tube", tube.len());
+        let n = count_thin_points(&edge, &edge_n, &Default::default(), &Default::default());
+        assert_eq!(n, 0, "points of a sharp edge");
     }
 
     #[test]

@@ -273,6 +273,7 @@ pub fn fit_field(input: &TriMesh, params: &Params) -> Result<FittedField, Pipeli
     if params.fit.solver == Solver::Auto
         && fitted.info.solver != Solver::Dense
         && n_dense <= rbfskel_field::fit::DENSE_AUTO_MAX_CONSTRAINTS
+        && rbfskel_field::fit::dense_memory_bytes(n_dense) > budget.left()
     {
         warnings.push(format!(
             "the dense field for {n_dense} constraints would not fit the memory limit of {}: using {} instead",
