@@ -23,6 +23,7 @@ pub use normalization::{CubeMesh, Normalization};
 pub use topology::{ComponentEuler, Components, EdgeTopology, TopologyReport};
 
 use glam::DVec3;
+use rayon::prelude::*;
 
 /// Whether a triangle has non-zero area for its size: [`TriMesh`] keeps
 /// exactly the triangles for which this holds.
@@ -113,22 +114,21 @@ impl TriMesh {
             return Err(InvalidMesh::NoFaces);
         }
         let n = positions.len();
-        let mut kept = Vec::with_capacity(triangles.len());
-        for (fi, t) in triangles.iter().enumerate() {
-            for &i in t {
-                if i >= n as u64 {
-                    return Err(InvalidMesh::IndexOutOfRange { face: fi, index: i, n_vertices: n });
-                }
-            }
-            let t = [t[0] as u32, t[1] as u32, t[2] as u32];
-            if t[0] == t[1] || t[1] == t[2] || t[0] == t[2] {
-                continue;
-            }
-            if !triangle_has_area(t.map(|i| positions[i as usize])) {
-                continue;
-            }
-            kept.push(t);
+        if let Some(fi) = triangles.par_iter().position_first(|t| t.iter().any(|&i| i >= n as u64)) {
+            let index = triangles[fi].into_iter().find(|&i| i >= n as u64).expect("found out of range");
+            return Err(InvalidMesh::IndexOutOfRange { face: fi, index, n_vertices: n });
         }
+        let narrow = |t: &[u64; 3]| [t[0] as u32, t[1] as u32, t[2] as u32];
+        // The area test in parallel, into a mask: an unindexed parallel
+        // filter would hold the triangles twice.
+        let keep: Vec<bool> = triangles
+            .par_iter()
+            .map(|t| {
+                let t = narrow(t);
+                t[0] != t[1] && t[1] != t[2] && t[0] != t[2] && triangle_has_area(t.map(|i| positions[i as usize]))
+            })
+            .collect();
+        let kept: Vec<[u32; 3]> = triangles.iter().zip(&keep).filter(|(_, &k)| k).map(|(t, _)| narrow(t)).collect();
         if kept.is_empty() {
             return Err(InvalidMesh::AllDegenerate(triangles.len()));
         }

@@ -2,6 +2,14 @@
 
 use crate::union_find::find;
 use crate::TriMesh;
+use rayon::prelude::*;
+
+/// An undirected edge as one sortable integer, low vertex in the high bits:
+/// sorting these sorts the edges as `[low, high]` pairs, at the cost of one
+/// comparison instead of two.
+fn edge_key(a: u32, b: u32) -> u64 {
+    (u64::from(a.min(b)) << 32) | u64::from(a.max(b))
+}
 
 /// The unique undirected edges of a mesh and how many faces share each.
 #[derive(Clone, Debug)]
@@ -21,22 +29,24 @@ impl EdgeTopology {
 
     /// [`EdgeTopology::of`] a list of triangles.
     pub fn of_triangles(triangles: &[[u32; 3]]) -> Self {
-        let mut all: Vec<[u32; 2]> = Vec::with_capacity(triangles.len() * 3);
-        for t in triangles {
+        // Filled in place: collecting a flat map would hold the edges twice.
+        let mut all = vec![0u64; 3 * triangles.len()];
+        all.par_chunks_mut(3).zip(triangles).for_each(|(out, t)| {
             for k in 0..3 {
-                let (a, b) = (t[k], t[(k + 1) % 3]);
-                all.push([a.min(b), a.max(b)]);
+                out[k] = edge_key(t[k], t[(k + 1) % 3]);
             }
-        }
-        all.sort_unstable();
+        });
+        all.par_sort_unstable();
         let mut edges = Vec::with_capacity(all.len() / 2 + 1);
         let mut face_count: Vec<u32> = Vec::with_capacity(all.len() / 2 + 1);
+        let mut last = u64::MAX;
         for e in all {
-            if edges.last() == Some(&e) {
+            if e == last {
                 *face_count.last_mut().expect("pushed with edge") += 1;
             } else {
-                edges.push(e);
+                edges.push([(e >> 32) as u32, e as u32]);
                 face_count.push(1);
+                last = e;
             }
         }
         Self { edges, face_count }
@@ -226,16 +236,23 @@ impl TriMesh {
     pub fn orient_consistently(&mut self) -> usize {
         let nt = self.triangles.len();
         // Every directed edge as (undirected key, triangle, runs low→high).
-        let mut half: Vec<([u32; 2], u32, bool)> = Vec::with_capacity(3 * nt);
-        for (t, tri) in self.triangles.iter().enumerate() {
+        let mut half = vec![(0u64, 0u32, false); 3 * nt];
+        half.par_chunks_mut(3).zip(&self.triangles).enumerate().for_each(|(t, (out, tri))| {
             for k in 0..3 {
                 let (a, b) = (tri[k], tri[(k + 1) % 3]);
-                half.push(([a.min(b), a.max(b)], t as u32, a < b));
+                out[k] = (edge_key(a, b), t as u32, a < b);
             }
-        }
-        half.sort_unstable();
-        // Neighbours across manifold edges, with whether the pair agrees now.
-        let mut adj: Vec<Vec<(u32, bool)>> = vec![Vec::new(); nt];
+        });
+        half.par_sort_unstable();
+        // Neighbours across manifold edges, with whether the pair agrees
+        // now: at most one per edge, so three per triangle, in flat arrays
+        // (a vector per triangle was millions of allocations).
+        const NONE: u32 = u32::MAX;
+        let mut adj: Vec<[(u32, bool); 3]> = vec![[(NONE, false); 3]; nt];
+        let push = |adj: &mut Vec<[(u32, bool); 3]>, t: u32, u: u32, agree: bool| {
+            let slot = adj[t as usize].iter_mut().find(|s| s.0 == NONE).expect("a triangle has three edges");
+            *slot = (u, agree);
+        };
         let mut i = 0;
         while i < half.len() {
             let mut j = i + 1;
@@ -245,8 +262,8 @@ impl TriMesh {
             if j - i == 2 {
                 let ((_, t1, f1), (_, t2, f2)) = (half[i], half[i + 1]);
                 let agree = f1 != f2;
-                adj[t1 as usize].push((t2, agree));
-                adj[t2 as usize].push((t1, agree));
+                push(&mut adj, t1, t2, agree);
+                push(&mut adj, t2, t1, agree);
             }
             i = j;
         }
@@ -265,7 +282,7 @@ impl TriMesh {
             while let Some(t) = queue.pop_front() {
                 region.push(t);
                 let ft = flip[t].expect("queued after assignment");
-                for &(u, agree) in &adj[t] {
+                for &(u, agree) in adj[t].iter().take_while(|s| s.0 != NONE) {
                     if flip[u as usize].is_none() {
                         // A pair that agrees now must stay alike; one that
                         // disagrees must end up different.

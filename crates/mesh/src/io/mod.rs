@@ -11,7 +11,8 @@ mod stl;
 
 use crate::{EdgeTopology, InvalidMesh, TriMesh};
 use glam::DVec3;
-use std::collections::{HashMap, HashSet};
+use rayon::prelude::*;
+use rustc_hash::FxHashMap;
 use std::fmt;
 use std::fs::File;
 use std::io::{self, BufWriter, Write};
@@ -477,13 +478,32 @@ fn finish(soup: Soup, warn_welded: bool, warnings: &mut Vec<Warning>) -> Result<
 /// Drops every triangle whose vertex set equals an earlier one's (in either
 /// orientation): a doubled face makes its edges look non-manifold and
 /// double-counts its area. Returns how many were dropped.
+///
+/// By sorting (vertex set, index) pairs in parallel rather than hashing:
+/// the first face of each set is the lowest index of its run.
 fn remove_duplicate_faces(mesh: &mut TriMesh) -> usize {
-    let mut seen = HashSet::with_capacity(mesh.triangles.len());
+    let mut keys: Vec<([u32; 3], u32)> = mesh
+        .triangles
+        .par_iter()
+        .enumerate()
+        .map(|(i, t)| {
+            let mut k = *t;
+            k.sort_unstable();
+            (k, i as u32)
+        })
+        .collect();
+    keys.par_sort_unstable();
+    let mut keep = vec![true; mesh.triangles.len()];
+    for w in keys.windows(2) {
+        if w[0].0 == w[1].0 {
+            keep[w[1].1 as usize] = false;
+        }
+    }
     let before = mesh.triangles.len();
-    mesh.triangles.retain(|t| {
-        let mut k = *t;
-        k.sort_unstable();
-        seen.insert(k)
+    let mut i = 0;
+    mesh.triangles.retain(|_| {
+        i += 1;
+        keep[i - 1]
     });
     before - mesh.triangles.len()
 }
@@ -508,7 +528,7 @@ pub(crate) fn weld(positions: &[DVec3]) -> (Vec<DVec3>, Vec<u32>, f64) {
     let key = |p: DVec3| ((p - lo) / cell).floor().as_i64vec3().to_array();
 
     // Head of a per-cell linked list of survivors, threaded through `next`.
-    let mut head: HashMap<[i64; 3], u32> = HashMap::new();
+    let mut head: FxHashMap<[i64; 3], u32> = FxHashMap::default();
     let mut next: Vec<u32> = Vec::new();
     let mut out: Vec<DVec3> = Vec::new();
     let mut remap = Vec::with_capacity(positions.len());
