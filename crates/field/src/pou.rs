@@ -28,7 +28,7 @@ use crate::{ConstraintParams, Constraints, Field, FieldError, Lambda};
 use glam::DVec3;
 use rayon::prelude::*;
 use rbfskel_mesh::spatial::PointIndex;
-use std::collections::HashMap;
+use rustc_hash::FxHashMap;
 
 /// Parameters of the partition-of-unity field, cube units.
 #[derive(Clone, Copy, Debug, PartialEq, serde::Serialize)]
@@ -185,7 +185,7 @@ impl PouField {
         let mut centres: Vec<(DVec3, f64)> = Vec::new();
         let cell = params.min_radius.max(1e-3);
         let key = |p: DVec3| ((p.x / cell).floor() as i64, (p.y / cell).floor() as i64, (p.z / cell).floor() as i64);
-        let mut grid: HashMap<(i64, i64, i64), Vec<u32>> = HashMap::new();
+        let mut grid: FxHashMap<(i64, i64, i64), Vec<u32>> = FxHashMap::default();
         for &i in &order {
             let m = points[i] - radii[i] * normals[i];
             let r = radii[i];
@@ -446,7 +446,7 @@ fn thin(points: &[DVec3], idx: &[usize], radius: f64, max: usize) -> (Vec<usize>
     loop {
         // Per cell, the vertex nearest the cell's centre: picking by index
         // instead biases the sample toward one side and shifts the ridge.
-        let mut best: HashMap<(i64, i64, i64), (f64, usize)> = HashMap::new();
+        let mut best: FxHashMap<(i64, i64, i64), (f64, usize)> = FxHashMap::default();
         for &i in idx {
             let p = points[i] / cell;
             let k = (p.x.floor() as i64, p.y.floor() as i64, p.z.floor() as i64);

@@ -103,63 +103,71 @@ impl<'a> InsideTest<'a> {
             })
             .collect();
         let mut order: Vec<u32> = (0..tris.len() as u32).collect();
+        partition(&mut order, &info);
         let mut nodes = Vec::with_capacity(2 * tris.len() / LEAF + 2);
         if !tris.is_empty() {
             nodes.push(placeholder());
-            build(&mut nodes, 0, &mut order, 0, &info);
+            layout(&mut nodes, 0, tris.len(), 0);
         }
         let mut test = Self { positions, tris: order.iter().map(|&t| tris[t as usize]).collect(), nodes };
         if !test.nodes.is_empty() {
             let info: Vec<(DVec3, DVec3)> = order.iter().map(|&t| info[t as usize]).collect();
-            test.moments(0, &info);
+            test.moments(&info);
         }
         test
     }
 
-    /// Fills in the moments of node `i` and its subtree, bottom-up.
-    /// `info` is per triangle in tree order.
-    fn moments(&mut self, i: usize, info: &[(DVec3, DVec3)]) -> f64 {
-        let (first, count) = (self.nodes[i].first as usize, self.nodes[i].count as usize);
+    /// Fills in every node's moments: the leaves' from their triangles, in
+    /// parallel (`info` is per triangle in tree order), then each inner
+    /// node's from its children's, from the last node back (children come
+    /// after their parent).
+    fn moments(&mut self, info: &[(DVec3, DVec3)]) {
         let pos = self.positions;
-        if count > 0 {
-            let ids = first..first + count;
-            let (mut area, mut normal, mut weighted) = (0.0, DVec3::ZERO, DVec3::ZERO);
+        let tris = &self.tris;
+        let mut area = vec![0.0f64; self.nodes.len()];
+        self.nodes.par_iter_mut().zip(area.par_iter_mut()).filter(|(node, _)| node.count > 0).for_each(|(node, a)| {
+            let ids = node.first as usize..(node.first + node.count) as usize;
+            let (mut sum, mut normal, mut weighted) = (0.0, DVec3::ZERO, DVec3::ZERO);
             for t in ids.clone() {
                 let (c, n) = info[t];
                 let a = n.length();
-                area += a;
+                sum += a;
                 normal += n;
                 weighted += a * c;
             }
-            let centre = if area > 0.0 { weighted / area } else { info[first].0 };
+            let centre = if sum > 0.0 { weighted / sum } else { info[ids.start].0 };
             let mut second = DMat3::ZERO;
             let mut radius = 0.0f64;
             for t in ids {
                 let (c, n) = info[t];
                 second += outer(n, c - centre);
-                for v in self.tris[t] {
+                for v in tris[t] {
                     radius = radius.max(pos[v as usize].distance(centre));
                 }
             }
+            (node.centre, node.radius, node.normal, node.second) = (centre, radius, normal, to_f32(second));
+            *a = sum;
+        });
+        for i in (0..self.nodes.len()).rev() {
+            if self.nodes[i].count > 0 {
+                continue;
+            }
+            let (l, r) = (self.nodes[i].first as usize, self.nodes[i].first as usize + 1);
+            let (nl, nr) = (&self.nodes[l], &self.nodes[r]);
+            let (al, ar) = (area[l], area[r]);
+            let sum = al + ar;
+            let centre = if sum > 0.0 { (al * nl.centre + ar * nr.centre) / sum } else { nl.centre };
+            // Shifting a moment to a new centre adds normal ⊗ (old − new).
+            let second = to_f64(nl.second)
+                + outer(nl.normal, nl.centre - centre)
+                + to_f64(nr.second)
+                + outer(nr.normal, nr.centre - centre);
+            let radius = (nl.centre.distance(centre) + nl.radius).max(nr.centre.distance(centre) + nr.radius);
+            let normal = nl.normal + nr.normal;
             let node = &mut self.nodes[i];
             (node.centre, node.radius, node.normal, node.second) = (centre, radius, normal, to_f32(second));
-            return area;
+            area[i] = sum;
         }
-        let (l, r) = (first, first + 1);
-        let (al, ar) = (self.moments(l, info), self.moments(r, info));
-        let (nl, nr) = (&self.nodes[l], &self.nodes[r]);
-        let area = al + ar;
-        let centre = if area > 0.0 { (al * nl.centre + ar * nr.centre) / area } else { nl.centre };
-        // Shifting a moment to a new centre adds normal ⊗ (old − new).
-        let second = to_f64(nl.second)
-            + outer(nl.normal, nl.centre - centre)
-            + to_f64(nr.second)
-            + outer(nr.normal, nr.centre - centre);
-        let radius = (nl.centre.distance(centre) + nl.radius).max(nr.centre.distance(centre) + nr.radius);
-        let normal = nl.normal + nr.normal;
-        let node = &mut self.nodes[i];
-        (node.centre, node.radius, node.normal, node.second) = (centre, radius, normal, to_f32(second));
-        area
     }
 
     /// The generalized winding number at `p`: about 1 inside, 0 outside,
@@ -215,14 +223,17 @@ fn placeholder() -> Node {
     Node { centre: DVec3::ZERO, radius: 0.0, normal: DVec3::ZERO, second: [[0.0; 3]; 3], first: 0, count: 0 }
 }
 
-/// Splits `ids` (the triangles of node `i`, at `offset` in the order) at
-/// the median centroid along the longest side of their centroids' box,
-/// recursively. Ties are broken by triangle index, so the tree, and with
-/// it every sum, depends only on the mesh.
-fn build(nodes: &mut Vec<Node>, i: usize, ids: &mut [u32], offset: usize, info: &[(DVec3, DVec3)]) {
+/// Below this many triangles a subtree is split on one thread: spawning
+/// costs more than the split.
+const PARALLEL_SPLIT: usize = 1 << 14;
+
+/// Orders `ids` for the tree: split at the median centroid along the
+/// longest side of their centroids' box, recursively, the halves in
+/// parallel. Ties are broken by triangle index, so the order, and with it
+/// every sum, depends only on the mesh. The split is always at the middle,
+/// so the tree's shape depends only on the count ([`layout`]).
+fn partition(ids: &mut [u32], info: &[(DVec3, DVec3)]) {
     if ids.len() <= LEAF {
-        nodes[i].first = offset as u32;
-        nodes[i].count = ids.len() as u32;
         return;
     }
     let (lo, hi) = ids.iter().fold((DVec3::INFINITY, DVec3::NEG_INFINITY), |(lo, hi), &t| {
@@ -241,13 +252,32 @@ fn build(nodes: &mut Vec<Node>, i: usize, ids: &mut [u32], offset: usize, info: 
     ids.select_nth_unstable_by(mid, |&a, &b| {
         info[a as usize].0[axis].total_cmp(&info[b as usize].0[axis]).then(a.cmp(&b))
     });
+    let (l, r) = ids.split_at_mut(mid);
+    if l.len() >= PARALLEL_SPLIT {
+        rayon::join(|| partition(l, info), || partition(r, info));
+    } else {
+        partition(l, info);
+        partition(r, info);
+    }
+}
+
+/// The nodes of the tree over `count` triangles at `offset` in the order
+/// [`partition`] made, node `i` and its subtree: a leaf holds at most
+/// [`LEAF`]; an inner node's two children are pushed together, the left
+/// one's subtree laid out before the right one's.
+fn layout(nodes: &mut Vec<Node>, i: usize, count: usize, offset: usize) {
+    if count <= LEAF {
+        nodes[i].first = offset as u32;
+        nodes[i].count = count as u32;
+        return;
+    }
+    let mid = count / 2;
     let left = nodes.len();
     nodes.push(placeholder());
     nodes.push(placeholder());
     nodes[i].first = left as u32;
-    let (l, r) = ids.split_at_mut(mid);
-    build(nodes, left, l, offset, info);
-    build(nodes, left + 1, r, offset + mid, info);
+    layout(nodes, left, mid, offset);
+    layout(nodes, left + 1, count - mid, offset + mid);
 }
 
 /// The signed solid angle of the triangle `(a, b, c)`, given relative to

@@ -92,7 +92,10 @@ pub struct SurfaceDistance<'a> {
     vertices: PointIndex,
     /// The mesh vertex of each indexed point.
     vertex_of: Vec<u32>,
-    vertex_tris: Vec<Vec<u32>>,
+    /// The triangles on each vertex `v`: `tris_at[at[v]..at[v + 1]]` (one
+    /// flat array: a vector per vertex was millions of allocations).
+    at: Vec<u32>,
+    tris_at: Vec<u32>,
 }
 
 impl<'a> SurfaceDistance<'a> {
@@ -100,16 +103,27 @@ impl<'a> SurfaceDistance<'a> {
 
     /// Indexes the mesh.
     pub fn new(mesh: &'a crate::TriMesh) -> Self {
-        let mut vertex_tris = vec![Vec::new(); mesh.n_vertices()];
-        for (t, tri) in mesh.triangles().iter().enumerate() {
+        let n = mesh.n_vertices();
+        let mut at = vec![0u32; n + 1];
+        for tri in mesh.triangles() {
             for &v in tri {
-                vertex_tris[v as usize].push(t as u32);
+                at[v as usize + 1] += 1;
             }
         }
-        let vertex_of: Vec<u32> =
-            (0..mesh.n_vertices() as u32).filter(|&v| !vertex_tris[v as usize].is_empty()).collect();
+        for v in 0..n {
+            at[v + 1] += at[v];
+        }
+        let mut fill = at.clone();
+        let mut tris_at = vec![0u32; at[n] as usize];
+        for (t, tri) in mesh.triangles().iter().enumerate() {
+            for &v in tri {
+                tris_at[fill[v as usize] as usize] = t as u32;
+                fill[v as usize] += 1;
+            }
+        }
+        let vertex_of: Vec<u32> = (0..n as u32).filter(|&v| at[v as usize + 1] > at[v as usize]).collect();
         let on_surface: Vec<DVec3> = vertex_of.iter().map(|&v| mesh.positions()[v as usize]).collect();
-        Self { mesh, vertices: PointIndex::new(&on_surface), vertex_of, vertex_tris }
+        Self { mesh, vertices: PointIndex::new(&on_surface), vertex_of, at, tris_at }
     }
 
     /// Distance from `p` to the surface.
@@ -122,7 +136,8 @@ impl<'a> SurfaceDistance<'a> {
     pub fn closest(&self, p: DVec3) -> Option<(DVec3, f64)> {
         let mut best: Option<(DVec3, f64)> = None;
         for (k, _) in self.vertices.nearest_n(p, Self::K) {
-            for &t in &self.vertex_tris[self.vertex_of[k] as usize] {
+            let v = self.vertex_of[k] as usize;
+            for &t in &self.tris_at[self.at[v] as usize..self.at[v + 1] as usize] {
                 let [a, b, c] = self.mesh.triangles()[t as usize].map(|i| self.mesh.positions()[i as usize]);
                 let q = closest_point_on_triangle(p, a, b, c);
                 let d = distance(q, p);
@@ -208,8 +223,7 @@ fn closest_point_unscaled(p: DVec3, a: DVec3, b: DVec3, c: DVec3) -> DVec3 {
 /// Groups are numbered in order of their lowest member, so the result does
 /// not depend on hashing or threads; the hash map is only looked up.
 pub fn grid_groups(points: &[DVec3], extra: impl Fn(usize) -> u32, cell: f64) -> (Vec<u32>, Vec<usize>) {
-    use std::collections::HashMap;
-    let mut map: HashMap<(i64, i64, i64, u32), u32> = HashMap::new();
+    let mut map: rustc_hash::FxHashMap<(i64, i64, i64, u32), u32> = Default::default();
     let mut group = Vec::with_capacity(points.len());
     let mut sums: Vec<(DVec3, u32)> = Vec::new();
     for (i, p) in points.iter().enumerate() {

@@ -130,15 +130,11 @@ pub(crate) fn build(
         }
     }
     drop(inside);
-    match &boundary {
-        None => into_input_coordinates(&mut skel, prepared),
-        Some(_) => {
-            // A similarity: cube distances scale to the input's.
-            skel.radius = skel.nodes.par_iter().map(|&p| dist.distance(p) * prepared.normalization.scale).collect();
-            for p in &mut skel.nodes {
-                *p = prepared.normalization.from_cube(*p);
-            }
-        }
+    // The normalisation is a similarity: cube distances scale to the
+    // input's, and the cube's surface index is already built.
+    skel.radius = skel.nodes.par_iter().map(|&p| dist.distance(p) * prepared.normalization.scale).collect();
+    for p in &mut skel.nodes {
+        *p = prepared.normalization.from_cube(*p);
     }
     skel.correspondence = clusters.of_point.iter().map(|c| c.map(|c| node_of_cluster[c as usize])).collect();
     let n_mapped_by_neighbour = connect::map_every_vertex(&et.edges, &mut skel.correspondence);
@@ -230,14 +226,4 @@ fn loops_of_bodies(comps: &Components, bodies: &Bodies, et: &EdgeTopology) -> Ve
         }
     }
     out
-}
-
-/// Maps the skeleton from the cube back into the input's coordinates and
-/// gives each node its radius there.
-fn into_input_coordinates(skel: &mut Skeleton, prepared: &CubeMesh) {
-    for p in &mut skel.nodes {
-        *p = prepared.normalization.from_cube(*p);
-    }
-    let dist = SurfaceDistance::new(&prepared.mesh);
-    skel.radius = skel.nodes.par_iter().map(|&p| dist.distance(p)).collect();
 }

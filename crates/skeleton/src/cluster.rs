@@ -8,7 +8,8 @@
 //! centred on a true maximum rather than on whichever point came first.
 
 use glam::DVec3;
-use std::collections::HashMap;
+use rayon::prelude::*;
+use rustc_hash::FxHashMap;
 
 /// The clusters of a set of converged points.
 #[derive(Clone, Debug, Default)]
@@ -47,7 +48,7 @@ impl Clusters {
 /// same `group` (the mesh component), so separate components never merge.
 pub fn cluster(points: &[DVec3], values: &[f64], keep: &[bool], group: &[u32], range: f64) -> Clusters {
     let mut order: Vec<u32> = (0..points.len() as u32).filter(|&i| keep[i as usize]).collect();
-    order.sort_by(|&a, &b| {
+    order.par_sort_by(|&a, &b| {
         let (pa, pb) = (points[a as usize], points[b as usize]);
         values[b as usize]
             .total_cmp(&values[a as usize])
@@ -60,7 +61,7 @@ pub fn cluster(points: &[DVec3], values: &[f64], keep: &[bool], group: &[u32], r
     // is in one of the 27 cells around it. Only looked up, never iterated,
     // so its hashing cannot reach the output.
     let cell = |p: DVec3| ((p.x / range).floor() as i64, (p.y / range).floor() as i64, (p.z / range).floor() as i64);
-    let mut grid: HashMap<(i64, i64, i64), Vec<u32>> = HashMap::new();
+    let mut grid: FxHashMap<(i64, i64, i64), Vec<u32>> = FxHashMap::default();
     let mut seeds: Vec<DVec3> = Vec::new();
     let mut seed_group: Vec<u32> = Vec::new();
     let mut of_point = vec![None; points.len()];
