@@ -16,6 +16,7 @@
 
 use crate::{run, NoProgress, Params};
 use glam::DVec3;
+use rayon::prelude::*;
 use rbfskel_mesh::bodies::Bodies;
 use rbfskel_mesh::{Components, CubeMesh, TriMesh};
 use rbfskel_skeleton::shrink::Outcome;
@@ -50,9 +51,10 @@ pub(crate) struct Redone {
     pub below_minimum: usize,
 }
 
-/// Runs each body that got fewer than [`FEW_NODES`] nodes, or whose
-/// ascents largely failed ([`FAILED_SHARE`]; `outcome` per vertex of
-/// `prepared.cube`), again in its own cube and puts its skeleton in place
+/// Runs each body that got fewer than [`FEW_NODES`] nodes, whose ascents
+/// largely failed ([`FAILED_SHARE`]; `outcome` per vertex of
+/// `prepared.cube`), or whose skeleton has fewer loops than its surface's
+/// capped genus, again in its own cube and puts its skeleton in place
 /// of the old one, so that every body ends with at least one node; a body
 /// below [`MIN_BODY_SHARE`] gets one node at its centroid instead, whatever
 /// the shared run gave it. `skel` is in the input's coordinates with its
@@ -90,7 +92,9 @@ pub(crate) fn redo_small_bodies(
     let failed = |b: usize| tried[b].1 as f64 > FAILED_SHARE * tried[b].0 as f64;
     let cube = &prepared.cube;
     let tiny = below_minimum(cube, bodies);
-    let redo = |b: usize| tiny[b] || nodes_of[b].len() < FEW_NODES || failed(b);
+    let (label, n_labels) = skel.component_labels();
+    let missing_loops = fewer_loops_than_genus(skel, &label, n_labels, &nodes_of, cube, comps, bodies);
+    let redo = |b: usize| tiny[b] || nodes_of[b].len() < FEW_NODES || failed(b) || missing_loops[b];
     // Each body's triangles, gathered in one pass: scanning the whole mesh
     // per small body would make a scene of many small parts quadratic.
     let mut tris_of: Vec<Vec<[u32; 3]>> = vec![Vec::new(); bodies.count];
@@ -102,43 +106,95 @@ pub(crate) fn redo_small_bodies(
     }
     // A body's skeleton is every node of the components its vertices map
     // to: the snake points between its clusters are mapped to by none.
-    let (label, n_labels) = skel.component_labels();
     let mut members: Vec<Vec<u32>> = vec![Vec::new(); n_labels];
     for (n, &l) in label.iter().enumerate() {
         members[l as usize].push(n as u32);
     }
+    // The bodies' own runs are independent: in parallel, each body's result
+    // kept in its place, so the order they finish in does not matter.
+    let redone: Vec<(usize, Skeleton, Vec<u32>, Kind)> = (0..bodies.count)
+        .into_par_iter()
+        .filter(|&b| redo(b))
+        .filter_map(|b| {
+            let (sub, vertices) = body_mesh(cube, &tris_of[b]);
+            let sub = sub?;
+            let (own, kind) = if tiny[b] {
+                (single_node(&sub), Kind::BelowMinimum)
+            } else {
+                match run(&sub, params, &NoProgress) {
+                    Ok(out) if !out.skeleton.nodes.is_empty() => (out.skeleton, Kind::OwnRun),
+                    _ => (single_node(&sub), Kind::OwnRunFoundNothing),
+                }
+            };
+            Some((b, own, vertices, kind))
+        })
+        .collect();
     // Removed at the end, in one renumbering: removing them body by body
     // would shift the node numbers the later bodies' lists hold.
     let mut gone = Vec::new();
-    for (b, mapped) in nodes_of.iter().enumerate() {
-        if !redo(b) {
-            continue;
+    for (b, own, vertices, kind) in redone {
+        match kind {
+            Kind::BelowMinimum => done.below_minimum += 1,
+            Kind::OwnRun => done.own_runs += 1,
+            Kind::OwnRunFoundNothing => {
+                done.own_runs += 1;
+                done.single_nodes += 1;
+            }
         }
-        let mut labels: Vec<u32> = mapped.iter().map(|&n| label[n as usize]).collect();
+        let mut labels: Vec<u32> = nodes_of[b].iter().map(|&n| label[n as usize]).collect();
         labels.sort_unstable();
         labels.dedup();
-        let old: Vec<u32> = labels.iter().flat_map(|&l| members[l as usize].iter().copied()).collect();
-        let (sub, vertices) = body_mesh(cube, &tris_of[b]);
-        let Some(sub) = sub else { continue };
-        let own = if tiny[b] {
-            done.below_minimum += 1;
-            single_node(&sub)
-        } else {
-            done.own_runs += 1;
-            match run(&sub, params, &NoProgress) {
-                Ok(out) if !out.skeleton.nodes.is_empty() => out.skeleton,
-                _ => {
-                    done.single_nodes += 1;
-                    single_node(&sub)
-                }
-            }
-        };
-        gone.extend_from_slice(&old);
+        gone.extend(labels.iter().flat_map(|&l| members[l as usize].iter().copied()));
         append(skel, own, &vertices, prepared);
     }
     gone.sort_unstable();
     remove_nodes(skel, &gone);
     done
+}
+
+/// How a body redone got its new skeleton.
+enum Kind {
+    /// One node: the body is below [`MIN_BODY_SHARE`].
+    BelowMinimum,
+    /// Its own run.
+    OwnRun,
+    /// One node: its own run found nothing either.
+    OwnRunFoundNothing,
+}
+
+/// Whether each body's skeleton (the components its vertices map to, `label`
+/// per node) has fewer loops than its surface has handles, holes capped: a
+/// ring the shared field saw as a segment or a blob, too thin or too small
+/// for its resolution. Only one-shell bodies have a genus to compare with.
+fn fewer_loops_than_genus(
+    skel: &Skeleton,
+    label: &[u32],
+    n_labels: usize,
+    nodes_of: &[Vec<u32>],
+    cube: &TriMesh,
+    comps: &Components,
+    bodies: &Bodies,
+) -> Vec<bool> {
+    // Loops of a connected graph: edges − nodes + 1.
+    let mut size = vec![(0i64, 0i64); n_labels];
+    for &l in label {
+        size[l as usize].0 += 1;
+    }
+    for e in &skel.edges {
+        size[label[e[0] as usize] as usize].1 += 1;
+    }
+    let body_genus = crate::skeleton_stage::loops_of_bodies(comps, bodies, &rbfskel_mesh::EdgeTopology::of(cube));
+    nodes_of
+        .iter()
+        .zip(&body_genus)
+        .map(|(nodes, genus)| {
+            let mut labels: Vec<u32> = nodes.iter().map(|&n| label[n as usize]).collect();
+            labels.sort_unstable();
+            labels.dedup();
+            let loops: i64 = labels.iter().map(|&l| size[l as usize].1 - size[l as usize].0 + 1).sum();
+            genus.is_some_and(|g| loops < g as i64)
+        })
+        .collect()
 }
 
 /// Whether each body's bounding box has a diagonal under

@@ -216,7 +216,7 @@ fn prune_clusters(
 /// component with its holes capped (`Components::capped_genus`); none
 /// known (`None`) for several shells passing through each other, whose
 /// union's genus the shells' own do not give.
-fn loops_of_bodies(comps: &Components, bodies: &Bodies, et: &EdgeTopology) -> Vec<Option<usize>> {
+pub(crate) fn loops_of_bodies(comps: &Components, bodies: &Bodies, et: &EdgeTopology) -> Vec<Option<usize>> {
     let genus = comps.capped_genus(et);
     let mut out = vec![None; bodies.count];
     for (c, g) in genus.into_iter().enumerate() {

@@ -11,7 +11,7 @@
 
 use super::{mismatch, parse_coord, quote, sniff, MeshErrorKind, Soup};
 use glam::DVec3;
-use std::collections::HashMap;
+use rustc_hash::FxHashMap;
 use std::io::{self, BufRead, Read};
 
 fn syntax(line: usize, msg: impl Into<String>) -> MeshErrorKind {
@@ -63,13 +63,22 @@ struct Counts {
 /// Checks one `f` entry `v`, `v/vt`, `v//vn` or `v/vt/vn` against the data
 /// declared so far (relative indices) or in the whole file (absolute ones).
 fn check_ref(tok: &str, line: usize, face: u64, so_far: Counts, total: Counts) -> Result<(), MeshErrorKind> {
-    let parts: Vec<&str> = tok.split('/').collect();
+    // Split without a vector per token: a large scan has millions.
+    let mut all = [""; 3];
+    let mut n = 0;
+    for part in tok.split('/') {
+        if n < all.len() {
+            all[n] = part;
+        }
+        n += 1;
+    }
     // A trailing slash ("7/", "4/4/") is not OBJ (v, v/vt, v/vt/vn, v//vn),
     // and tobj 4.0.5 reads its empty index as usize::MAX and overflows on it
     // (found by CI's fuzzing): refused here.
-    if parts.len() > 3 || parts[0].is_empty() || (parts.len() > 1 && parts[parts.len() - 1].is_empty()) {
+    if n > 3 || all[0].is_empty() || (n > 1 && all[n - 1].is_empty()) {
         return Err(syntax(line, format!("malformed face vertex {}", quote(tok))));
     }
+    let parts = &all[..n];
     let kinds =
         [(so_far.v, total.v, "vertex"), (so_far.vt, total.vt, "texture coordinate"), (so_far.vn, total.vn, "normal")];
     for (k, part) in parts.iter().enumerate() {
@@ -135,14 +144,23 @@ pub(crate) fn parse(data: &[u8]) -> Result<Soup, MeshErrorKind> {
         let mut w = line.split_whitespace();
         match w.next() {
             Some("v") => {
-                let c: Vec<&str> = w.collect();
-                if c.len() < 3 {
-                    return Err(syntax(ln, format!("a vertex needs 3 coordinates, found {}", c.len())));
+                // At most the five fields that matter, without a vector per
+                // line: a 144 MB scan has millions of these.
+                let mut c = [""; 5];
+                let mut n = 0;
+                for t in w {
+                    if n < c.len() {
+                        c[n] = t;
+                    }
+                    n += 1;
+                }
+                if n < 3 {
+                    return Err(syntax(ln, format!("a vertex needs 3 coordinates, found {n}")));
                 }
                 let mut p = DVec3::new(parse_coord(c[0], ln)?, parse_coord(c[1], ln)?, parse_coord(c[2], ln)?);
                 // A lone fourth value is the homogeneous weight; tobj divides
                 // by it, so the mapping below must too.
-                if c.len() == 4 {
+                if n == 4 {
                     let wt = parse_coord(c[3], ln)?;
                     if wt == 0.0 {
                         return Err(syntax(ln, "vertex weight w is 0"));
@@ -156,14 +174,15 @@ pub(crate) fn parse(data: &[u8]) -> Result<Soup, MeshErrorKind> {
             Some("vn") => so_far.vn += 1,
             Some("l") => soup.polylines += 1,
             Some("f") => {
-                let toks: Vec<&str> = w.collect();
-                if toks.is_empty() {
+                let mut n = 0;
+                for tok in w {
+                    check_ref(tok, ln, face, so_far, total)?;
+                    n += 1;
+                }
+                if n == 0 {
                     return Err(syntax(ln, "face with no vertices"));
                 }
-                for tok in &toks {
-                    check_ref(tok, ln, face, so_far, total)?;
-                }
-                if toks.len() < 3 {
+                if n < 3 {
                     soup.short_faces += 1;
                 }
                 face += 1;
@@ -231,7 +250,8 @@ pub(crate) fn parse(data: &[u8]) -> Result<Soup, MeshErrorKind> {
         Err(_) => return Err(MeshErrorKind::Obj { line: None, msg: "the OBJ parser panicked".into() }),
     };
 
-    let mut first: HashMap<[u64; 3], u32> = HashMap::with_capacity(soup.positions.len());
+    let mut first: FxHashMap<[u64; 3], u32> =
+        FxHashMap::with_capacity_and_hasher(soup.positions.len(), Default::default());
     for (i, p) in soup.positions.iter().enumerate() {
         first.entry(p.to_array().map(f64::to_bits)).or_insert(i as u32);
     }
