@@ -33,6 +33,12 @@ const FEW_NODES: usize = 2;
 /// them (a torus drawn as a segment) is not their shape.
 const FAILED_SHARE: f64 = 0.25;
 
+/// Bodies whose skeleton lacks loops are run again only below this share
+/// of the whole mesh's bounding-box diagonal: a larger body's own cube is
+/// nearly the shared one, and its run would cost a second whole run for
+/// the same field.
+const LOOPS_REDO_SHARE: f64 = 0.5;
+
 /// Smallest body that gets a skeleton of its own, as a share of the
 /// bounding-box diagonal of the whole mesh (dimensionless): a body whose
 /// box diagonal is shorter gets a single node at its centroid.
@@ -91,10 +97,13 @@ pub(crate) fn redo_small_bodies(
     }
     let failed = |b: usize| tried[b].1 as f64 > FAILED_SHARE * tried[b].0 as f64;
     let cube = &prepared.cube;
-    let tiny = below_minimum(cube, bodies);
+    let share = size_shares(cube, bodies);
+    let tiny: Vec<bool> = share.iter().map(|&s| s < MIN_BODY_SHARE).collect();
     let (label, n_labels) = skel.component_labels();
     let missing_loops = fewer_loops_than_genus(skel, &label, n_labels, &nodes_of, cube, comps, bodies);
-    let redo = |b: usize| tiny[b] || nodes_of[b].len() < FEW_NODES || failed(b) || missing_loops[b];
+    let redo = |b: usize| {
+        tiny[b] || nodes_of[b].len() < FEW_NODES || failed(b) || (missing_loops[b] && share[b] < LOOPS_REDO_SHARE)
+    };
     // Each body's triangles, gathered in one pass: scanning the whole mesh
     // per small body would make a scene of many small parts quadratic.
     let mut tris_of: Vec<Vec<[u32; 3]>> = vec![Vec::new(); bodies.count];
@@ -197,9 +206,8 @@ fn fewer_loops_than_genus(
         .collect()
 }
 
-/// Whether each body's bounding box has a diagonal under
-/// [`MIN_BODY_SHARE`] of the whole mesh's.
-fn below_minimum(cube: &TriMesh, bodies: &Bodies) -> Vec<bool> {
+/// Each body's bounding-box diagonal over the whole mesh's.
+fn size_shares(cube: &TriMesh, bodies: &Bodies) -> Vec<f64> {
     let mut boxes = vec![(DVec3::INFINITY, DVec3::NEG_INFINITY); bodies.count];
     let (mut lo, mut hi) = (DVec3::INFINITY, DVec3::NEG_INFINITY);
     for (&p, &b) in cube.positions().iter().zip(&bodies.vertex_body) {
@@ -209,7 +217,7 @@ fn below_minimum(cube: &TriMesh, bodies: &Bodies) -> Vec<bool> {
         }
     }
     let whole = (hi - lo).length();
-    boxes.iter().map(|&(l, h)| (h - l).length() < MIN_BODY_SHARE * whole).collect()
+    boxes.iter().map(|&(l, h)| (h - l).length() / whole).collect()
 }
 
 /// A body's triangles `tris` (of `cube`) as a mesh of their own, in the
