@@ -1,6 +1,9 @@
 //! Criterion benchmarks of the stages on a shipped shape: the dense and the
 //! partition-of-unity fits, field evaluation, the winding-number inside
-//! test, and the whole pipeline. The
+//! test, and the whole pipeline; and the mesh bookkeeping (reading,
+//! orienting, edges, the surface and inside indices) on the same shape
+//! split to a few hundred thousand vertices, where it took a third of a
+//! 1.66M-vertex run before it was made parallel (docs/TUNING.md). The
 //! scale benchmark over the subdivided armadillo is `cargo xtask bench`
 //! (it needs files too large to time in-process repeatedly).
 
@@ -51,6 +54,26 @@ fn stages(c: &mut Criterion) {
     g.bench_function("pipeline pou", |b| {
         b.iter(|| run(black_box(&mesh), &Params::with_solver(Solver::Pou), &NoProgress).unwrap())
     });
+    g.finish();
+
+    // Split in the cube, where the edge length is known, then written out
+    // so reading is timed on a file's bytes.
+    let big = rbfskel_mesh::refine::split_long_edges(&cube, 0.005);
+    let path = std::env::temp_dir().join(format!("rbfskel-bench-{}.ply", std::process::id()));
+    rbfskel_mesh::write_ply(&big, &path).expect("temporary file");
+    let bytes = std::fs::read(&path).expect("temporary file");
+    std::fs::remove_file(&path).ok();
+    let mut g = c.benchmark_group(format!("quadruped-split-{}", big.n_vertices()));
+    g.sample_size(10);
+    g.bench_function("read PLY (parse, weld, validate, topology)", |b| {
+        b.iter(|| rbfskel_mesh::read_bytes(black_box(&bytes), "ply", &path).unwrap())
+    });
+    g.bench_function("orient consistently", |b| b.iter(|| black_box(big.clone()).orient_consistently()));
+    g.bench_function("edge topology", |b| b.iter(|| rbfskel_mesh::EdgeTopology::of(black_box(&big))));
+    g.bench_function("surface distance index", |b| {
+        b.iter(|| rbfskel_mesh::spatial::SurfaceDistance::new(black_box(&big)))
+    });
+    g.bench_function("winding tree build", |b| b.iter(|| rbfskel_mesh::inside::InsideTest::new(black_box(&big))));
     g.finish();
 }
 
