@@ -71,6 +71,26 @@ fn a_thin_tail_below_the_scalable_range_gets_its_own_branch() {
     }
 }
 
+/// A ring far thinner than the shared field resolves, beside a large ball:
+/// the shared run draws it as a segment (two leaves, no loop), so it is
+/// run again on its own scale, where it gets its loop.
+#[test]
+fn a_thin_ring_beside_a_large_body_keeps_its_loop() {
+    use glam::DVec3;
+    use rbfskel_shapes::{Primitive, Shape};
+    let shape = Shape {
+        name: "ball_and_ring",
+        primitives: vec![
+            Primitive::sphere(DVec3::new(-0.5, 0.0, 0.0), 0.45),
+            Primitive::circle(DVec3::new(0.5, 0.0, 0.0), DVec3::X, DVec3::Y, 0.1, 0.02),
+        ],
+        noise: None,
+    };
+    let out = run(&shape.mesh(3000), &Params::default(), &NoProgress).expect("runs");
+    let s = out.skeleton.stats();
+    assert_eq!((s.components, s.loops, s.leaves), (2, 1, 0), "components, loops, leaves");
+}
+
 fn referenced(mesh: &rbfskel_mesh::TriMesh) -> usize {
     let mut used = vec![false; mesh.n_vertices()];
     for t in mesh.triangles() {
