@@ -357,20 +357,21 @@ pub fn count_thin_points(
         .into_par_iter()
         .filter(|&i| {
             let r = radii[i].max(constraint_params.offset * 2.0);
-            normals[i] != DVec3::ZERO
-                && params.thin_share * r < params.rbf_radius
-                && is_tube(points, &index, points[i] - r * normals[i], r)
-                && surrounded(normals, &index, points[i] - r * normals[i], r)
+            if normals[i] == DVec3::ZERO || params.thin_share * r >= params.rbf_radius {
+                return false;
+            }
+            let near = index.within(points[i] - r * normals[i], TUBE_BALL * r);
+            spread_like_a_tube(points, &near, r) && surrounded(normals, &near)
         })
         .count()
 }
 
-/// Whether the surface within [`TUBE_BALL`] radii of `centre` surrounds
-/// it: its normals cancel (a ring round a tube, a ball's sphere) rather
-/// than share a side (a sharp edge's two faces, the bumps of a noisy scan
-/// seen from a tiny ball under them).
-fn surrounded(normals: &[DVec3], index: &PointIndex, centre: DVec3, r: f64) -> bool {
-    let near = index.within(centre, TUBE_BALL * r);
+/// Whether the sample points `near` a medial ball (those within
+/// [`TUBE_BALL`] radii of its centre) surround it: their normals cancel (a
+/// ring round a tube, a ball's sphere) rather than share a side (a sharp
+/// edge's two faces, the bumps of a noisy scan seen from a tiny ball under
+/// them).
+fn surrounded(normals: &[DVec3], near: &[(usize, f64)]) -> bool {
     let sum: DVec3 = near.iter().map(|&(i, _)| normals[i]).sum();
     let v = sum.length() / near.len().max(1) as f64;
     v < SURROUND_MAX
@@ -393,13 +394,17 @@ const TUBE_SPREAD: f64 = 1.2;
 /// sheet, whose width is its reach and needs no finer kernel: from the
 /// covariance of the sample points within [`TUBE_BALL`] radii.
 fn is_tube(points: &[DVec3], index: &PointIndex, centre: DVec3, r: f64) -> bool {
-    let near = index.within(centre, TUBE_BALL * r);
+    spread_like_a_tube(points, &index.within(centre, TUBE_BALL * r), r)
+}
+
+/// [`is_tube`] for the sample points `near` the ball, already found.
+fn spread_like_a_tube(points: &[DVec3], near: &[(usize, f64)], r: f64) -> bool {
     if near.len() < 4 {
         return false;
     }
     let mean = near.iter().map(|&(i, _)| points[i]).sum::<DVec3>() / near.len() as f64;
     let mut m = [[0.0f64; 3]; 3];
-    for &(i, _) in &near {
+    for &(i, _) in near {
         let d = (points[i] - mean).to_array();
         for a in 0..3 {
             for b in 0..3 {
@@ -625,7 +630,7 @@ mod tests {
         let r = 0.02;
         let (tube, tube_n) = thin_cylinder(r, 0.6, 0.005);
         let ix = PointIndex::new(&tube);
-        assert!(surrounded(&tube_n, &ix, DVec3::ZERO, r), "a cylinder's middle");
+        assert!(surrounded(&tube_n, &ix.within(DVec3::ZERO, TUBE_BALL * r)), "a cylinder's middle");
         // A right-angled edge: two faces meeting along z, normals +x and +y.
         let (mut edge, mut edge_n) = (Vec::new(), Vec::new());
         for i in 0..40 {
@@ -636,7 +641,7 @@ mod tests {
             }
         }
         let ix = PointIndex::new(&edge);
-        assert!(!surrounded(&edge_n, &ix, DVec3::new(-r, -r, 0.0), r), "a sharp edge");
+        assert!(!surrounded(&edge_n, &ix.within(DVec3::new(-r, -r, 0.0), TUBE_BALL * r)), "a sharp edge");
         let n = count_thin_points(&tube, &tube_n, &Default::default(), &Default::default());
         assert!(n > tube.len() / 2, "{n} of {} points of a thin tube", tube.len());
         let n = count_thin_points(&edge, &edge_n, &Default::default(), &Default::default());

@@ -356,7 +356,15 @@ pub fn run(input: &TriMesh, params: &Params, progress: &dyn Progress) -> Result<
         return Err(PipelineError::NothingConverged { escaped: stats.escaped, stalled: stats.stalled });
     }
     let mut skeleton = built.skeleton;
-    let redone = own_scale::redo_small_bodies(&mut skeleton, &prepared, &components, &bodies, &shrunk.outcome, params);
+    let redone = own_scale::redo_small_bodies(
+        &mut skeleton,
+        &prepared,
+        &components,
+        &bodies,
+        &shrunk.outcome,
+        &built.max_loops,
+        params,
+    );
     progress.finish();
     timings.skeleton = t.elapsed().as_secs_f64();
     if redone.single_nodes > 0 {

@@ -64,13 +64,15 @@ pub(crate) struct Redone {
 /// of the old one, so that every body ends with at least one node; a body
 /// below [`MIN_BODY_SHARE`] gets one node at its centroid instead, whatever
 /// the shared run gave it. `skel` is in the input's coordinates with its
-/// vertex map over `prepared.cube`'s vertices.
+/// vertex map over `prepared.cube`'s vertices; `max_loops` is each body's
+/// capped genus, as the skeleton stage pruned to it.
 pub(crate) fn redo_small_bodies(
     skel: &mut Skeleton,
     prepared: &CubeMesh,
     comps: &Components,
     bodies: &Bodies,
     outcome: &[Outcome],
+    max_loops: &[Option<usize>],
     params: &Params,
 ) -> Redone {
     let mut done = Redone::default();
@@ -100,7 +102,7 @@ pub(crate) fn redo_small_bodies(
     let share = size_shares(cube, bodies);
     let tiny: Vec<bool> = share.iter().map(|&s| s < MIN_BODY_SHARE).collect();
     let (label, n_labels) = skel.component_labels();
-    let missing_loops = fewer_loops_than_genus(skel, &label, n_labels, &nodes_of, cube, comps, bodies);
+    let missing_loops = fewer_loops_than_genus(skel, &label, n_labels, &nodes_of, max_loops);
     let redo = |b: usize| {
         tiny[b] || nodes_of[b].len() < FEW_NODES || failed(b) || (missing_loops[b] && share[b] < LOOPS_REDO_SHARE)
     };
@@ -150,10 +152,7 @@ pub(crate) fn redo_small_bodies(
                 done.single_nodes += 1;
             }
         }
-        let mut labels: Vec<u32> = nodes_of[b].iter().map(|&n| label[n as usize]).collect();
-        labels.sort_unstable();
-        labels.dedup();
-        gone.extend(labels.iter().flat_map(|&l| members[l as usize].iter().copied()));
+        gone.extend(components_of(&nodes_of[b], &label).into_iter().flat_map(|l| members[l as usize].iter().copied()));
         append(skel, own, &vertices, prepared);
     }
     gone.sort_unstable();
@@ -171,18 +170,26 @@ enum Kind {
     OwnRunFoundNothing,
 }
 
+/// The skeleton components (`label` per node) that the nodes `nodes` lie
+/// in, sorted: a body's skeleton, given the nodes its vertices map to.
+fn components_of(nodes: &[u32], label: &[u32]) -> Vec<u32> {
+    let mut labels: Vec<u32> = nodes.iter().map(|&n| label[n as usize]).collect();
+    labels.sort_unstable();
+    labels.dedup();
+    labels
+}
+
 /// Whether each body's skeleton (the components its vertices map to, `label`
-/// per node) has fewer loops than its surface has handles, holes capped: a
-/// ring the shared field saw as a segment or a blob, too thin or too small
-/// for its resolution. Only one-shell bodies have a genus to compare with.
+/// per node) has fewer loops than its surface has handles, holes capped
+/// (`max_loops`): a ring the shared field saw as a segment or a blob, too
+/// thin or too small for its resolution. Only one-shell bodies have a genus
+/// to compare with.
 fn fewer_loops_than_genus(
     skel: &Skeleton,
     label: &[u32],
     n_labels: usize,
     nodes_of: &[Vec<u32>],
-    cube: &TriMesh,
-    comps: &Components,
-    bodies: &Bodies,
+    max_loops: &[Option<usize>],
 ) -> Vec<bool> {
     // Loops of a connected graph: edges − nodes + 1.
     let mut size = vec![(0i64, 0i64); n_labels];
@@ -192,16 +199,15 @@ fn fewer_loops_than_genus(
     for e in &skel.edges {
         size[label[e[0] as usize] as usize].1 += 1;
     }
-    let body_genus = crate::skeleton_stage::loops_of_bodies(comps, bodies, &rbfskel_mesh::EdgeTopology::of(cube));
     nodes_of
         .iter()
-        .zip(&body_genus)
+        .zip(max_loops)
         .map(|(nodes, genus)| {
-            let mut labels: Vec<u32> = nodes.iter().map(|&n| label[n as usize]).collect();
-            labels.sort_unstable();
-            labels.dedup();
-            let loops: i64 = labels.iter().map(|&l| size[l as usize].1 - size[l as usize].0 + 1).sum();
-            genus.is_some_and(|g| loops < g as i64)
+            genus.is_some_and(|g| {
+                let loops: i64 =
+                    components_of(nodes, label).iter().map(|&l| size[l as usize].1 - size[l as usize].0 + 1).sum();
+                loops < g as i64
+            })
         })
         .collect()
 }

@@ -33,6 +33,8 @@ pub(crate) struct Built {
     pub n_mapped_by_neighbour: usize,
     /// Clusters dropped because they lay outside the solid.
     pub n_clusters_outside: usize,
+    /// The loops each body's skeleton may keep ([`loops_of_bodies`]).
+    pub max_loops: Vec<Option<usize>>,
 }
 
 /// Builds the skeleton from the ascents `shrunk` of the vertices of
@@ -146,6 +148,7 @@ pub(crate) fn build(
         prune: prune_stats,
         n_mapped_by_neighbour,
         n_clusters_outside: n_outside,
+        max_loops,
     }
 }
 
@@ -216,7 +219,7 @@ fn prune_clusters(
 /// component with its holes capped (`Components::capped_genus`); none
 /// known (`None`) for several shells passing through each other, whose
 /// union's genus the shells' own do not give.
-pub(crate) fn loops_of_bodies(comps: &Components, bodies: &Bodies, et: &EdgeTopology) -> Vec<Option<usize>> {
+fn loops_of_bodies(comps: &Components, bodies: &Bodies, et: &EdgeTopology) -> Vec<Option<usize>> {
     let genus = comps.capped_genus(et);
     let mut out = vec![None; bodies.count];
     for (c, g) in genus.into_iter().enumerate() {
