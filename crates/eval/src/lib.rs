@@ -132,6 +132,14 @@ pub struct EvalReport {
 /// Measures `skel` (in `mesh`'s coordinates) against `mesh`, and against
 /// `truth` when given. Deterministic for given inputs and `params`.
 pub fn evaluate(mesh: &TriMesh, skel: &Skeleton, params: EvalParams, truth: Option<&Truth>) -> EvalReport {
+    // The solid is the one the pipeline skeletonises: faces wound
+    // consistently and outward. Read as given, an inside-out mesh (or one
+    // with patches flipped, as exporters leave them) has winding number −1
+    // inside, and every point of a good skeleton would count as outside.
+    let mut oriented = mesh.clone();
+    oriented.orient_consistently();
+    oriented.orient_outward();
+    let mesh = &oriented;
     // Appendix B measures the solid's surface: where parts pass through
     // each other (a soup), the faces buried inside another part are not on
     // it, and a sample there is far from every inscribed ball.

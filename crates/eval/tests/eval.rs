@@ -479,3 +479,35 @@ fn inside_on_a_million_triangles_is_fast() {
     // Generous: the machine is shared; a brute-force scan would take minutes.
     assert!(took.as_secs_f64() < 15.0, "{took:?}");
 }
+
+/// An inside-out mesh, wholly or in patches (as exporters leave them), is
+/// the same solid: the report judges the skeleton against it as the
+/// pipeline does, not against a winding of −1.
+#[test]
+fn a_flipped_mesh_bounds_the_same_solid() {
+    let mesh = capsule(0.3, 0.5, 48, 12);
+    let axis = segment(DVec3::new(0.0, 0.0, -0.5), DVec3::new(0.0, 0.0, 0.5), 10);
+    let flip = |keep: &dyn Fn(usize) -> bool| {
+        let tris: Vec<[u64; 3]> = mesh
+            .triangles()
+            .iter()
+            .enumerate()
+            .map(|(i, t)| {
+                let t = t.map(u64::from);
+                if keep(i) {
+                    t
+                } else {
+                    [t[0], t[2], t[1]]
+                }
+            })
+            .collect();
+        TriMesh::new(mesh.positions().to_vec(), tris).unwrap().0
+    };
+    let reference = evaluate(&mesh, &axis, EvalParams::default(), None);
+    for m in [flip(&|_| false), flip(&|i| i % 3 != 0)] {
+        let r = evaluate(&m, &axis, EvalParams::default(), None);
+        assert_eq!(r.inside.as_ref().unwrap().fraction, 1.0, "{:?}", r.inside);
+        assert_eq!(r.appendix_b, reference.appendix_b);
+        assert!(r.topology.mesh_closed);
+    }
+}
