@@ -74,3 +74,23 @@ fn an_eight_vertex_box_gives_a_segment_along_its_long_axis() {
     assert!(ex > 1.0 && ex > 2.5 * ey && ex > 10.0 * ez, "extents {ex} {ey} {ez}");
     assert!(out.report.n_sample_vertices > 100 * b.n_vertices(), "its long edges were split");
 }
+
+/// A long thin low-poly cylinder: its caps are finely fanned (a median edge
+/// under `max_edge`, so it is fitted as given), but each side is one sliver
+/// the whole length, and the field finds nothing along them. The run
+/// resamples it and tries again rather than fail.
+#[test]
+fn a_long_thin_low_poly_cylinder_gives_its_axis() {
+    let m = rbfskel_shapes::rough::prism(12, 0.08, 1.2);
+    let out = skeletonize(&m);
+    sane("long 12-sided cylinder", &m, &out);
+    assert_eq!(out.skeleton.stats().leaves, 2, "a segment");
+    assert!(out.report.n_sample_vertices > m.n_vertices(), "resampled");
+    let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
+    for p in &out.skeleton.nodes {
+        let off = (p.y * p.y + p.z * p.z).sqrt();
+        assert!(off < 0.02, "node {p} is {off} off the axis");
+        (lo, hi) = (lo.min(p.x), hi.max(p.x));
+    }
+    assert!(hi - lo > 1.6, "the skeleton spans {lo}..{hi} of -1.2..1.2");
+}

@@ -124,6 +124,36 @@ fn an_open_sheet_is_refused_as_enclosing_no_volume() {
     }
 }
 
+/// A cup (a capsule cut through its middle: the opening is a tenth of the
+/// closed surface) is a solid with an opening, not a sheet: its hole is
+/// capped, and its skeleton is the closed half-capsule's axis, inside it.
+#[test]
+fn a_cup_is_capped_and_gives_its_axis() {
+    use glam::DVec3;
+    let capsule = rbfskel_shapes::capsule();
+    for vertices in [2000, 8000] {
+        let cup = rough::cut_open(&capsule.mesh(vertices), DVec3::ZERO, DVec3::X);
+        assert!(!cup.topology().closed);
+        let out = run(&cup, &Params::default(), &NoProgress).expect("a cup skeletonizes");
+        let s = out.skeleton.stats();
+        assert_eq!((s.components, s.loops, s.leaves), (1, 0, 2), "{vertices}: {s:?}");
+        assert!(out.report.warnings.iter().any(|w| w.contains("capped 1 hole")), "{:?}", out.report.warnings);
+        let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
+        for p in &out.skeleton.nodes {
+            // Within a radius (0.25) of the flat cap the medial axis fans
+            // out toward its rim, and a skeleton's end may follow it.
+            let off = (p.y * p.y + p.z * p.z).sqrt();
+            assert!(p.x > -0.25 || off < 0.05, "{vertices}: node {p} is {off} off the axis");
+            (lo, hi) = (lo.min(p.x), hi.max(p.x));
+        }
+        // The half-capsule's axis runs from x = -0.75 to the cut at 0.
+        assert!(lo < -0.6 && hi < 0.05 && hi > -0.35, "{vertices}: the skeleton spans {lo}..{hi}");
+        let rep =
+            rbfskel_eval::evaluate(&cup, &out.skeleton, rbfskel_eval::EvalParams { n_samples: 2000, seed: 1 }, None);
+        assert_eq!(rep.inside.expect("has nodes").fraction, 1.0);
+    }
+}
+
 /// A body under the minimum size (here a chip a two-hundredth of the
 /// scene across, as a scanner's debris) gets one node at its centroid and
 /// is counted; a larger one beside it gets a skeleton of its own.

@@ -7,6 +7,7 @@
 //! rely on that and do not re-check.
 
 pub mod bodies;
+pub mod cap;
 pub mod inside;
 mod io;
 mod normalization;

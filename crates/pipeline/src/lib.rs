@@ -227,15 +227,43 @@ pub struct FittedField {
     pub bodies: Bodies,
     /// Seconds spent orienting, normalising and sampling, and fitting.
     pub seconds: (f64, f64),
+    /// Whether the mesh's long edges were split for the fit
+    /// (`FitParams::max_edge`).
+    pub refined: bool,
 }
 
 /// The first two stages of [`run`]: the mesh into the cube, and the field
 /// fitted to it. Also on its own, for looking at the field (`rbfskel
 /// slice`).
 pub fn fit_field(input: &TriMesh, params: &Params) -> Result<FittedField, PipelineError> {
+    fit_field_sampled(input, params, Resample::IfCoarse)
+}
+
+/// When the mesh's long edges are split before the fit.
+#[derive(Clone, Copy, PartialEq, Eq)]
+enum Resample {
+    /// Where the median edge is longer than `FitParams::max_edge`: a
+    /// low-poly model. A mesh that is fine for the most part is used as it
+    /// is (docs/TUNING.md).
+    IfCoarse,
+    /// Whenever any edge is: the retry of a mesh on which the field
+    /// failed as given ([`run`]).
+    Always,
+}
+
+fn fit_field_sampled(input: &TriMesh, params: &Params, resample: Resample) -> Result<FittedField, PipelineError> {
     params.validate()?;
     let t = Instant::now();
     let mut prepared = CubeMesh::of(input);
+    // Holes closed first, so the caps are sampled like the rest below: the
+    // field and every later stage then see the solid the surface bounds
+    // (a sheet stays open; `rbfskel_mesh::cap`). The caps' vertices come
+    // after the input's.
+    let capped = rbfskel_mesh::cap::cap_holes(&prepared.cube);
+    let caps = (capped.holes, capped.cap_area / (prepared.cube.area() + capped.cap_area));
+    if capped.holes > 0 {
+        prepared.cube = capped.mesh;
+    }
     // A mesh too coarse for the field is resampled: the same surface, its
     // long edges split (the input's vertices keep their indices, the new
     // ones come after them).
@@ -243,7 +271,7 @@ pub fn fit_field(input: &TriMesh, params: &Params) -> Result<FittedField, Pipeli
     // short enough the median is too.
     let max_edge = params.fit.max_edge;
     let refine = rbfskel_mesh::refine::longest_edge(&prepared.cube) > max_edge
-        && rbfskel_mesh::refine::median_edge(&prepared.cube) > max_edge;
+        && (resample == Resample::Always || rbfskel_mesh::refine::median_edge(&prepared.cube) > max_edge);
     if refine {
         prepared.cube = rbfskel_mesh::refine::split_long_edges(&prepared.cube, params.fit.max_edge);
     }
@@ -265,6 +293,13 @@ pub fn fit_field(input: &TriMesh, params: &Params) -> Result<FittedField, Pipeli
     let fitted = rbfskel_field::fit(&sample, &params.fit, &budget)?;
     let fit_seconds = t.elapsed().as_secs_f64();
     let mut warnings = Vec::new();
+    if caps.0 > 0 {
+        warnings.push(format!(
+            "capped {} hole(s), {:.1}% of the closed surface: the skeleton is the closed solid's",
+            caps.0,
+            100.0 * caps.1
+        ));
+    }
     if prepared.n_reoriented > 0 {
         warnings
             .push(format!("reversed {} faces whose winding disagreed with their neighbours'", prepared.n_reoriented));
@@ -288,7 +323,7 @@ pub fn fit_field(input: &TriMesh, params: &Params) -> Result<FittedField, Pipeli
     }
     let normals = sample.normals;
     let seconds = (prepare_seconds, fit_seconds);
-    Ok(FittedField { fitted, prepared, resolved, warnings, normals, components, bodies, seconds })
+    Ok(FittedField { fitted, prepared, resolved, warnings, normals, components, bodies, seconds, refined: refine })
 }
 
 /// The values a run uses where `params` leaves them to the mesh.
@@ -309,13 +344,34 @@ fn resolve(params: &Params, sample: &SurfaceSample) -> Resolved {
 }
 
 /// Runs the whole method on a mesh.
+///
+/// A mesh that is fine for the most part is fitted as it is; where more
+/// than [`RESAMPLE_FAILED_SHARE`] of its ascents then fail and it has edges
+/// longer than `FitParams::max_edge` (a long low-poly cylinder: fine caps,
+/// sides of one sliver each), the run is done again with those edges
+/// split, and the run whose ascents converged more is kept.
 pub fn run(input: &TriMesh, params: &Params, progress: &dyn Progress) -> Result<Output, PipelineError> {
+    run_sampled(input, params, progress, Resample::IfCoarse)
+}
+
+/// Above this share of failed ascents (escaped or stalled) on a mesh used
+/// as given, [`run`] tries it again with its long edges split: the share
+/// at which a body is redone on its own scale, for the same reason (the
+/// field did not resolve it).
+pub const RESAMPLE_FAILED_SHARE: f64 = own_scale::FAILED_SHARE;
+
+fn run_sampled(
+    input: &TriMesh,
+    params: &Params,
+    progress: &dyn Progress,
+    resample: Resample,
+) -> Result<Output, PipelineError> {
     let t_all = Instant::now();
     let mut timings = Timings::default();
 
     progress.start("fitting the field", 1);
-    let FittedField { fitted, prepared, resolved, mut warnings, normals, components, bodies, seconds } =
-        fit_field(input, params)?;
+    let FittedField { fitted, prepared, resolved, mut warnings, normals, components, bodies, seconds, refined } =
+        fit_field_sampled(input, params, resample)?;
     progress.finish();
     (timings.prepare, timings.fit) = seconds;
 
@@ -334,6 +390,34 @@ pub fn run(input: &TriMesh, params: &Params, progress: &dyn Progress) -> Result<
     progress.finish();
     let stats = shrunk.stats();
     timings.shrinking = t.elapsed().as_secs_f64();
+    let failed = |s: &ShrinkStats| {
+        let started = s.converged + s.escaped + s.stalled;
+        if started == 0 {
+            0.0
+        } else {
+            (s.escaped + s.stalled) as f64 / started as f64
+        }
+    };
+    if !refined
+        && failed(&stats) > RESAMPLE_FAILED_SHARE
+        && rbfskel_mesh::refine::longest_edge(cube) > params.fit.max_edge
+    {
+        if let Ok(mut again) = run_sampled(input, params, progress, Resample::Always) {
+            if failed(&again.report.shrink) < failed(&stats) {
+                again.report.warnings.insert(
+                    0,
+                    format!(
+                        "{:.0}% of the ascents failed on the mesh as given: its edges longer than {} cube units were \
+                         split and the field fitted again",
+                        100.0 * failed(&stats),
+                        params.fit.max_edge
+                    ),
+                );
+                again.report.timings.total += t_all.elapsed().as_secs_f64();
+                return Ok(again);
+            }
+        }
+    }
     if stats.converged == 0 {
         let open = boundary_edges(cube);
         if open > 0 {

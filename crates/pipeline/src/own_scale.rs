@@ -31,7 +31,7 @@ const FEW_NODES: usize = 2;
 /// (escaped or stalled) in the shared field are run again on their own,
 /// whatever they got: the field was too coarse for them, and what it gave
 /// them (a torus drawn as a segment) is not their shape.
-const FAILED_SHARE: f64 = 0.25;
+pub(crate) const FAILED_SHARE: f64 = 0.25;
 
 /// Bodies whose skeleton lacks loops are run again only below this share
 /// of the whole mesh's bounding-box diagonal: a larger body's own cube is
