@@ -16,6 +16,11 @@
 //! a hemispherical bowl's cap is exactly a third of its closed surface,
 //! and a bowl opener than that has nothing left of a solid.
 //!
+//! A hole that other surface already closes is no hole of the solid: an
+//! unwelded seam (two open halves whose rims lie on each other) or an open
+//! part whose mouth lies inside another. Across a true hole the winding
+//! number is about ½, across those about 1; they are left as they are.
+//!
 //! Written here: the hole-filling of mesh libraries (minimal-area or
 //! fairing fills) comes with whole geometry-processing stacks, and the
 //! field needs only a cap that closes the surface with triangles about the
@@ -58,17 +63,18 @@ pub fn cap_holes(mesh: &TriMesh) -> Capped {
         area[c as usize] += 0.5 * (b - a).cross(d - a).length();
     }
     let centres: Vec<DVec3> = loops.iter().map(|l| loop_centre(pos, l)).collect();
+    let covered = covered_holes(mesh, &loops, &centres);
     let mut caps = vec![0.0f64; comps.count];
-    for (l, c) in loops.iter().zip(&centres) {
+    for ((l, c), _) in loops.iter().zip(&centres).zip(&covered).filter(|(_, &cov)| !cov) {
         caps[comps.vertex_label[l[0] as usize] as usize] += fan_area(pos, l, *c);
     }
     let is_sheet: Vec<bool> = (0..comps.count).map(|c| caps[c] > SHEET_SHARE * (caps[c] + area[c])).collect();
     let mut positions = pos.to_vec();
     let mut triangles: Vec<[u64; 3]> = mesh.triangles().iter().map(|t| t.map(u64::from)).collect();
     let (mut holes, mut cap_area) = (0, 0.0);
-    for (l, c) in loops.iter().zip(&centres) {
+    for ((l, c), &cov) in loops.iter().zip(&centres).zip(&covered) {
         let comp = comps.vertex_label[l[0] as usize] as usize;
-        if is_sheet[comp] {
+        if is_sheet[comp] || cov {
             continue;
         }
         holes += 1;
@@ -83,6 +89,34 @@ pub fn cap_holes(mesh: &TriMesh) -> Capped {
     // no area is dropped, which leaves the surface as closed as before.
     let mesh = TriMesh::new(positions, triangles).expect("caps keep the mesh finite and in range").0;
     Capped { mesh, holes, cap_area, sheets }
+}
+
+/// Above this mean winding number over a hole's would-be cap, the hole is
+/// already closed by other surface and is not capped.
+const COVERED_WINDING: f64 = 0.75;
+
+/// Which holes other surface already closes: an unwelded seam (two
+/// open halves whose rims lie on each other) or an open part whose mouth
+/// lies inside another part. Across a true hole the rest of the surface
+/// is on one side only, and the winding number there is about ½; across
+/// a seam both halves count, and it is about 1. A cap there would be a
+/// wall inside the solid.
+fn covered_holes(mesh: &TriMesh, loops: &[Vec<u32>], centres: &[DVec3]) -> Vec<bool> {
+    if loops.is_empty() {
+        return Vec::new();
+    }
+    let pos = mesh.positions();
+    // The cap's centre and four points halfway out to its rim.
+    let probes: Vec<DVec3> = loops
+        .iter()
+        .zip(centres)
+        .flat_map(|(l, &c)| {
+            let n = l.len();
+            std::iter::once(c).chain((0..4).map(move |k| 0.5 * (c + pos[l[k * n / 4] as usize])))
+        })
+        .collect();
+    let w = crate::inside::InsideTest::new(mesh).windings(&probes);
+    w.chunks(5).map(|c| c.iter().sum::<f64>() / 5.0 > COVERED_WINDING).collect()
 }
 
 /// The holes of `mesh`: closed walks along its boundary edges, each in the
@@ -328,6 +362,28 @@ mod tests {
         let capped = cap_holes(&bowl);
         assert_eq!((capped.holes, capped.sheets), (0, 1));
         assert_eq!(capped.mesh.triangles(), bowl.triangles());
+    }
+
+    #[test]
+    fn an_unwelded_seam_is_not_capped() {
+        // The ball's upper half on vertices of its own: two open halves
+        // whose rims lie on each other, as an export that did not weld a
+        // seam leaves them. Both rims are holes of the mesh, neither of
+        // the solid.
+        let ball = sphere(48, 24);
+        let pos = ball.positions();
+        let n = pos.len() as u64;
+        let upper = |t: &[u32; 3]| t.iter().map(|&v| pos[v as usize].z).sum::<f64>() > 0.0;
+        let tris: Vec<[u64; 3]> =
+            ball.triangles().iter().map(|t| t.map(|v| u64::from(v) + if upper(t) { n } else { 0 })).collect();
+        let doubled: Vec<DVec3> = pos.iter().chain(pos).copied().collect();
+        let seamed = TriMesh::new(doubled, tris).unwrap().0;
+        assert_eq!(boundary_loops(&seamed).len(), 2);
+        let capped = cap_holes(&seamed);
+        assert_eq!((capped.holes, capped.sheets), (0, 0));
+        // One half alone is a solid with an opening, and is capped.
+        let half = cut_above(&ball, 0.0);
+        assert_eq!(cap_holes(&half).holes, 1);
     }
 
     #[test]
