@@ -38,8 +38,9 @@ pub const SHEET_SHARE: f64 = 1.0 / 3.0;
 #[derive(Clone, Debug)]
 pub struct Capped {
     /// The input's vertices and triangles first, unchanged, then the
-    /// caps' vertices and triangles.
-    pub mesh: TriMesh,
+    /// caps' vertices and triangles; `None` when no hole was capped (the
+    /// input is the answer, and a large mesh is not copied).
+    pub mesh: Option<TriMesh>,
     /// Holes capped.
     pub holes: usize,
     /// Area of the caps.
@@ -55,6 +56,9 @@ pub struct Capped {
 /// triangles are about the size of the hole's edges.
 pub fn cap_holes(mesh: &TriMesh) -> Capped {
     let loops = boundary_loops(mesh);
+    if loops.is_empty() {
+        return Capped { mesh: None, holes: 0, cap_area: 0.0, sheets: 0 };
+    }
     let comps = Components::of(mesh);
     let mut area = vec![0.0f64; comps.count];
     let pos = mesh.positions();
@@ -83,12 +87,12 @@ pub fn cap_holes(mesh: &TriMesh) -> Capped {
     }
     let sheets = (0..comps.count).filter(|&c| is_sheet[c] && caps[c] > 0.0).count();
     if holes == 0 {
-        return Capped { mesh: mesh.clone(), holes, cap_area, sheets };
+        return Capped { mesh: None, holes, cap_area, sheets };
     }
     // Rings of a twisted hole can fold onto themselves; a cap triangle with
     // no area is dropped, which leaves the surface as closed as before.
     let mesh = TriMesh::new(positions, triangles).expect("caps keep the mesh finite and in range").0;
-    Capped { mesh, holes, cap_area, sheets }
+    Capped { mesh: Some(mesh), holes, cap_area, sheets }
 }
 
 /// Above this mean winding number over a hole's would-be cap, the hole is
@@ -124,6 +128,9 @@ fn covered_holes(mesh: &TriMesh, loops: &[Vec<u32>], centres: &[DVec3]) -> Vec<b
 /// other way is oriented as the mesh. Deterministic: walks start from the
 /// lowest unused half-edge and take the lowest one out of each vertex.
 pub fn boundary_loops(mesh: &TriMesh) -> Vec<Vec<u32>> {
+    if every_edge_even(mesh) {
+        return Vec::new();
+    }
     let edges = EdgeTopology::of(mesh);
     let boundary: std::collections::HashSet<[u32; 2]> =
         edges.edges.iter().zip(&edges.face_count).filter(|(_, &c)| c == 1).map(|(e, _)| *e).collect();
@@ -168,6 +175,29 @@ pub fn boundary_loops(mesh: &TriMesh) -> Vec<Vec<u32>> {
         }
     }
     loops
+}
+
+/// Whether every undirected edge is on an even number of triangles, so
+/// none is a boundary edge: the XOR of a mixing hash of each triangle's
+/// edges, zero when each edge comes an even number of times (and, for a
+/// mesh with one on an odd number, zero only by a 2⁻⁶⁴ accident). Sorting
+/// the edges of a multi-million-triangle mesh to find its holes costs half
+/// a second, and closed meshes, the common case, have none.
+fn every_edge_even(mesh: &TriMesh) -> bool {
+    use rayon::prelude::*;
+    let mix = |a: u32, b: u32| {
+        // SplitMix64's finaliser over the edge as one integer.
+        let mut z = (u64::from(a.min(b)) << 32 | u64::from(a.max(b))).wrapping_add(0x9e37_79b9_7f4a_7c15);
+        z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
+        z ^ (z >> 31)
+    };
+    let x = mesh
+        .triangles()
+        .par_iter()
+        .map(|t| mix(t[0], t[1]) ^ mix(t[1], t[2]) ^ mix(t[2], t[0]))
+        .reduce(|| 0, |a, b| a ^ b);
+    x == 0
 }
 
 /// The centre of a hole: its edges' midpoints weighted by their lengths, so
@@ -321,7 +351,7 @@ mod tests {
         assert_eq!(boundary_loops(&cut).len(), 1);
         let capped = cap_holes(&cut);
         assert_eq!((capped.holes, capped.sheets), (1, 0));
-        let m = &capped.mesh;
+        let m = capped.mesh.as_ref().expect("capped");
         assert!(m.topology().closed, "{:?}", m.topology());
         assert_eq!(m.topology().genus, 0);
         // Input first and unchanged, so the vertex map is a prefix.
@@ -361,7 +391,7 @@ mod tests {
         let bowl = TriMesh::new(pos.to_vec(), tris).unwrap().0;
         let capped = cap_holes(&bowl);
         assert_eq!((capped.holes, capped.sheets), (0, 1));
-        assert_eq!(capped.mesh.triangles(), bowl.triangles());
+        assert!(capped.mesh.is_none());
     }
 
     #[test]
@@ -391,6 +421,6 @@ mod tests {
         let ball = sphere(16, 8);
         let capped = cap_holes(&ball);
         assert_eq!((capped.holes, capped.sheets), (0, 0));
-        assert_eq!(capped.mesh.triangles(), ball.triangles());
+        assert!(capped.mesh.is_none());
     }
 }

@@ -261,8 +261,8 @@ fn fit_field_sampled(input: &TriMesh, params: &Params, resample: Resample) -> Re
     // after the input's.
     let capped = rbfskel_mesh::cap::cap_holes(&prepared.cube);
     let caps = (capped.holes, capped.cap_area / (prepared.cube.area() + capped.cap_area));
-    if capped.holes > 0 {
-        prepared.cube = capped.mesh;
+    if let Some(closed) = capped.mesh {
+        prepared.cube = closed;
     }
     // A mesh too coarse for the field is resampled: the same surface, its
     // long edges split (the input's vertices keep their indices, the new
