@@ -123,20 +123,30 @@ pub struct ComponentEuler {
     pub boundary_loops: i64,
     /// Whether every edge of the component is on exactly two triangles.
     pub closed: bool,
+    /// Pieces of the surface once split at the vertices where holes touch:
+    /// 1 but where a patch hangs on the rest by single vertices only.
+    pub pieces: i64,
 }
 
 impl ComponentEuler {
-    /// The genus (2 − χ − b)/2 of an orientable surface with b boundary
-    /// loops, at least 0: the genus of the surface with its holes capped.
+    /// The genus (2p − χ − b)/2 of an orientable surface of p pieces with
+    /// b boundary loops, at least 0: the genus of the surface with its
+    /// holes capped.
     pub fn genus(&self) -> i64 {
-        ((2 - self.chi - self.boundary_loops) / 2).max(0)
+        ((2 * self.pieces - self.chi - self.boundary_loops) / 2).max(0)
     }
 }
 
 impl Components {
     /// Each component's Euler characteristic and closedness, from the
-    /// mesh's edges (`edges` = [`EdgeTopology::of`] the same mesh).
-    pub fn euler(&self, edges: &EdgeTopology) -> Vec<ComponentEuler> {
+    /// mesh's triangles and edges (`edges` = [`EdgeTopology::of`] the same
+    /// mesh).
+    ///
+    /// Two holes that touch at a vertex (a scan's dropout leaves many) are
+    /// two loops, and that vertex is two vertices of the surface, one per
+    /// fan of triangles around it: counted as one vertex on one loop, each
+    /// such touch would add a handle that is not there.
+    pub fn euler(&self, triangles: &[[u32; 3]], edges: &EdgeTopology) -> Vec<ComponentEuler> {
         let n = self.count;
         let mut chi = vec![0i64; n];
         let mut closed = vec![true; n];
@@ -145,30 +155,34 @@ impl Components {
                 chi[l as usize] += 1;
             }
         }
-        // Boundary loops: the vertices of boundary edges, joined along them.
-        let mut parent: Vec<u32> = (0..self.vertex_label.len() as u32).collect();
-        let mut on_boundary = vec![false; self.vertex_label.len()];
         for (edge, &c) in edges.edges.iter().zip(&edges.face_count) {
             let l = self.vertex_label[edge[0] as usize] as usize;
             chi[l] -= 1;
             closed[l] &= c == 2;
-            if c == 1 {
-                let (a, b) = (find(&mut parent, edge[0]), find(&mut parent, edge[1]));
-                parent[a.max(b) as usize] = a.min(b);
-                on_boundary[edge[0] as usize] = true;
-                on_boundary[edge[1] as usize] = true;
-            }
-        }
-        let mut loops = vec![0i64; n];
-        for v in 0..parent.len() {
-            if on_boundary[v] && find(&mut parent, v as u32) == v as u32 {
-                loops[self.vertex_label[v] as usize] += 1;
-            }
         }
         for &l in &self.triangle_label {
             chi[l as usize] += 1;
         }
-        (0..n).map(|c| ComponentEuler { chi: chi[c], boundary_loops: loops[c], closed: closed[c] }).collect()
+        let mut loops = vec![0i64; n];
+        let mut pieces = vec![1i64; n];
+        if edges.n_boundary() > 0 {
+            let (cycles, extra_fans) = boundary_cycles(triangles, edges);
+            for v in cycles {
+                loops[self.vertex_label[v as usize] as usize] += 1;
+            }
+            for &v in &extra_fans {
+                chi[self.vertex_label[v as usize] as usize] += 1;
+            }
+            if !extra_fans.is_empty() {
+                pieces = vec![0; n];
+                for root in edge_connected_roots(triangles) {
+                    pieces[self.triangle_label[root as usize] as usize] += 1;
+                }
+            }
+        }
+        (0..n)
+            .map(|c| ComponentEuler { chi: chi[c], boundary_loops: loops[c], closed: closed[c], pieces: pieces[c] })
+            .collect()
     }
 
     /// The genus of each component with its holes capped, whatever their
@@ -177,15 +191,115 @@ impl Components {
     /// handle (a ring cut across) leaves none, which capping counts right.
     /// `None` for a component with edges on more than two triangles, whose
     /// Euler characteristic gives no genus.
-    pub fn capped_genus(&self, edges: &EdgeTopology) -> Vec<Option<usize>> {
+    pub fn capped_genus(&self, triangles: &[[u32; 3]], edges: &EdgeTopology) -> Vec<Option<usize>> {
         let mut manifold = vec![true; self.count];
         for (e, &c) in edges.edges.iter().zip(&edges.face_count) {
             if c > 2 {
                 manifold[self.vertex_label[e[0] as usize] as usize] = false;
             }
         }
-        self.euler(edges).iter().zip(manifold).map(|(e, m)| m.then(|| e.genus() as usize)).collect()
+        self.euler(triangles, edges).iter().zip(manifold).map(|(e, m)| m.then(|| e.genus() as usize)).collect()
     }
+}
+
+/// One triangle of each set of triangles joined through shared edges (not
+/// through single vertices).
+fn edge_connected_roots(triangles: &[[u32; 3]]) -> Vec<u32> {
+    let mut half: Vec<(u64, u32)> = triangles
+        .par_iter()
+        .enumerate()
+        .flat_map_iter(|(t, tri)| (0..3).map(move |k| (edge_key(tri[k], tri[(k + 1) % 3]), t as u32)))
+        .collect();
+    half.par_sort_unstable();
+    let mut parent: Vec<u32> = (0..triangles.len() as u32).collect();
+    for w in half.windows(2) {
+        if w[0].0 == w[1].0 {
+            let (a, b) = (find(&mut parent, w[0].1), find(&mut parent, w[1].1));
+            parent[a.max(b) as usize] = a.min(b);
+        }
+    }
+    (0..triangles.len() as u32).filter(|&t| find(&mut parent, t) == t).collect()
+}
+
+/// The boundary's cycles, one vertex of each, and one entry per extra fan
+/// at a vertex where holes touch (a vertex with k outgoing boundary
+/// half-edges is k vertices of the surface). A cycle follows each boundary
+/// half-edge `a → b` to the next one out of `b` around the same fan of
+/// triangles, which at an ordinary boundary vertex is the only one.
+fn boundary_cycles(triangles: &[[u32; 3]], edges: &EdgeTopology) -> (Vec<u32>, Vec<u32>) {
+    let count = |a: u32, b: u32| {
+        let e = [a.min(b), a.max(b)];
+        edges.edges.binary_search(&e).map_or(0, |i| edges.face_count[i])
+    };
+    // Boundary half-edges as the triangles run them, sorted by origin.
+    let mut half: Vec<([u32; 2], u32)> = triangles
+        .par_iter()
+        .enumerate()
+        .flat_map_iter(|(t, tri)| (0..3).map(move |k| ([tri[k], tri[(k + 1) % 3]], t as u32)))
+        .filter(|&([a, b], _)| count(a, b) == 1)
+        .collect();
+    half.sort_unstable();
+    let out_of = |v: u32| {
+        let lo = half.partition_point(|h| h.0[0] < v);
+        lo..lo + half[lo..].iter().take_while(|h| h.0[0] == v).count()
+    };
+    let mut extra = Vec::new();
+    let mut pinched = std::collections::BTreeSet::new();
+    let mut k = 0;
+    while k < half.len() {
+        let r = out_of(half[k].0[0]);
+        if r.len() > 1 {
+            extra.extend(std::iter::repeat_n(half[k].0[0], r.len() - 1));
+            pinched.insert(half[k].0[0]);
+        }
+        k = r.end;
+    }
+    // The triangles around each vertex where holes touch, for the fan walk.
+    let mut around: std::collections::BTreeMap<u32, Vec<u32>> = std::collections::BTreeMap::new();
+    if !pinched.is_empty() {
+        for (t, tri) in triangles.iter().enumerate() {
+            for v in tri {
+                if pinched.contains(v) {
+                    around.entry(*v).or_default().push(t as u32);
+                }
+            }
+        }
+    }
+    // `tri` turned so that `v` comes first: (v, p, q).
+    let turned = |tri: [u32; 3], v: u32| {
+        let i = tri.iter().position(|&x| x == v).expect("the triangle has the vertex");
+        [tri[i], tri[(i + 1) % 3], tri[(i + 2) % 3]]
+    };
+    let successor = |h: usize| -> Option<usize> {
+        let ([_, b], t) = half[h];
+        let r = out_of(b);
+        if r.len() <= 1 {
+            return (r.len() == 1).then_some(r.start);
+        }
+        // Around `b` from the triangle that holds `a → b` (its `q → b`),
+        // across `b → p` to the triangle holding `p → b`, until `b → p` is
+        // a boundary edge.
+        let fan = &around[&b];
+        let mut tri = turned(triangles[t as usize], b);
+        for _ in 0..fan.len() {
+            let p = tri[1];
+            if count(b, p) == 1 {
+                return r.clone().find(|&j| half[j].0[1] == p);
+            }
+            let next = fan.iter().map(|&u| turned(triangles[u as usize], b)).find(|u| u[2] == p)?;
+            tri = next;
+        }
+        None
+    };
+    let mut parent: Vec<u32> = (0..half.len() as u32).collect();
+    for h in 0..half.len() {
+        if let Some(s) = successor(h) {
+            let (a, b) = (find(&mut parent, h as u32), find(&mut parent, s as u32));
+            parent[a.max(b) as usize] = a.min(b);
+        }
+    }
+    let cycles = (0..half.len()).filter(|&h| find(&mut parent, h as u32) == h as u32).map(|h| half[h].0[0]).collect();
+    (cycles, extra)
 }
 
 /// Summary of a mesh's topology, per component and in total.
@@ -210,7 +324,7 @@ impl TriMesh {
     pub fn topology(&self) -> TopologyReport {
         let et = EdgeTopology::of(self);
         let comps = Components::of(self);
-        let genus = comps.euler(&et).iter().map(ComponentEuler::genus).sum();
+        let genus = comps.euler(self.triangles(), &et).iter().map(ComponentEuler::genus).sum();
         TopologyReport {
             components: comps.count,
             closed: et.n_boundary() == 0 && et.n_nonmanifold() == 0,

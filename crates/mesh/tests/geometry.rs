@@ -65,7 +65,7 @@ fn genus_of_an_open_surface_counts_its_boundary_loops() {
 #[test]
 fn holes_are_capped_for_the_genus_however_large() {
     use rbfskel_mesh::{Components, EdgeTopology};
-    let capped = |m: &rbfskel_mesh::TriMesh| Components::of(m).capped_genus(&EdgeTopology::of(m));
+    let capped = |m: &rbfskel_mesh::TriMesh| Components::of(m).capped_genus(m.triangles(), &EdgeTopology::of(m));
     let t = torus(48, 24);
     assert_eq!(capped(&t), [Some(1)]);
     assert_eq!(capped(&punched(&t, |i| i == 5)), [Some(1)]);
@@ -80,4 +80,38 @@ fn holes_are_capped_for_the_genus_however_large() {
     let cut = punched(&t, ring);
     assert!(!cut.topology().closed);
     assert_eq!(capped(&cut), [Some(0)]);
+}
+
+/// A scan's dropout: faces missing at random, many of the holes touching
+/// others at a single vertex. Each touch is two holes and two fans of the
+/// surface at one vertex, not a handle, so the genus stays the torus's
+/// and the sphere's.
+#[test]
+fn holes_touching_at_a_vertex_add_no_handle() {
+    // A deterministic scatter: every triangle whose index hashes low.
+    // Some patches are left hanging on the rest by single vertices.
+    for share in [4, 8, 12] {
+        let dropped = |i: usize| (i as u64).wrapping_mul(0x9e37_79b9_7f4a_7c15) >> 58 < share;
+        for (what, mesh, genus) in [("torus", torus(48, 24), 1), ("sphere", icosphere(3), 0)] {
+            let open = punched(&mesh, dropped);
+            let top = open.topology();
+            assert!(top.boundary_edges > 100, "{what}, {share}/64 dropped: {top:?}");
+            assert_eq!(top.genus, genus, "{what}, {share}/64 dropped: {top:?}");
+        }
+    }
+    // Two triangles of the torus that share only a vertex, both removed.
+    let t = torus(48, 24);
+    let tris = t.triangles();
+    let (i, j) = (0..tris.len())
+        .flat_map(|i| (i + 1..tris.len()).map(move |j| (i, j)))
+        .find(|&(i, j)| tris[i].iter().filter(|v| tris[j].contains(v)).count() == 1)
+        .expect("two triangles touching at a vertex");
+    let bow = punched(&t, |k| k == i || k == j);
+    let et = rbfskel_mesh::EdgeTopology::of(&bow);
+    let e = rbfskel_mesh::Components::of(&bow).euler(bow.triangles(), &et);
+    // Split at the shared vertex into its two fans, the surface has one
+    // hole, the two triangles' rims joined through the vertex's copies,
+    // and one more vertex: still the torus.
+    assert_eq!((e[0].boundary_loops, e[0].chi), (1, -1), "{e:?}");
+    assert_eq!(e[0].genus(), 1, "{e:?}");
 }

@@ -88,7 +88,7 @@ pub(crate) fn build(
         min_value,
     );
     let radius: Vec<f64> = clusters.centres.par_iter().map(|&c| distance(c)).collect();
-    let max_loops = loops_of_bodies(comps, bodies, &et);
+    let max_loops = loops_of_bodies(comps, bodies, cube.triangles(), &et);
     let (kept, prune_stats) = prune_clusters(&clusters, &radius, &graph, bodies, &max_loops, &dist, params, resolved);
     let prune::Kept { centres: mut kept_centres, radius: mut kept_radius, links, cluster, node_of_cluster } = kept;
     if let Some(field_places) = &field_places {
@@ -219,8 +219,13 @@ fn prune_clusters(
 /// component with its holes capped (`Components::capped_genus`); none
 /// known (`None`) for several shells passing through each other, whose
 /// union's genus the shells' own do not give.
-fn loops_of_bodies(comps: &Components, bodies: &Bodies, et: &EdgeTopology) -> Vec<Option<usize>> {
-    let genus = comps.capped_genus(et);
+fn loops_of_bodies(
+    comps: &Components,
+    bodies: &Bodies,
+    triangles: &[[u32; 3]],
+    et: &EdgeTopology,
+) -> Vec<Option<usize>> {
+    let genus = comps.capped_genus(triangles, et);
     let mut out = vec![None; bodies.count];
     for (c, g) in genus.into_iter().enumerate() {
         let b = bodies.of_component[c] as usize;

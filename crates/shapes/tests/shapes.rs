@@ -328,7 +328,7 @@ fn axes_that_cross_join_at_the_crossing() {
 /// Boundary loops of a mesh, over all its components.
 fn holes(m: &rbfskel_mesh::TriMesh) -> i64 {
     let et = rbfskel_mesh::EdgeTopology::of(m);
-    rbfskel_mesh::Components::of(m).euler(&et).iter().map(|c| c.boundary_loops).sum()
+    rbfskel_mesh::Components::of(m).euler(m.triangles(), &et).iter().map(|c| c.boundary_loops).sum()
 }
 
 #[test]
