@@ -159,6 +159,7 @@ impl Params {
         let p = &self.prune;
         non_negative("prune.cycle_factor", p.cycle_factor)?;
         non_negative("prune.spur_factor", p.spur_factor)?;
+        non_negative("prune.limb_aspect", p.limb_aspect)?;
         non_negative("prune.cover_factor", p.cover_factor)?;
         non_negative("prune.min_length", p.min_length)?;
         let c = &self.centre;
@@ -230,6 +231,7 @@ mod tests {
         refused("snake.gamma", |p| p.snake.gamma = f64::NAN);
         refused("prune.cycle_factor", |p| p.prune.cycle_factor = -1.0);
         refused("prune.spur_factor", |p| p.prune.spur_factor = -3.0);
+        refused("prune.limb_aspect", |p| p.prune.limb_aspect = -1.0);
         refused("prune.cover_factor", |p| p.prune.cover_factor = f64::NAN);
         refused("prune.min_length", |p| p.prune.min_length = -0.1);
         refused("centre.max_move", |p| p.centre.max_move = -0.5);

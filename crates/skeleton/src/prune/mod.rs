@@ -25,7 +25,8 @@
 //!    first junction) shorter than `spur_factor` times the junction's
 //!    radius (in a sheet, its reach) ends inside the junction's own
 //!    inscribed ball: a bump on the surface, not a limb; so does one
-//!    shorter than `min_length`, the smallest part the field resolves. A
+//!    shorter than `min_length`, the smallest part the field resolves,
+//!    unless it is a tube `limb_aspect` times longer than it is wide. A
 //!    leaf branch of any length whose every cluster lies inside
 //!    `cover_factor` inscribed radii of a linked cluster off the branch is
 //!    a strand beside another branch's axis; strands are judged shortest
@@ -129,6 +130,12 @@ pub struct PruneParams {
     /// the field's RBF radius: the field does not resolve a part shorter
     /// than its kernel.
     pub min_length: f64,
+    /// ... unless the branch is longer than this many times the widest
+    /// reach along it (dimensionless): a tube that long stands out of the
+    /// body as a limb of its own, a twig or a finger thinner than the
+    /// kernel, while in a sheet, whose reach is its breadth, a short fork
+    /// is still below what the field resolves.
+    pub limb_aspect: f64,
     /// A fork goes into the junction it is linked to only when its radius
     /// is below this share of the junction's (dimensionless): only a
     /// clearly thinner fork is a pair of limbs parting at the body's
@@ -154,6 +161,7 @@ impl Default for PruneParams {
             spur_factor: 1.5,
             cover_factor: 1.25,
             min_length: 0.0,
+            limb_aspect: 2.0,
             fork_radius_ratio: 0.75,
             fork_reach: 1.25,
             reach: ReachParams::default(),

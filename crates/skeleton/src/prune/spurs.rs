@@ -62,9 +62,13 @@ pub(super) fn cut_spurs(
 /// sheet's rim) ends inside the junction's own inscribed ball, a bump on
 /// the surface and not a limb (real limbs stick out of the body by more
 /// than the body's radius); one shorter than `min_length` is below what
-/// the field resolves.
+/// the field resolves, unless it is a tube several times longer than its
+/// own reach (`limb_aspect`): the floor is the kernel's width, and a twig
+/// thinner than that is still a limb when it is long for its width.
 fn is_spur(b: &LeafBranch, reach: &[f64], params: &PruneParams) -> bool {
-    b.length < params.spur_factor * reach[b.junction as usize] || b.length < params.min_length
+    let widest = b.nodes.iter().map(|&v| reach[v as usize]).filter(|r| r.is_finite()).fold(0.0, f64::max);
+    b.length < params.spur_factor * reach[b.junction as usize]
+        || (b.length < params.min_length && b.length <= params.limb_aspect * widest)
 }
 
 /// The strand rule's balls: the radius, or in a sheet its reach less its

@@ -253,6 +253,25 @@ fn a_branch_shorter_than_the_floor_goes_whatever_its_radius() {
 }
 
 #[test]
+fn a_twig_long_for_its_width_stays_below_the_floor() {
+    // The same prongs, 0.085 and 0.113 long, as tubes of radius 0.02: over
+    // twice their width, twigs thinner than a 0.25 kernel that are still
+    // limbs. Judged by the floor alone, the shorter would go.
+    let (c, mut r, links, short, long) = limb_with_forked_end(3);
+    for x in &mut r[18..] {
+        *x = 0.02;
+    }
+    let leaves = |p: &PruneParams| {
+        let (g, _, _) = prune(&c, &r, &vec![0; c.len()], &[None], &graph(&links), p);
+        let used = linked(&g);
+        (used.contains(&short), used.contains(&long))
+    };
+    let floor = PruneParams { min_length: 0.25, ..Default::default() };
+    assert_eq!(leaves(&floor), (true, true));
+    assert_eq!(leaves(&PruneParams { limb_aspect: 10.0, ..floor }), (false, true));
+}
+
+#[test]
 fn a_long_strand_beside_a_limb_goes_and_the_limb_stays() {
     // A leg along −y (radius 0.07, clusters 0.03 apart) and, from its
     // node 10, a second strand running beside it 0.04 off for 0.3: far
