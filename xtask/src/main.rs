@@ -7,6 +7,7 @@
 mod bench;
 mod compare;
 mod dataset;
+mod invariance;
 mod peers;
 mod quality;
 mod shapes;
@@ -64,6 +65,14 @@ enum Command {
     /// ear, on topology only), the real meshes' topology, the armadillo at
     /// 26k..1.66M vertices against the 26k skeleton.
     Quality(quality::QualityArgs),
+    /// The same solid at other tessellations, against its evenly meshed skeleton
+    ///
+    /// Every test shape evenly meshed at --vertices, then at four times and
+    /// half the vertices, with one half 16 times as dense, and stretched
+    /// 10:1: each skeleton's Hausdorff distance to the first (bar: 2% of
+    /// the diagonal) and its leaves (bar: within one).
+    #[command(after_help = "Exit code: 0 when every row meets its bars, 1 otherwise.")]
+    Invariance(invariance::InvarianceArgs),
     /// Internal: one measured run of `bench --peers`, from a fresh process
     #[command(hide = true)]
     PeerRun(peers::RunArgs),
@@ -78,6 +87,7 @@ fn main() -> anyhow::Result<()> {
         Command::DatasetOne(a) => dataset::run_one(&a),
         Command::Compare(a) => exit_1_unless(compare::run(&a)?),
         Command::Bench(a) => bench::run(&a),
+        Command::Invariance(a) => exit_1_unless(invariance::run(&a)?),
         Command::Quality(a) => quality::run(&a),
         Command::PeerRun(a) => peers::run_one(&a),
         Command::Subdivide(a) => subdivide::run(&a),
