@@ -166,7 +166,10 @@ pub fn evaluate(mesh: &TriMesh, skel: &Skeleton, params: EvalParams, truth: Opti
         None
     } else {
         let pts = skel.sample(INSIDE_STEP * diagonal);
-        Some(InsideReport { points: pts.len(), fraction: inside_fraction(mesh, &pts), exact: topology.mesh_closed })
+        // Without the walls inside the solid, beside which the winding
+        // number is ½ on one side, as the pipeline judges it.
+        let judged = if bodies.wall.is_empty() { mesh } else { surface };
+        Some(InsideReport { points: pts.len(), fraction: inside_fraction(judged, &pts), exact: topology.mesh_closed })
     };
     EvalReport {
         mesh: MeshSummary {

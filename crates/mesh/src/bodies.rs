@@ -26,6 +26,66 @@ use rayon::prelude::*;
 /// which a vertex just outside a coarse neighbour can read.
 pub const INSIDE_OTHER: f64 = 0.4;
 
+/// A triangle whose two sides both have a winding number above this is
+/// part of a wall inside the solid. Across a face the winding number steps
+/// by one: from 1 to 0 across the solid's boundary, from 1½ to ½ across a
+/// wall that parts the inside of one shell (a CAD model's partition
+/// between two regions, left when two touching boxes are merged). Just
+/// outside a boundary face beside the edge where a wall meets it, the wall
+/// adds up to about a quarter (it fills a quarter of the view), so the
+/// bar sits between that and the wall's ½.
+pub const WALL_SIDE: f64 = 0.4;
+
+/// The triangles of walls inside the solid (see [`WALL_SIDE`]), and their
+/// vertices marked as buried but for those on the edges where a wall meets
+/// the rest of the surface, which are on the boundary too. Such a wall meets
+/// the surface along edges of three or more triangles, so a mesh without an
+/// edge on an odd number of triangles is not looked at (nor one whose walls
+/// meet it only along edges of four); empty then.
+fn internal_walls(mesh: &TriMesh, buried: &mut [bool]) -> Vec<bool> {
+    if crate::topology::every_edge_even(mesh) {
+        return Vec::new();
+    }
+    let edges = crate::EdgeTopology::of(mesh);
+    if edges.n_nonmanifold() == 0 {
+        return Vec::new();
+    }
+    let mut on_fold = vec![false; mesh.n_vertices()];
+    for (e, &c) in edges.edges.iter().zip(&edges.face_count) {
+        if c > 2 {
+            on_fold[e[0] as usize] = true;
+            on_fold[e[1] as usize] = true;
+        }
+    }
+    let pos = mesh.positions();
+    // Probes a quarter of an edge off each face's centroid: well within
+    // the exact near field of the winding tree, and short of the next face.
+    let off = 0.25 * mesh.mean_edge_length();
+    let probes: Vec<DVec3> = mesh
+        .triangles()
+        .iter()
+        .flat_map(|t| {
+            let [a, b, c] = t.map(|v| pos[v as usize]);
+            let (centre, n) = ((a + b + c) / 3.0, (b - a).cross(c - a).normalize_or_zero());
+            [centre + off * n, centre - off * n]
+        })
+        .collect();
+    let w = InsideTest::new(mesh).windings(&probes);
+    let wall: Vec<bool> = w.chunks(2).map(|s| s[0] > WALL_SIDE && s[1] > WALL_SIDE).collect();
+    for (t, _) in mesh.triangles().iter().zip(&wall).filter(|(_, &w)| w) {
+        for &v in t {
+            if !on_fold[v as usize] {
+                buried[v as usize] = true;
+            }
+        }
+    }
+    if wall.iter().any(|&w| w) {
+        wall
+    } else {
+        Vec::new()
+    }
+}
+
 /// The bodies of a mesh.
 #[derive(Clone, Debug)]
 pub struct Bodies {
@@ -35,17 +95,22 @@ pub struct Bodies {
     pub of_component: Vec<u32>,
     /// Number of bodies.
     pub count: usize,
-    /// Whether each vertex lies inside another component of its body.
+    /// Whether each vertex lies inside the solid rather than on its
+    /// boundary: inside another component of its body, or on a wall
+    /// inside its own ([`WALL_SIDE`]).
     pub buried: Vec<bool>,
     /// Components in each body.
     pub n_components: Vec<usize>,
+    /// Whether each triangle is part of a wall inside the solid; empty
+    /// when none is.
+    pub wall: Vec<bool>,
 }
 
 impl Bodies {
     /// The solid's own surface: `mesh` (the mesh these bodies are of)
     /// without the triangles all of whose vertices are buried, which lie
-    /// inside another part. `None` when nothing is buried (the surface is
-    /// the mesh).
+    /// inside another part, and without the walls inside it. `None` when
+    /// nothing is buried (the surface is the mesh).
     pub fn solid_surface(&self, mesh: &TriMesh) -> Option<TriMesh> {
         if self.n_buried() == 0 {
             return None;
@@ -53,7 +118,11 @@ impl Bodies {
         let tris: Vec<[u64; 3]> = mesh
             .triangles()
             .iter()
-            .filter(|t| !t.iter().all(|&v| self.buried[v as usize]))
+            .enumerate()
+            .filter(|(i, t)| {
+                !t.iter().all(|&v| self.buried[v as usize]) && !self.wall.get(*i).copied().unwrap_or(false)
+            })
+            .map(|(_, t)| t)
             .map(|t| t.map(u64::from))
             .collect();
         TriMesh::new(mesh.positions().to_vec(), tris).ok().map(|m| m.0)
@@ -112,6 +181,7 @@ impl Bodies {
                 }
             }
         }
+        let wall = internal_walls(mesh, &mut buried);
         let mut label_of_root = vec![u32::MAX; nc];
         let mut of_component = vec![0u32; nc];
         let mut n_components = Vec::new();
@@ -129,10 +199,10 @@ impl Bodies {
             .iter()
             .map(|&c| if c == u32::MAX { u32::MAX } else { of_component[c as usize] })
             .collect();
-        Self { vertex_body, of_component, count: n_components.len(), buried, n_components }
+        Self { vertex_body, of_component, count: n_components.len(), buried, n_components, wall }
     }
 
-    /// Vertices inside another component of their body.
+    /// Vertices inside the solid rather than on its boundary.
     pub fn n_buried(&self) -> usize {
         self.buried.iter().filter(|&&b| b).count()
     }

@@ -128,7 +128,7 @@ fn covered_holes(mesh: &TriMesh, loops: &[Vec<u32>], centres: &[DVec3]) -> Vec<b
 /// other way is oriented as the mesh. Deterministic: walks start from the
 /// lowest unused half-edge and take the lowest one out of each vertex.
 pub fn boundary_loops(mesh: &TriMesh) -> Vec<Vec<u32>> {
-    if every_edge_even(mesh) {
+    if crate::topology::every_edge_even(mesh) {
         return Vec::new();
     }
     let edges = EdgeTopology::of(mesh);
@@ -175,29 +175,6 @@ pub fn boundary_loops(mesh: &TriMesh) -> Vec<Vec<u32>> {
         }
     }
     loops
-}
-
-/// Whether every undirected edge is on an even number of triangles, so
-/// none is a boundary edge: the XOR of a mixing hash of each triangle's
-/// edges, zero when each edge comes an even number of times (and, for a
-/// mesh with one on an odd number, zero only by a 2⁻⁶⁴ accident). Sorting
-/// the edges of a multi-million-triangle mesh to find its holes costs half
-/// a second, and closed meshes, the common case, have none.
-fn every_edge_even(mesh: &TriMesh) -> bool {
-    use rayon::prelude::*;
-    let mix = |a: u32, b: u32| {
-        // SplitMix64's finaliser over the edge as one integer.
-        let mut z = (u64::from(a.min(b)) << 32 | u64::from(a.max(b))).wrapping_add(0x9e37_79b9_7f4a_7c15);
-        z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
-        z ^ (z >> 31)
-    };
-    let x = mesh
-        .triangles()
-        .par_iter()
-        .map(|t| mix(t[0], t[1]) ^ mix(t[1], t[2]) ^ mix(t[2], t[0]))
-        .reduce(|| 0, |a, b| a ^ b);
-    x == 0
 }
 
 /// The centre of a hole: its edges' midpoints weighted by their lengths, so

@@ -202,6 +202,29 @@ impl Components {
     }
 }
 
+/// Whether every undirected edge is on an even number of triangles, so
+/// none is a boundary edge: the XOR of a mixing hash of each triangle's
+/// edges, zero when each edge comes an even number of times (and, for a
+/// mesh with one on an odd number, zero only by a 2⁻⁶⁴ accident). Sorting
+/// the edges of a multi-million-triangle mesh costs half a second, and
+/// closed manifold meshes, the common case, have no boundary edge and no
+/// edge on three triangles.
+pub(crate) fn every_edge_even(mesh: &TriMesh) -> bool {
+    let mix = |a: u32, b: u32| {
+        // SplitMix64's finaliser over the edge as one integer.
+        let mut z = (u64::from(a.min(b)) << 32 | u64::from(a.max(b))).wrapping_add(0x9e37_79b9_7f4a_7c15);
+        z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
+        z ^ (z >> 31)
+    };
+    let x = mesh
+        .triangles()
+        .par_iter()
+        .map(|t| mix(t[0], t[1]) ^ mix(t[1], t[2]) ^ mix(t[2], t[0]))
+        .reduce(|| 0, |a, b| a ^ b);
+    x == 0
+}
+
 /// One triangle of each set of triangles joined through shared edges (not
 /// through single vertices).
 fn edge_connected_roots(triangles: &[[u32; 3]]) -> Vec<u32> {

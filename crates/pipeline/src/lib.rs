@@ -277,7 +277,11 @@ fn fit_field_sampled(input: &TriMesh, params: &Params, resample: Resample) -> Re
     }
     let components = Components::of(&prepared.cube);
     let bodies = Bodies::of(&prepared.cube, &components);
-    let mut sample = SurfaceSample::of_mesh(&prepared.cube);
+    // A wall inside the solid is no part of its boundary: the normals of
+    // the vertices where it meets the boundary come from the boundary's
+    // faces alone (the solid's surface keeps the vertices' indices).
+    let solid = (!bodies.wall.is_empty()).then(|| bodies.solid_surface(&prepared.cube)).flatten();
+    let mut sample = SurfaceSample::of_mesh(solid.as_ref().unwrap_or(&prepared.cube));
     // Surface buried in another part of the solid is not its boundary.
     for (v, _) in bodies.buried.iter().enumerate().filter(|(_, &b)| b) {
         (sample.normals[v], sample.area_vectors[v]) = (DVec3::ZERO, DVec3::ZERO);

@@ -75,7 +75,9 @@ pub(crate) fn build(
     });
     // The solid by winding number, indexed once for every inside test
     // below: it holds for open surfaces and overlapping bodies too.
-    let inside = rbfskel_mesh::inside::InsideTest::new(cube);
+    // A wall inside the solid would split it: the winding number is ½
+    // just beside it on one side.
+    let inside = rbfskel_mesh::inside::InsideTest::new(if bodies.wall.is_empty() { cube } else { surface });
     let n_outside = keep_clusters_inside(&mut clusters, &mut field_places, &inside);
     let min_value = 0.5 * params.fit.constraints.inner_value;
     let (raw, graph) = connect::link_clusters(
@@ -88,7 +90,10 @@ pub(crate) fn build(
         min_value,
     );
     let radius: Vec<f64> = clusters.centres.par_iter().map(|&c| distance(c)).collect();
-    let max_loops = loops_of_bodies(comps, bodies, cube.triangles(), &et);
+    let max_loops = match &boundary {
+        None => loops_of_bodies(bodies, comps, cube.triangles(), &et),
+        Some(solid) => loops_of_bodies(bodies, &Components::of(solid), solid.triangles(), &EdgeTopology::of(solid)),
+    };
     let (kept, prune_stats) = prune_clusters(&clusters, &radius, &graph, bodies, &max_loops, &dist, params, resolved);
     let prune::Kept { centres: mut kept_centres, radius: mut kept_radius, links, cluster, node_of_cluster } = kept;
     if let Some(field_places) = &field_places {
@@ -216,20 +221,30 @@ fn prune_clusters(
 }
 
 /// The loops each body's skeleton may keep: the genus of a body of one
-/// component with its holes capped (`Components::capped_genus`); none
-/// known (`None`) for several shells passing through each other, whose
-/// union's genus the shells' own do not give.
-fn loops_of_bodies(
-    comps: &Components,
-    bodies: &Bodies,
-    triangles: &[[u32; 3]],
-    et: &EdgeTopology,
-) -> Vec<Option<usize>> {
-    let genus = comps.capped_genus(triangles, et);
+/// component with its holes capped (`Components::capped_genus`), taken
+/// on the solid's surface (`surface`, its components `solid`: the mesh
+/// without the faces buried in the solid, so a wall inside a shell does
+/// not hide the shell's genus); none known (`None`) for several shells
+/// passing through each other, whose union's genus the shells' own do not
+/// give.
+fn loops_of_bodies(bodies: &Bodies, solid: &Components, surface: &[[u32; 3]], et: &EdgeTopology) -> Vec<Option<usize>> {
+    let genus = solid.capped_genus(surface, et);
+    // The body of each component of the solid's surface, and how many
+    // such components each body has.
+    let mut body_of = vec![u32::MAX; solid.count];
+    for (v, &c) in solid.vertex_label.iter().enumerate() {
+        if c != u32::MAX && body_of[c as usize] == u32::MAX {
+            body_of[c as usize] = bodies.vertex_body[v];
+        }
+    }
+    let mut parts = vec![0usize; bodies.count];
+    for &b in &body_of {
+        parts[b as usize] += 1;
+    }
     let mut out = vec![None; bodies.count];
-    for (c, g) in genus.into_iter().enumerate() {
-        let b = bodies.of_component[c] as usize;
-        if bodies.n_components[b] == 1 {
+    for (g, &b) in genus.into_iter().zip(&body_of) {
+        let b = b as usize;
+        if bodies.n_components[b] == 1 && parts[b] == 1 {
             out[b] = g;
         }
     }
