@@ -42,28 +42,6 @@ pub fn median_edge(mesh: &TriMesh) -> f64 {
     *len.select_nth_unstable_by(mid, f64::total_cmp).1
 }
 
-/// The share of `mesh`'s area in triangles with an edge longer than
-/// `max_len`: the part of the surface where some point is farther than
-/// about `max_len` from every vertex. 0 for a mesh without area.
-pub fn coarse_area_share(mesh: &TriMesh, max_len: f64) -> f64 {
-    let pos = mesh.positions();
-    let (coarse, all) = mesh
-        .triangles()
-        .par_iter()
-        .map(|t| {
-            let [a, b, c] = t.map(|v| pos[v as usize]);
-            let area = (b - a).cross(c - a).length();
-            let long = a.distance(b).max(b.distance(c)).max(c.distance(a)) > max_len;
-            (if long { area } else { 0.0 }, area)
-        })
-        .reduce(|| (0.0, 0.0), |x, y| (x.0 + y.0, x.1 + y.1));
-    if all > 0.0 {
-        coarse / all
-    } else {
-        0.0
-    }
-}
-
 /// `mesh` with every edge longer than `max_len` split at its midpoint,
 /// pass after pass, until none is: the same surface, its triangles
 /// subdivided, the input's vertices first with their indices unchanged and
