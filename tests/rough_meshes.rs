@@ -159,36 +159,7 @@ fn a_cup_is_capped_and_gives_its_axis() {
 /// solid's boundary, and the skeleton is the bar's axis, as without it.
 #[test]
 fn a_wall_inside_the_solid_is_not_its_surface() {
-    use glam::DVec3;
-    // Corners at x = -1, 0, 1 (index 4i + 2j + k for y, z = ∓0.2).
-    let corner = |i: usize, j: usize, k: usize| 4 * i + 2 * j + k;
-    let pos: Vec<DVec3> = (0..12)
-        .map(|n| DVec3::new(n as f64 / 4.0 - 1.0, 0.4 * ((n / 2) % 2) as f64 - 0.2, 0.4 * (n % 2) as f64 - 0.2))
-        .map(|p| DVec3::new(p.x.floor(), p.y, p.z))
-        .collect();
-    let mut tris: Vec<[u64; 3]> = Vec::new();
-    // A quad as two triangles, wound to face `out` (or either way for the wall).
-    let mut quad = |q: [usize; 4], out: DVec3| {
-        let [a, b, c, d] = q.map(|v| v as u64);
-        let n = (pos[q[1]] - pos[q[0]]).cross(pos[q[2]] - pos[q[0]]);
-        if n.dot(out) >= 0.0 {
-            tris.extend([[a, b, c], [a, c, d]]);
-        } else {
-            tris.extend([[a, c, b], [a, d, c]]);
-        }
-    };
-    quad([corner(0, 0, 0), corner(0, 1, 0), corner(0, 1, 1), corner(0, 0, 1)], -DVec3::X);
-    quad([corner(2, 0, 0), corner(2, 1, 0), corner(2, 1, 1), corner(2, 0, 1)], DVec3::X);
-    quad([corner(1, 0, 0), corner(1, 1, 0), corner(1, 1, 1), corner(1, 0, 1)], DVec3::X);
-    for i in 0..2 {
-        for (j, out) in [(0, -DVec3::Y), (1, DVec3::Y)] {
-            quad([corner(i, j, 0), corner(i + 1, j, 0), corner(i + 1, j, 1), corner(i, j, 1)], out);
-        }
-        for (k, out) in [(0, -DVec3::Z), (1, DVec3::Z)] {
-            quad([corner(i, 0, k), corner(i + 1, 0, k), corner(i + 1, 1, k), corner(i, 1, k)], out);
-        }
-    }
-    let walled = rbfskel_mesh::TriMesh::new(pos, tris).unwrap().0;
+    let walled = rough::walled_bar();
     assert!(walled.topology().nonmanifold_edges > 0);
     let out = run(&walled, &Params::default(), &NoProgress).expect("a walled bar skeletonizes");
     let s = out.skeleton.stats();

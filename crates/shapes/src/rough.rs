@@ -131,6 +131,69 @@ fn rebuild(pos: &[DVec3], tris: impl Iterator<Item = [u32; 3]>) -> TriMesh {
     TriMesh::new(pos.to_vec(), tris).expect("a subset of a valid mesh's triangles is valid").0
 }
 
+/// `mesh` without about `per_64` in 64 of its triangles, picked by a
+/// fixed hash of their index: a scan's dropout, many of the holes touching
+/// others at single vertices.
+pub fn dropout(mesh: &TriMesh, per_64: u64) -> TriMesh {
+    let keep = mesh
+        .triangles()
+        .iter()
+        .enumerate()
+        .filter(|(i, _)| (*i as u64).wrapping_mul(0x9e37_79b9_7f4a_7c15) >> 58 >= per_64)
+        .map(|(_, t)| *t);
+    rebuild(mesh.positions(), keep)
+}
+
+/// `mesh` with the triangles on the side of the plane through `at` that
+/// `normal` points to moved onto vertices of their own, `gap` along
+/// `normal` (unit): two open halves whose rims lie a hair apart, as an
+/// export that did not weld a seam leaves them (a gap above the readers'
+/// welding tolerance, 10⁻⁷ of the diagonal, survives reading). The solid
+/// is the mesh's.
+pub fn unwelded(mesh: &TriMesh, at: DVec3, normal: DVec3, gap: f64) -> TriMesh {
+    let pos = mesh.positions();
+    let n = pos.len() as u64;
+    let beyond = |t: &[u32; 3]| t.iter().map(|&v| (pos[v as usize] - at).dot(normal)).sum::<f64>() > 0.0;
+    let tris: Vec<[u64; 3]> =
+        mesh.triangles().iter().map(|t| t.map(|v| u64::from(v) + if beyond(t) { n } else { 0 })).collect();
+    let doubled: Vec<DVec3> = pos.iter().copied().chain(pos.iter().map(|&p| p + gap * normal)).collect();
+    TriMesh::new(doubled, tris).expect("a re-indexed valid mesh is valid").0
+}
+
+/// A 2 × 0.4 × 0.4 bar of two boxes merged along their shared face, the
+/// face kept: a wall inside the solid, meeting its surface along four edges
+/// of three triangles each, as a CAD model of two regions is exported.
+/// Twelve vertices (a low-poly solid).
+pub fn walled_bar() -> TriMesh {
+    // Corners at x = -1, 0, 1 (index 4i + 2j + k for y, z = ∓0.2).
+    let corner = |i: usize, j: usize, k: usize| 4 * i + 2 * j + k;
+    let pos: Vec<DVec3> = (0..12)
+        .map(|n| v((n / 4) as f64 - 1.0, 0.4 * ((n / 2) % 2) as f64 - 0.2, 0.4 * (n % 2) as f64 - 0.2))
+        .collect();
+    let mut tris: Vec<[u64; 3]> = Vec::new();
+    // A quad as two triangles, wound to face `out` (either way for the wall).
+    let mut quad = |q: [usize; 4], out: DVec3| {
+        let [a, b, c, d] = q.map(|i| i as u64);
+        if (pos[q[1]] - pos[q[0]]).cross(pos[q[2]] - pos[q[0]]).dot(out) >= 0.0 {
+            tris.extend([[a, b, c], [a, c, d]]);
+        } else {
+            tris.extend([[a, c, b], [a, d, c]]);
+        }
+    };
+    for (i, out) in [(0, -DVec3::X), (2, DVec3::X), (1, DVec3::X)] {
+        quad([corner(i, 0, 0), corner(i, 1, 0), corner(i, 1, 1), corner(i, 0, 1)], out);
+    }
+    for i in 0..2 {
+        for (j, out) in [(0, -DVec3::Y), (1, DVec3::Y)] {
+            quad([corner(i, j, 0), corner(i + 1, j, 0), corner(i + 1, j, 1), corner(i, j, 1)], out);
+        }
+        for (k, out) in [(0, -DVec3::Z), (1, DVec3::Z)] {
+            quad([corner(i, 0, k), corner(i + 1, 0, k), corner(i + 1, 1, k), corner(i, 1, k)], out);
+        }
+    }
+    TriMesh::new(pos, tris).expect("a walled bar is valid").0
+}
+
 fn v(x: f64, y: f64, z: f64) -> DVec3 {
     DVec3::new(x, y, z)
 }
@@ -485,6 +548,13 @@ pub fn low_poly() -> Vec<Rough> {
         member("cylinder_8", "an 8-sided cylinder of 16 vertices", prism(8, 0.3, 1.0), 2),
         member("prism_3", "a triangular prism of 6 vertices", prism(3, 0.35, 1.0), 2),
         member("tetrahedron", "a regular tetrahedron of 4 vertices", tetra, 0),
+        member(
+            "cylinder_12_long",
+            "a 12-sided cylinder 15 times as long as wide, each side one sliver",
+            prism(12, 0.08, 1.2),
+            2,
+        ),
+        member("bar_walled", "two boxes merged along a shared face, the face kept inside", walled_bar(), 2),
     ]
 }
 
@@ -501,7 +571,8 @@ pub fn all(vertices: usize) -> Vec<Rough> {
         .into_iter()
         .fold(octo, |m, at| with_hole(&m, at, 0.06));
     let genus2 = crate::genus2();
-    let g2 = with_hole(&genus2.mesh(vertices), v(0.0, 0.5, 0.1), 0.05);
+    let genus2_clean = genus2.mesh(vertices);
+    let g2 = with_hole(&genus2_clean, v(0.0, 0.5, 0.1), 0.05);
     let capsule = crate::capsule();
     // Cut through the cylinder, not the cap: the opening is the whole
     // cross-section, as a scan cut at the neck or the base.
@@ -623,7 +694,7 @@ pub fn all(vertices: usize) -> Vec<Rough> {
             name: "torus_stretched".into(),
             what: "triangles ten times as long along x as across",
             mesh: stretched(&torus, vertices, v(10.0, 1.0, 1.0)),
-            shape: Some(torus),
+            shape: Some(torus.clone()),
             same_solid: true,
             components: 1,
             loops: 1,
@@ -637,6 +708,36 @@ pub fn all(vertices: usize) -> Vec<Rough> {
             same_solid: true,
             components: 1,
             loops: 1,
+            leaves: 0,
+        },
+        Rough {
+            name: "capsule_cup".into(),
+            what: "cut through its middle: a cup whose mouth is a tenth of its closed surface",
+            mesh: cut_open(&capsule.mesh(vertices), v(0.0, 0.0, 0.0), DVec3::X),
+            shape: Some(capsule.clone()),
+            same_solid: false,
+            components: 1,
+            loops: 0,
+            leaves: 2,
+        },
+        Rough {
+            name: "torus_dropout".into(),
+            what: "a sixteenth of its faces dropped, holes touching at vertices",
+            mesh: dropout(&torus.mesh(vertices), 4),
+            shape: Some(torus.clone()),
+            same_solid: true,
+            components: 1,
+            loops: 1,
+            leaves: 0,
+        },
+        Rough {
+            name: "genus2_seam".into(),
+            what: "its x > 0 half on vertices of its own, 1e-5 off: an unwelded seam",
+            mesh: unwelded(&genus2_clean, v(0.0, 0.0, 0.0), DVec3::X, 1e-5),
+            shape: Some(crate::genus2()),
+            same_solid: true,
+            components: 1,
+            loops: 2,
             leaves: 0,
         },
         Rough {

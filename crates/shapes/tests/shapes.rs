@@ -426,7 +426,10 @@ fn a_sliver_capsule_is_closed_on_the_surface_and_made_of_slivers() {
 fn the_low_poly_members_are_closed_solids_without_truth() {
     for r in shapes::rough::low_poly() {
         let topo = r.mesh.topology();
-        assert!(r.shape.is_none() && topo.closed, "{}", r.name);
+        // No hole; the walled bar's wall meets its surface along edges of
+        // three triangles, which no other member has.
+        assert!(r.shape.is_none() && topo.boundary_edges == 0, "{}", r.name);
+        assert_eq!(topo.closed, r.name != "bar_walled", "{}", r.name);
         assert_eq!((topo.components, topo.genus), (1, 0), "{}", r.name);
     }
 }
