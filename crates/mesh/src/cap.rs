@@ -125,56 +125,18 @@ fn covered_holes(mesh: &TriMesh, loops: &[Vec<u32>], centres: &[DVec3]) -> Vec<b
 
 /// The holes of `mesh`: closed walks along its boundary edges, each in the
 /// direction of its triangles' half-edges, so a cap that runs each edge the
-/// other way is oriented as the mesh. Deterministic: walks start from the
-/// lowest unused half-edge and take the lowest one out of each vertex.
+/// other way is oriented as the mesh (`topology::boundary_walks`, which
+/// keeps two holes touching at a vertex apart).
 pub fn boundary_loops(mesh: &TriMesh) -> Vec<Vec<u32>> {
     if crate::topology::every_edge_even(mesh) {
         return Vec::new();
     }
     let edges = EdgeTopology::of(mesh);
-    let boundary: std::collections::HashSet<[u32; 2]> =
-        edges.edges.iter().zip(&edges.face_count).filter(|(_, &c)| c == 1).map(|(e, _)| *e).collect();
-    if boundary.is_empty() {
+    if edges.n_boundary() == 0 {
         return Vec::new();
     }
-    let mut half: Vec<[u32; 2]> = mesh
-        .triangles()
-        .iter()
-        .flat_map(|t| (0..3).map(move |k| [t[k], t[(k + 1) % 3]]))
-        .filter(|&[a, b]| boundary.contains(&[a.min(b), a.max(b)]))
-        .collect();
-    half.sort_unstable();
-    let mut used = vec![false; half.len()];
-    let first_from = |v: u32| half.partition_point(|h| h[0] < v);
-    let mut loops = Vec::new();
-    for start in 0..half.len() {
-        if used[start] {
-            continue;
-        }
-        used[start] = true;
-        let origin = half[start][0];
-        let mut walk = vec![origin];
-        let mut at = half[start][1];
-        let mut closed = false;
-        // Each step uses a half-edge, so the walk ends.
-        while !closed {
-            if at == origin {
-                closed = true;
-                continue;
-            }
-            walk.push(at);
-            let from = first_from(at);
-            let Some(k) = (from..half.len()).take_while(|&k| half[k][0] == at).find(|&k| !used[k]) else {
-                break;
-            };
-            used[k] = true;
-            at = half[k][1];
-        }
-        if closed && walk.len() >= 3 {
-            loops.push(walk);
-        }
-    }
-    loops
+    let (walks, _) = crate::topology::boundary_walks(mesh.triangles(), &edges);
+    walks.into_iter().filter(|(walk, closed)| *closed && walk.len() >= 3).map(|(walk, _)| walk).collect()
 }
 
 /// The centre of a hole: its edges' midpoints weighted by their lengths, so

@@ -166,9 +166,9 @@ impl Components {
         let mut loops = vec![0i64; n];
         let mut pieces = vec![1i64; n];
         if edges.n_boundary() > 0 {
-            let (cycles, extra_fans) = boundary_cycles(triangles, edges);
-            for v in cycles {
-                loops[self.vertex_label[v as usize] as usize] += 1;
+            let (walks, extra_fans) = boundary_walks(triangles, edges);
+            for (walk, _) in walks {
+                loops[self.vertex_label[walk[0] as usize] as usize] += 1;
             }
             for &v in &extra_fans {
                 chi[self.vertex_label[v as usize] as usize] += 1;
@@ -244,12 +244,15 @@ fn edge_connected_roots(triangles: &[[u32; 3]]) -> Vec<u32> {
     (0..triangles.len() as u32).filter(|&t| find(&mut parent, t) == t).collect()
 }
 
-/// The boundary's cycles, one vertex of each, and one entry per extra fan
-/// at a vertex where holes touch (a vertex with k outgoing boundary
-/// half-edges is k vertices of the surface). A cycle follows each boundary
-/// half-edge `a → b` to the next one out of `b` around the same fan of
-/// triangles, which at an ordinary boundary vertex is the only one.
-fn boundary_cycles(triangles: &[[u32; 3]], edges: &EdgeTopology) -> (Vec<u32>, Vec<u32>) {
+/// The boundary's walks, and one entry per extra fan at a vertex where
+/// holes touch (a vertex with k outgoing boundary half-edges is k vertices
+/// of the surface). A walk follows each boundary half-edge `a → b`, in the
+/// direction its triangle runs it, to the next one out of `b` around the
+/// same fan of triangles, which at an ordinary boundary vertex is the only
+/// one; it is its vertices, and whether it came back to its start (a
+/// hole; on a non-manifold boundary a walk can break off). Deterministic:
+/// walks start from the lowest unused half-edge.
+pub(crate) fn boundary_walks(triangles: &[[u32; 3]], edges: &EdgeTopology) -> (Vec<(Vec<u32>, bool)>, Vec<u32>) {
     let count = |a: u32, b: u32| {
         let e = [a.min(b), a.max(b)];
         edges.edges.binary_search(&e).map_or(0, |i| edges.face_count[i])
@@ -314,15 +317,31 @@ fn boundary_cycles(triangles: &[[u32; 3]], edges: &EdgeTopology) -> (Vec<u32>, V
         }
         None
     };
-    let mut parent: Vec<u32> = (0..half.len() as u32).collect();
-    for h in 0..half.len() {
-        if let Some(s) = successor(h) {
-            let (a, b) = (find(&mut parent, h as u32), find(&mut parent, s as u32));
-            parent[a.max(b) as usize] = a.min(b);
+    let next: Vec<Option<usize>> = (0..half.len()).map(successor).collect();
+    let mut used = vec![false; half.len()];
+    let mut walks = Vec::new();
+    for start in 0..half.len() {
+        if used[start] {
+            continue;
         }
+        let (mut walk, mut h, mut closed) = (Vec::new(), start, false);
+        // Each step uses a half-edge, so the walk ends.
+        loop {
+            used[h] = true;
+            walk.push(half[h].0[0]);
+            match next[h] {
+                Some(s) if s == start => closed = true,
+                Some(s) if !used[s] => {
+                    h = s;
+                    continue;
+                }
+                _ => {}
+            }
+            break;
+        }
+        walks.push((walk, closed));
     }
-    let cycles = (0..half.len()).filter(|&h| find(&mut parent, h as u32) == h as u32).map(|h| half[h].0[0]).collect();
-    (cycles, extra)
+    (walks, extra)
 }
 
 /// Summary of a mesh's topology, per component and in total.

@@ -417,7 +417,8 @@ fn run_sampled(
                         params.fit.max_edge
                     ),
                 );
-                again.report.timings.total += t_all.elapsed().as_secs_f64();
+                // Both runs: the first's time is the retry's cost.
+                again.report.timings.total = t_all.elapsed().as_secs_f64();
                 return Ok(again);
             }
         }

@@ -90,7 +90,9 @@ pub(crate) fn build(
         min_value,
     );
     let radius: Vec<f64> = clusters.centres.par_iter().map(|&c| distance(c)).collect();
-    let max_loops = match &boundary {
+    // Only a wall changes a one-component body's surface (a body of
+    // several shells has no genus to keep either way).
+    let max_loops = match boundary.as_ref().filter(|_| !bodies.wall.is_empty()) {
         None => loops_of_bodies(bodies, comps, cube.triangles(), &et),
         Some(solid) => loops_of_bodies(bodies, &Components::of(solid), solid.triangles(), &EdgeTopology::of(solid)),
     };
