@@ -2,6 +2,7 @@
 
 use super::{Clusters, PruneParams, PruneStats};
 use crate::graph::paths::{dijkstra, other_end, union, Adjacency, Search};
+use rayon::prelude::*;
 use rbfskel_mesh::union_find::find;
 
 /// The short-cycle rule. The links of the depth forest (`in_tree`) stay;
@@ -31,7 +32,7 @@ pub(super) fn break_short_cycles(
         let rmax = radius[a as usize].max(radius[b as usize]);
         let limit = circumference * rmax * params.cycle_search;
         let short = shortest_other_path(c, &adj, &alive, k, limit)
-            .is_some_and(|(path_len, path_rmax)| path_len + lk < circumference * path_rmax.max(rmax));
+            .is_some_and(|(path_len, path_rmax, _)| path_len + lk < circumference * path_rmax.max(rmax));
         if short {
             stats.cycle_links += 1;
         } else {
@@ -62,22 +63,39 @@ pub(super) fn open_loops_beyond_genus(
 ) {
     let (radius, links) = (c.radius, c.links);
     let n = c.centres.len();
+    let adj = Adjacency::new(n, links, Some(alive));
+    let candidates: Vec<usize> = (0..links.len()).filter(|&k| alive[k] && !in_tree[k]).collect();
+    // Each candidate's score, its link length and the links of its
+    // shortest other path. Taking a link away only lengthens paths, so a
+    // cached path that does not use the removed link is still the
+    // shortest: only the candidates whose path used it are searched again.
+    // Without the cache every round searched from every candidate, a
+    // cost of rounds × candidates × graph (seconds on a sheet-like part
+    // with hundreds of excess loops). A candidate with no other path is a
+    // bridge and stays one.
+    let score_of = |k: usize, alive: &[bool]| -> Option<(f64, f64, Vec<u32>)> {
+        let l = links[k];
+        let lk = c.len(k as u32);
+        let (p, r, path) = shortest_other_path(c, &adj, alive, k, f64::INFINITY)?;
+        let r = r.max(radius[l[0] as usize]).max(radius[l[1] as usize]).max(1e-12);
+        Some(((p + lk) / r, lk, path))
+    };
+    let mut cached: Vec<Option<(f64, f64, Vec<u32>)>> = {
+        let alive_now: &[bool] = alive;
+        candidates.par_iter().map(|&k| score_of(k, alive_now)).collect()
+    };
     loop {
-        let adj_now = Adjacency::new(n, links, Some(alive));
         let loops = loops_per_group(n, group, links, alive, max_loops.len());
         let over: Vec<usize> = (0..max_loops.len()).filter(|&g| max_loops[g].is_some_and(|m| loops[g] > m)).collect();
         if over.is_empty() {
             break;
         }
         let mut best: Option<(f64, f64, usize)> = None;
-        for (k, l) in links.iter().enumerate() {
-            if !alive[k] || in_tree[k] || !over.contains(&(group[l[0] as usize] as usize)) {
+        for (slot, &k) in candidates.iter().enumerate() {
+            if !alive[k] || !over.contains(&(group[links[k][0] as usize] as usize)) {
                 continue;
             }
-            let lk = c.len(k as u32);
-            if let Some((p, r)) = shortest_other_path(c, &adj_now, alive, k, f64::INFINITY) {
-                let r = r.max(radius[l[0] as usize]).max(radius[l[1] as usize]).max(1e-12);
-                let score = (p + lk) / r;
+            if let Some((score, lk, _)) = cached[slot] {
                 let better =
                     best.is_none_or(|(bs, bl, bk)| score < bs || (score == bs && (lk > bl || (lk == bl && k < bk))));
                 if better {
@@ -85,9 +103,20 @@ pub(super) fn open_loops_beyond_genus(
                 }
             }
         }
-        let Some((_, _, k)) = best else { break };
-        alive[k] = false;
+        let Some((_, _, removed)) = best else { break };
+        alive[removed] = false;
         stats.genus_links += 1;
+        let stale: Vec<usize> = (0..candidates.len())
+            .filter(|&slot| {
+                alive[candidates[slot]]
+                    && cached[slot].as_ref().is_some_and(|(_, _, path)| path.contains(&(removed as u32)))
+            })
+            .collect();
+        let alive_now: &[bool] = alive;
+        let fresh: Vec<_> = stale.par_iter().map(|&slot| score_of(candidates[slot], alive_now)).collect();
+        for (slot, entry) in stale.into_iter().zip(fresh) {
+            cached[slot] = entry;
+        }
     }
 }
 
@@ -117,9 +146,15 @@ fn loops_per_group(n: usize, group: &[u32], links: &[[u32; 2]], alive: &[bool], 
 }
 
 /// Length of the shortest path between the ends of link `skip` over the
-/// alive links but that one, and the largest radius on that path; `None`
-/// beyond `limit`.
-fn shortest_other_path(c: &Clusters, adj: &Adjacency, alive: &[bool], skip: usize, limit: f64) -> Option<(f64, f64)> {
+/// alive links but that one, the largest radius on that path, and the
+/// path's links; `None` beyond `limit`.
+fn shortest_other_path(
+    c: &Clusters,
+    adj: &Adjacency,
+    alive: &[bool],
+    skip: usize,
+    limit: f64,
+) -> Option<(f64, f64, Vec<u32>)> {
     let [src, dst] = c.links[skip];
     let search = Search { adj, limit, prefer_lower_link: false };
     let mut found = None;
@@ -133,10 +168,11 @@ fn shortest_other_path(c: &Clusters, adj: &Adjacency, alive: &[bool], skip: usiz
         s.node != dst
     });
     let dist = found?;
-    let (mut cur, mut rmax) = (dst, c.radius[dst as usize]);
+    let (mut cur, mut rmax, mut path) = (dst, c.radius[dst as usize], Vec::new());
     while let Some(&(_, Some(k))) = best.get(&cur) {
+        path.push(k);
         cur = other_end(c.links[k as usize], cur);
         rmax = rmax.max(c.radius[cur as usize]);
     }
-    Some((dist, rmax))
+    Some((dist, rmax, path))
 }
