@@ -272,9 +272,9 @@ def _from_arrays(vertices, faces):
         raise ValueError(f"faces must have shape (F, 3), got {f.shape}")
     if f.dtype.kind == "u" and f.size and f.max() > np.iinfo(np.int64).max:
         raise ValueError("faces refer to vertices beyond the int64 range")
-    native, dropped = _rbfskel.Mesh.from_arrays(v.astype(np.float64, copy=False), f.astype(np.int64, copy=False))
-    if dropped:
-        warnings.warn(f"dropped {dropped} degenerate faces (a repeated vertex or zero area)", RuntimeWarning, stacklevel=4)
+    native, repairs = _rbfskel.Mesh.from_arrays(v.astype(np.float64, copy=False), f.astype(np.int64, copy=False))
+    for w in repairs:
+        warnings.warn(w, RuntimeWarning, stacklevel=4)
     return native
 
 

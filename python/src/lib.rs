@@ -37,10 +37,16 @@ pub struct PyMesh {
 
 #[pymethods]
 impl PyMesh {
-    /// A mesh from a `(V, 3)` float64 array and an `(F, 3)` int64 array;
-    /// returns the mesh and how many degenerate faces were dropped.
+    /// A mesh from a `(V, 3)` float64 array and an `(F, 3)` int64 array,
+    /// checked and repaired as a file is (`rbfskel_mesh::from_arrays`:
+    /// duplicate vertices welded, degenerate and repeated faces dropped);
+    /// returns the mesh and the warnings. The vertex map stays in the
+    /// arrays' own numbering.
     #[staticmethod]
-    fn from_arrays(vertices: PyReadonlyArray2<'_, f64>, faces: PyReadonlyArray2<'_, i64>) -> PyResult<(Self, usize)> {
+    fn from_arrays(
+        vertices: PyReadonlyArray2<'_, f64>,
+        faces: PyReadonlyArray2<'_, i64>,
+    ) -> PyResult<(Self, Vec<String>)> {
         let (v, f) = (vertices.as_array(), faces.as_array());
         if v.ncols() != 3 {
             return Err(PyValueError::new_err(format!("vertices must have shape (V, 3), got {:?}", vertices.shape())));
@@ -49,16 +55,16 @@ impl PyMesh {
             return Err(PyValueError::new_err(format!("faces must have shape (F, 3), got {:?}", faces.shape())));
         }
         let positions: Vec<DVec3> = v.rows().into_iter().map(|r| DVec3::new(r[0], r[1], r[2])).collect();
-        let mut triangles = Vec::with_capacity(f.nrows());
-        for (i, r) in f.rows().into_iter().enumerate() {
-            let t = [r[0], r[1], r[2]];
-            if let Some(&bad) = t.iter().find(|&&x| x < 0) {
-                return Err(PyValueError::new_err(format!("face {i} refers to vertex {bad}, a negative index")));
-            }
-            triangles.push(t.map(|x| x as u64));
+        let triangles: Vec<[i64; 3]> = f.rows().into_iter().map(|r| [r[0], r[1], r[2]]).collect();
+        if let Some((i, bad)) =
+            triangles.iter().enumerate().find_map(|(i, t)| t.iter().find(|&&x| x < 0).map(|&x| (i, x)))
+        {
+            return Err(PyValueError::new_err(format!("face {i} refers to vertex {bad}, a negative index")));
         }
-        let (mesh, dropped) = TriMesh::new(positions, triangles).map_err(|e| PyValueError::new_err(e.to_string()))?;
-        Ok((Self { mesh: Arc::new(mesh), input_vertex: None }, dropped))
+        let read = guard(|| rbfskel_mesh::from_arrays(positions, &triangles))?
+            .map_err(|e| PyValueError::new_err(e.to_string()))?;
+        let warnings = read.warnings.into_iter().map(|w| w.0).collect();
+        Ok((Self { mesh: Arc::new(read.mesh), input_vertex: read.input_vertex.map(Arc::new) }, warnings))
     }
 
     /// Reads a mesh file (.obj .ply .off .stl) as the CLI does, welding

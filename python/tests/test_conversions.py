@@ -4,6 +4,7 @@ import numpy as np
 import pytest
 
 import rbfskel
+from conftest import CAPSULE
 
 
 def edge_set(edges):
@@ -54,3 +55,26 @@ def test_trimesh_path(py_capsule):
     # trimesh joins the segments into polylines; the points and the length stay.
     assert {tuple(p) for p in path.vertices} == {tuple(p) for p in py_capsule.nodes}
     assert np.isclose(path.length, sum(np.linalg.norm(py_capsule.nodes[a] - py_capsule.nodes[b]) for a, b in py_capsule.edges))
+
+
+def test_unwelded_arrays_give_the_welded_skeleton():
+    # An exporter's soup: each triangle on its own corners. The arrays are
+    # welded as a file is, so the capsule stays one closed body with one
+    # skeleton, and the vertex map covers every array vertex.
+    trimesh = pytest.importorskip("trimesh", reason="trimesh is not installed")
+    welded = trimesh.load(CAPSULE, process=False)
+    soup = welded.vertices[welded.faces.reshape(-1)]
+    faces = np.arange(len(soup)).reshape(-1, 3)
+    with pytest.warns(RuntimeWarning, match="welded"):
+        skel = rbfskel.skeletonize(soup, faces, solver="pou")
+    want = rbfskel.skeletonize(welded.vertices, welded.faces, solver="pou")
+    # The welded soup numbers its vertices in another order, which moves
+    # the nodes by round-off of the fit, not the skeleton's shape.
+    assert len(skel.nodes) == len(want.nodes) and len(skel.edges) == len(want.edges)
+    gap = max(np.linalg.norm(skel.nodes[:, None] - want.nodes[None], axis=2).min(axis=a).max() for a in (0, 1))
+    assert gap < 0.01 * np.linalg.norm(np.ptp(welded.vertices, axis=0))
+    assert skel.vertex_map.shape == (len(soup),)
+    # Each corner maps where its welded vertex does: corners of one vertex agree.
+    corner_of = welded.faces.reshape(-1)
+    for v in range(len(welded.vertices)):
+        assert len(set(skel.vertex_map[corner_of == v])) == 1

@@ -17,8 +17,8 @@ mod topology;
 pub mod union_find;
 
 pub use io::{
-    check_output, read, read_bytes, read_mapped, write_atomic, write_obj, write_off, write_ply, write_stl, MeshError,
-    MeshErrorKind, ReadMesh, Warning, MAX_COORDINATE,
+    check_output, from_arrays, read, read_bytes, read_mapped, write_atomic, write_obj, write_off, write_ply, write_stl,
+    MeshError, MeshErrorKind, ReadMesh, Warning, MAX_COORDINATE,
 };
 pub use normalization::{CubeMesh, Normalization};
 pub use topology::{ComponentEuler, Components, EdgeTopology, TopologyReport};

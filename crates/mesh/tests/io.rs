@@ -4,7 +4,7 @@ mod common;
 
 use common::{cube, icosphere, torus, TempDir};
 use glam::DVec3;
-use rbfskel_mesh::{read, write_atomic, write_obj, write_off, write_ply, write_stl, TriMesh, Warning};
+use rbfskel_mesh::{from_arrays, read, write_atomic, write_obj, write_off, write_ply, write_stl, TriMesh, Warning};
 use std::io::Write;
 use std::path::Path;
 use std::time::{Duration, Instant};
@@ -122,6 +122,27 @@ fn round_trip_stl_welds_corners_back() {
         assert_same_up_to_numbering(&r, &m, 1e-6);
         assert_eq!(r.topology(), m.topology());
     }
+}
+
+#[test]
+fn arrays_are_welded_as_a_file_is() {
+    // Every triangle on its own three corners, as an in-memory soup from an
+    // exporter that never shared vertices: the same closed torus as its
+    // welded self, with each array vertex mapped to its twin.
+    let m = torus(16, 8);
+    let positions: Vec<DVec3> = m.triangles().iter().flat_map(|t| t.map(|v| m.positions()[v as usize])).collect();
+    let faces: Vec<[i64; 3]> = (0..m.triangles().len() as i64).map(|t| [3 * t, 3 * t + 1, 3 * t + 2]).collect();
+    let read = from_arrays(positions.clone(), &faces).unwrap();
+    assert_same_up_to_numbering(&read.mesh, &m, 1e-12);
+    assert_eq!(read.mesh.topology(), m.topology());
+    assert!(has_warning(&read.warnings, "welded"), "{:?}", read.warnings);
+    let map = read.input_vertex.unwrap();
+    assert_eq!(map.len(), positions.len());
+    for (i, &v) in map.iter().enumerate() {
+        assert_eq!(read.mesh.positions()[v as usize], positions[i]);
+    }
+    let bad = from_arrays(positions, &[[0, 1, 99_999]]).unwrap_err().to_string();
+    assert!(bad.contains("face 0 refers to vertex 99999"), "{bad}");
 }
 
 #[test]

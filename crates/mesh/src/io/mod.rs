@@ -325,6 +325,33 @@ pub fn read_mapped(path: &Path) -> Result<ReadMesh, MeshError> {
     parse_mapped(&data, len, format).map_err(err)
 }
 
+/// A mesh from vertex and face arrays already in memory (a Python caller's
+/// numpy arrays, a mesh built by code), put through the same checks and
+/// repairs as a file: welding of duplicate vertices, degenerate and
+/// repeated faces dropped, the same warnings. An exporter that did not
+/// weld its seams gives the same mesh here as in a file. Faces with a
+/// negative or out-of-range index are an error naming the face.
+pub fn from_arrays(positions: Vec<DVec3>, faces: &[[i64; 3]]) -> Result<ReadMesh, MeshErrorKind> {
+    let n = positions.len();
+    if faces.is_empty() {
+        return Err(InvalidMesh::NoFaces.into());
+    }
+    if n > u32::MAX as usize {
+        return Err(InvalidMesh::TooManyVertices(n).into());
+    }
+    let mut tris = Vec::with_capacity(faces.len());
+    for (face, f) in faces.iter().enumerate() {
+        if let Some(&index) = f.iter().find(|&&i| i < 0 || i as u64 >= n as u64) {
+            return Err(MeshErrorKind::IndexOutOfRange { face: face as u64, index, n_vertices: n as u64, line: None });
+        }
+        tris.push(f.map(|i| i as u32));
+    }
+    let mut warnings = Vec::new();
+    let soup = Soup { positions, tris, short_faces: 0, polylines: 0 };
+    let (mesh, remap) = finish(soup, true, &mut warnings)?;
+    Ok(ReadMesh { mesh, warnings, input_vertex: Some(remap) })
+}
+
 /// How much of a file is looked at before the rest is read.
 const HEAD_BYTES: usize = 1 << 16;
 
