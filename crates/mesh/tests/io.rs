@@ -254,6 +254,59 @@ fn ascii_ply_with_quads_and_aliases() {
 }
 
 #[test]
+fn concave_polygons_are_triangulated_inside_their_outline() {
+    // An L-shaped prism whose caps are single hexagons, each listed from a
+    // vertex that does not see the whole outline: a fan from it covers the
+    // notch and folds over itself. Ear clipping keeps every triangle
+    // inside, so the area, the volume and the closed surface are the
+    // prism's in every format that has polygons.
+    let outline = [[2.0, 0.0], [2.0, 1.0], [1.0, 1.0], [1.0, 2.0], [0.0, 2.0], [0.0, 0.0]];
+    let mut verts = String::new();
+    for z in [0.0, 1.0] {
+        for [x, y] in outline {
+            verts += &format!("{x} {y} {z}\n");
+        }
+    }
+    // 0-based: bottom 0..6 (facing -z, so reversed), top 6..12, sides as quads.
+    let mut faces: Vec<Vec<usize>> = vec![(0..6).rev().collect(), (6..12).collect()];
+    for i in 0..6 {
+        let j = (i + 1) % 6;
+        faces.push(vec![i, j, j + 6, i + 6]);
+    }
+    let list = |base: usize, prefix: bool| -> String {
+        faces
+            .iter()
+            .map(|f| {
+                let ids: Vec<String> = f.iter().map(|&v| (v + base).to_string()).collect();
+                if prefix {
+                    format!("{} {}\n", f.len(), ids.join(" "))
+                } else {
+                    format!("f {}\n", ids.join(" "))
+                }
+            })
+            .collect()
+    };
+    let obj = verts.lines().map(|l| format!("v {l}\n")).collect::<String>() + &list(1, false);
+    let off = format!("OFF\n12 {} 0\n{verts}{}", faces.len(), list(0, true));
+    let ply = format!(
+        "ply\nformat ascii 1.0\nelement vertex 12\nproperty double x\nproperty double y\nproperty double z\n\
+         element face {}\nproperty list uint8 uint32 vertex_indices\nend_header\n{verts}{}",
+        faces.len(),
+        list(0, true)
+    );
+    let dir = TempDir::new("concave");
+    for (name, text) in [("l.obj", obj), ("l.off", off), ("l.ply", ply)] {
+        let (m, w) = read_ok(&dir.write(name, text.as_bytes()));
+        assert!(has_warning(&w, "concave"), "{name}: {w:?}");
+        let perimeter = 8.0;
+        assert!((m.area() - (2.0 * 3.0 + perimeter)).abs() < 1e-12, "{name}: area {}", m.area());
+        assert!((common::volume(&m) - 3.0).abs() < 1e-12, "{name}");
+        let t = m.topology();
+        assert!(t.closed && t.genus == 0 && t.nonmanifold_edges == 0, "{name}: {t:?}");
+    }
+}
+
+#[test]
 fn ply_header_claiming_four_billion_vertices_fails_fast() {
     let t = Instant::now();
     let s = "ply\nformat binary_little_endian 1.0\nelement vertex 4000000000\nproperty float x\nproperty float y\n\

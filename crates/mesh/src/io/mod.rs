@@ -193,20 +193,90 @@ pub(crate) struct Soup {
     pub short_faces: usize,
     /// OBJ polylines (`l`), skipped: they are not surface.
     pub polylines: usize,
+    /// Each polygon of more than three vertices: its first triangle in
+    /// `tris` and its first index in `polygon_indices`, whose run holds its
+    /// vertices; triangulated as a fan until [`Soup::retriangulate_concave`].
+    pub polygons: Vec<(u32, u32)>,
+    /// The vertices of the polygons in `polygons`, one run after another.
+    pub polygon_indices: Vec<u32>,
 }
 
 impl Soup {
-    /// Adds a polygon as a triangle fan `(0, i, i + 1)`, which is exact for
-    /// the convex polygons that mesh files practically always contain.
+    /// Adds a polygon as a triangle fan `(0, i, i + 1)`, exact for the
+    /// convex polygons that mesh files mostly contain; a polygon of more
+    /// than three vertices is remembered, so that a concave one can be
+    /// triangulated again once every position is known (a PLY file may
+    /// list its faces before its vertices).
     pub fn push_polygon(&mut self, idx: &[u32]) {
         if idx.len() < 3 {
             self.short_faces += 1;
             return;
         }
+        if idx.len() > 3 {
+            self.polygons.push((self.tris.len() as u32, self.polygon_indices.len() as u32));
+            self.polygon_indices.extend_from_slice(idx);
+        }
         for k in 1..idx.len() - 1 {
             self.tris.push([idx[0], idx[k], idx[k + 1]]);
         }
     }
+
+    /// Replaces the fan of every concave polygon by an ear-clipping
+    /// triangulation in its own plane: a fan over a concave polygon (an
+    /// L-shaped or star-shaped cap of a CAD export) covers area outside it
+    /// and folds over itself. Convex polygons keep their fan, so files of
+    /// quads are read as before. Returns how many were redone.
+    pub fn retriangulate_concave(&mut self) -> usize {
+        let mut redone = 0;
+        let mut earcut = earcut::Earcut::new();
+        let (mut flat, mut out) = (Vec::new(), Vec::<u32>::new());
+        for (k, &(first_tri, start)) in self.polygons.iter().enumerate() {
+            let end = self.polygons.get(k + 1).map_or(self.polygon_indices.len(), |p| p.1 as usize);
+            let idx = &self.polygon_indices[start as usize..end];
+            let pts: Vec<DVec3> = idx.iter().map(|&i| self.positions[i as usize]).collect();
+            let Some((u, v)) = plane_of(&pts) else { continue };
+            flat.clear();
+            flat.extend(pts.iter().map(|p| [p.dot(u), p.dot(v)]));
+            if is_convex(&flat) {
+                continue;
+            }
+            earcut.earcut(flat.iter().copied(), &[], &mut out);
+            if out.len() != 3 * (idx.len() - 2) {
+                // Ear clipping gave up (a self-crossing outline): the fan
+                // stays, as good a guess as any.
+                continue;
+            }
+            for (t, tri) in out.chunks_exact(3).enumerate() {
+                self.tris[first_tri as usize + t] = [idx[tri[0] as usize], idx[tri[1] as usize], idx[tri[2] as usize]];
+            }
+            redone += 1;
+        }
+        redone
+    }
+}
+
+/// An orthonormal basis of the plane of a polygon, oriented by its Newell
+/// normal so that a counter-clockwise outline stays counter-clockwise;
+/// `None` for a polygon of no area.
+fn plane_of(pts: &[DVec3]) -> Option<(DVec3, DVec3)> {
+    let c = pts.iter().sum::<DVec3>() / pts.len() as f64;
+    let mut n = DVec3::ZERO;
+    for (i, &a) in pts.iter().enumerate() {
+        n += (a - c).cross(pts[(i + 1) % pts.len()] - c);
+    }
+    let n = n.try_normalize()?;
+    let u = n.any_orthonormal_vector();
+    Some((u, n.cross(u)))
+}
+
+/// Whether a counter-clockwise outline turns left (or goes straight) at
+/// every vertex.
+fn is_convex(pts: &[[f64; 2]]) -> bool {
+    let m = pts.len();
+    (0..m).all(|i| {
+        let [a, b, c] = [pts[i], pts[(i + 1) % m], pts[(i + 2) % m]];
+        (b[0] - a[0]) * (c[1] - b[1]) - (b[1] - a[1]) * (c[0] - b[0]) >= 0.0
+    })
 }
 
 /// The formats [`read`] knows.
@@ -347,7 +417,7 @@ pub fn from_arrays(positions: Vec<DVec3>, faces: &[[i64; 3]]) -> Result<ReadMesh
         tris.push(f.map(|i| i as u32));
     }
     let mut warnings = Vec::new();
-    let soup = Soup { positions, tris, short_faces: 0, polylines: 0 };
+    let soup = Soup { positions, tris, ..Default::default() };
     let (mesh, remap) = finish(soup, true, &mut warnings)?;
     Ok(ReadMesh { mesh, warnings, input_vertex: Some(remap) })
 }
@@ -431,7 +501,9 @@ fn parse_mapped(data: &[u8], len: u64, format: Format) -> Result<ReadMesh, MeshE
 /// The format-independent part of reading: validate, weld, build, and
 /// report repairs and topology.
 fn finish(soup: Soup, warn_welded: bool, warnings: &mut Vec<Warning>) -> Result<(TriMesh, Vec<u32>), MeshErrorKind> {
-    let Soup { positions, mut tris, short_faces, polylines } = soup;
+    let mut soup = soup;
+    let concave = if soup.positions.iter().all(|p| p.is_finite()) { soup.retriangulate_concave() } else { 0 };
+    let Soup { positions, mut tris, short_faces, polylines, .. } = soup;
     if positions.is_empty() {
         return Err(MeshErrorKind::NoVertices);
     }
@@ -452,6 +524,9 @@ fn finish(soup: Soup, warn_welded: bool, warnings: &mut Vec<Warning>) -> Result<
     }
     if polylines > 0 {
         warnings.push(Warning(format!("skipped {polylines} polylines (OBJ `l` lines are not surface)")));
+    }
+    if concave > 0 {
+        warnings.push(Warning(format!("triangulated {concave} concave polygons by ear clipping")));
     }
 
     let (positions, remap, tol) = weld(&positions);

@@ -197,7 +197,10 @@ pub(crate) fn parse(data: &[u8]) -> Result<Soup, MeshErrorKind> {
     let opts = tobj::LoadOptions {
         // A single index would split vertices at UV and normal seams.
         single_index: false,
-        triangulate: true,
+        // Polygons come whole (`face_arities`), so that `Soup::push_polygon`
+        // triangulates them as for the other formats: tobj fans every
+        // polygon, a concave one too.
+        triangulate: false,
         // One- and two-vertex faces are counted by the pre-scan and skipped.
         ignore_points: true,
         ignore_lines: true,
@@ -255,8 +258,9 @@ pub(crate) fn parse(data: &[u8]) -> Result<Soup, MeshErrorKind> {
     for (i, p) in soup.positions.iter().enumerate() {
         first.entry(p.to_array().map(f64::to_bits)).or_insert(i as u32);
     }
-    let mut tris = Vec::new();
+    soup.tris.clear();
     let mut local = Vec::new();
+    let mut poly = Vec::new();
     for m in &models {
         local.clear();
         for c in m.mesh.positions.chunks_exact(3) {
@@ -265,12 +269,30 @@ pub(crate) fn parse(data: &[u8]) -> Result<Soup, MeshErrorKind> {
                 None => return Ok(tobj_numbering(&models, soup.short_faces, soup.polylines)),
             }
         }
-        for t in m.mesh.indices.chunks_exact(3) {
-            tris.push([local[t[0] as usize], local[t[1] as usize], local[t[2] as usize]]);
-        }
+        for_each_face(&m.mesh, |face| {
+            poly.clear();
+            poly.extend(face.iter().map(|&i| local[i as usize]));
+            soup.push_polygon(&poly);
+        });
     }
-    soup.tris = tris;
     Ok(soup)
+}
+
+/// Calls `f` with each face's indices: runs of `face_arities` (all
+/// triangles when it is empty, as tobj leaves it for a mesh of triangles).
+fn for_each_face(mesh: &tobj::Mesh, mut f: impl FnMut(&[u32])) {
+    if mesh.face_arities.is_empty() {
+        mesh.indices.chunks_exact(3).for_each(f);
+        return;
+    }
+    let mut at = 0;
+    for &n in &mesh.face_arities {
+        let n = n as usize;
+        if let Some(face) = mesh.indices.get(at..at + n) {
+            f(face);
+        }
+        at += n;
+    }
 }
 
 /// Fallback should a tobj position not match the pre-scan (it should not
@@ -281,7 +303,12 @@ fn tobj_numbering(models: &[tobj::Model], short_faces: usize, polylines: usize) 
     for m in models {
         let base = soup.positions.len() as u32;
         soup.positions.extend(m.mesh.positions.chunks_exact(3).map(|c| DVec3::new(c[0], c[1], c[2])));
-        soup.tris.extend(m.mesh.indices.chunks_exact(3).map(|t| [base + t[0], base + t[1], base + t[2]]));
+        let mut poly = Vec::new();
+        for_each_face(&m.mesh, |face| {
+            poly.clear();
+            poly.extend(face.iter().map(|&i| base + i));
+            soup.push_polygon(&poly);
+        });
     }
     soup
 }
