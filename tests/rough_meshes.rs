@@ -91,6 +91,52 @@ fn a_thin_ring_beside_a_large_body_keeps_its_loop() {
     assert_eq!((s.components, s.loops, s.leaves), (2, 1, 0), "components, loops, leaves");
 }
 
+/// A hollow ball (its inner wall facing inward, into the cavity) is a
+/// shell: the cavity is no part of the solid, the skeleton stays in the
+/// wall, with no loop (a shell has none), and the eval sees the cavity too.
+/// Given wholly inside out, it is the same solid.
+#[test]
+fn a_hollow_ball_keeps_its_cavity() {
+    use glam::DVec3;
+    use rbfskel_shapes::{Primitive, Shape};
+    let ball = |r: f64| Shape { name: "ball", primitives: vec![Primitive::sphere(DVec3::ZERO, r)], noise: None };
+    let (outer, inner) = (ball(1.0).mesh(2500), ball(0.7).mesh(1500));
+    let hollow = rough::nested(&outer, &inner, true);
+    let mut inside_out = hollow.clone();
+    inside_out.flip_triangles(|_| true);
+    for (name, mesh) in [("hollow", hollow), ("inside out", inside_out)] {
+        let out = run(&mesh, &Params::default(), &NoProgress).unwrap_or_else(|e| panic!("{name}: {e}"));
+        let s = out.skeleton.stats();
+        assert_eq!((s.components, s.loops), (1, 0), "{name}: {s:?}");
+        let depth = |p: &DVec3| p.length();
+        let (lo, hi) =
+            out.skeleton.nodes.iter().fold((f64::INFINITY, 0.0f64), |(lo, hi), p| (lo.min(depth(p)), hi.max(depth(p))));
+        assert!(lo > 0.7 && hi < 1.0, "{name}: nodes {lo:.3}..{hi:.3} from the centre, the wall is 0.7..1");
+        let eval = evaluate(&mesh, &out.skeleton, EvalParams { n_samples: 2000, seed: 1 }, None);
+        assert_eq!(eval.inside.expect("nodes").fraction, 1.0, "{name}");
+        // A point in the cavity is outside the solid, for the eval too.
+        let centre = rbfskel_skeleton::Skeleton { nodes: vec![DVec3::ZERO], ..Default::default() };
+        let at_centre = evaluate(&mesh, &centre, EvalParams { n_samples: 200, seed: 1 }, None);
+        assert_eq!(at_centre.inside.expect("a node").fraction, 0.0, "{name}: the cavity counted as solid");
+    }
+}
+
+/// A double layer (a copy of the surface just inside it, facing out, as a
+/// scan of both sides of a skin gives) bounds no more than the outer
+/// surface: the capsule's own axis, with no loops between the layers.
+#[test]
+fn a_double_layer_gives_the_outer_surfaces_skeleton() {
+    let capsule = rbfskel_shapes::capsule();
+    let outer = capsule.mesh(3000);
+    let inner = outer.map_positions(|p| 0.97 * p);
+    let out = run(&rough::nested(&outer, &inner, false), &Params::default(), &NoProgress).expect("runs");
+    let s = out.skeleton.stats();
+    assert_eq!((s.components, s.loops, s.leaves), (1, 0, 2), "{s:?}");
+    let truth = rbfskel_eval::Truth::from_json(&capsule.truth().to_json()).expect("a shape's truth parses");
+    let t = compare_truth(&out.skeleton, &truth);
+    assert!(t.mean_dist_r < 0.08 && t.coverage > 0.95, "mean {:.3} r, coverage {:.3}", t.mean_dist_r, t.coverage);
+}
+
 fn referenced(mesh: &rbfskel_mesh::TriMesh) -> usize {
     let mut used = vec![false; mesh.n_vertices()];
     for t in mesh.triangles() {

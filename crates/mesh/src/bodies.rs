@@ -150,6 +150,11 @@ impl Bodies {
                     *b = (b.0.min(pos[v]), b.1.max(pos[v]));
                 }
             }
+            // The winding number of every other component at each vertex,
+            // summed: a cavity's wall reads 1 from its shell, a vertex
+            // inside a cavity reads 1 − 1 = 0.
+            let mut others_winding = vec![0.0f64; n];
+            let mut touched: Vec<(u32, u32, f64)> = Vec::new();
             for (d, others) in overlapping_boxes(&bbox).into_iter().enumerate() {
                 if others.is_empty() {
                     continue;
@@ -166,18 +171,38 @@ impl Bodies {
                         })
                         .collect();
                     let pts: Vec<DVec3> = cand.iter().map(|&v| pos[v as usize]).collect();
-                    let w = test.windings(&pts);
-                    let mut any = false;
-                    for (&v, w) in cand.iter().zip(w) {
-                        if w > INSIDE_OTHER {
-                            buried[v as usize] = true;
-                            any = true;
+                    for (&v, w) in cand.iter().zip(test.windings(&pts)) {
+                        others_winding[v as usize] += w;
+                        if w.abs() > INSIDE_OTHER {
+                            touched.push((v, d as u32, w));
                         }
                     }
-                    if any {
-                        let (a, b) = (find(&mut parent, c as u32), find(&mut parent, d as u32));
-                        parent[a.max(b) as usize] = a.min(b);
-                    }
+                }
+            }
+            // A component facing inward (negative volume: a cavity's
+            // wall, as `TriMesh::orient_outward` leaves it inside its
+            // shell) has the solid on its back: its vertex is buried only
+            // where the others hold it more than one deep.
+            let mut tri_ids: Vec<Vec<usize>> = vec![Vec::new(); nc];
+            for (t, &c) in comps.triangle_label.iter().enumerate() {
+                tri_ids[c as usize].push(t);
+            }
+            let inward: Vec<bool> =
+                tri_ids.into_iter().map(|ids| mesh.signed_volume_of(ids.into_iter()) < 0.0).collect();
+            for (v, &w) in others_winding.iter().enumerate() {
+                let c = comps.vertex_label[v];
+                if c != u32::MAX {
+                    buried[v] = w > INSIDE_OTHER + if inward[c as usize] { 1.0 } else { 0.0 };
+                }
+            }
+            // A vertex in the solid of the others joins its component to
+            // each part that holds it; one inside a cavity of its shell
+            // (the sum below ½) joins none.
+            for (v, d, _) in touched {
+                if others_winding[v as usize] > INSIDE_OTHER {
+                    let c = comps.vertex_label[v as usize];
+                    let (a, b) = (find(&mut parent, c), find(&mut parent, d));
+                    parent[a.max(b) as usize] = a.min(b);
                 }
             }
         }
@@ -211,7 +236,7 @@ impl Bodies {
 /// For each component, the other components whose boxes overlap its box,
 /// ascending. A sweep along x: the boxes sorted by their low x, each
 /// compared with those whose low x is not past its high x.
-fn overlapping_boxes(bbox: &[(DVec3, DVec3)]) -> Vec<Vec<usize>> {
+pub(crate) fn overlapping_boxes(bbox: &[(DVec3, DVec3)]) -> Vec<Vec<usize>> {
     let mut order: Vec<usize> = (0..bbox.len()).collect();
     order.sort_by(|&a, &b| bbox[a].0.x.total_cmp(&bbox[b].0.x).then(a.cmp(&b)));
     let pairs: Vec<(usize, usize)> = order

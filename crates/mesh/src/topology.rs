@@ -459,8 +459,17 @@ impl TriMesh {
         n_flipped
     }
 
-    /// Flips every component whose signed volume is negative, so that
-    /// normals point outward. Returns how many components were flipped.
+    /// Turns the surface to bound its solid with normals pointing out of
+    /// it. Returns how many components were flipped.
+    ///
+    /// A component that lies inside no other is flipped when its signed
+    /// volume is negative: an inside-out export. A component wholly inside
+    /// another ([`nesting`]) keeps the orientation it has relative to its
+    /// innermost container, flipped only with it: facing against it, it
+    /// bounds a cavity (a hollow ball's inner wall, which faces inward); facing
+    /// as it does, it is a part inside a part (a double-layer scan, a shell
+    /// left inside a solid), which the bodies bury. Flipping every
+    /// negative component, as the rule once was, filled every cavity.
     ///
     /// Open components are judged the same way: for a scan with a few holes
     /// (the usual open mesh) the volume measured from the bounding-box
@@ -472,18 +481,95 @@ impl TriMesh {
         for (t, &l) in comps.triangle_label.iter().enumerate() {
             by_comp[l as usize].push(t);
         }
-        let mut flip = vec![false; comps.count];
-        let mut n = 0;
-        for c in 0..comps.count {
-            if self.signed_volume_of(by_comp[c].iter().copied()) < 0.0 {
-                flip[c] = true;
-                n += 1;
+        let negative: Vec<bool> =
+            by_comp.iter().map(|tris| self.signed_volume_of(tris.iter().copied()) < 0.0).collect();
+        let container = nesting(self, &comps, &by_comp);
+        // Outermost first, so each container's flip is known before its
+        // contents'.
+        let depth = |mut c: usize| {
+            let mut d = 0;
+            while let Some(p) = container[c] {
+                (c, d) = (p, d + 1);
             }
+            d
+        };
+        let mut order: Vec<usize> = (0..comps.count).collect();
+        order.sort_by_key(|&c| (depth(c), c));
+        let mut flip = vec![false; comps.count];
+        for c in order {
+            flip[c] = match container[c] {
+                None => negative[c],
+                Some(d) => flip[d],
+            };
         }
         let labels = comps.triangle_label;
         self.flip_triangles(|t| flip[labels[t] as usize]);
-        n
+        flip.iter().filter(|&&f| f).count()
     }
+}
+
+/// Vertices of a component tested against a possible container: enough
+/// that a component only partly inside another is seen to be.
+const NESTING_PROBES: usize = 32;
+
+/// The innermost component that wholly contains each component (`None`
+/// for one inside no other): every probed vertex of it has a winding
+/// number of magnitude above ½ with respect to the container alone, so
+/// either orientation of the container counts, and parts that merely
+/// overlap (a soup) are not nested. Only components whose bounding box
+/// lies within another's are tested, each against a winding tree of that
+/// one; of several containers the one of least bounding-box volume is the
+/// innermost.
+fn nesting(mesh: &TriMesh, comps: &Components, by_comp: &[Vec<usize>]) -> Vec<Option<usize>> {
+    let nc = comps.count;
+    let mut container = vec![None; nc];
+    if nc < 2 {
+        return container;
+    }
+    let pos = mesh.positions();
+    let mut verts_of: Vec<Vec<u32>> = vec![Vec::new(); nc];
+    let mut bbox = vec![(glam::DVec3::INFINITY, glam::DVec3::NEG_INFINITY); nc];
+    for (v, &c) in comps.vertex_label.iter().enumerate() {
+        if c != u32::MAX {
+            verts_of[c as usize].push(v as u32);
+            let b = &mut bbox[c as usize];
+            *b = (b.0.min(pos[v]), b.1.max(pos[v]));
+        }
+    }
+    let box_volume = |c: usize| (bbox[c].1 - bbox[c].0).max(glam::DVec3::ZERO).element_product();
+    // A container's box is larger, or as large with a higher index, so that
+    // two copies of one shell are not each other's container: the chain of
+    // containers ends.
+    let within = |c: usize, d: usize| {
+        bbox[d].0.cmple(bbox[c].0).all()
+            && bbox[c].1.cmple(bbox[d].1).all()
+            && box_volume(c).total_cmp(&box_volume(d)).then(c.cmp(&d)).is_lt()
+    };
+    let candidates: Vec<Vec<usize>> = crate::bodies::overlapping_boxes(&bbox)
+        .into_iter()
+        .enumerate()
+        .map(|(d, others)| others.into_iter().filter(|&c| within(c, d)).collect())
+        .collect();
+    for (d, inner) in candidates.iter().enumerate() {
+        if inner.is_empty() {
+            continue;
+        }
+        let tris: Vec<[u32; 3]> = by_comp[d].iter().map(|&t| mesh.triangles()[t]).collect();
+        let test = crate::inside::InsideTest::of_triangles(pos, &tris);
+        for &c in inner {
+            let vs = &verts_of[c];
+            let stride = vs.len().div_ceil(NESTING_PROBES).max(1);
+            let probes: Vec<glam::DVec3> = vs.iter().step_by(stride).map(|&v| pos[v as usize]).collect();
+            if test.windings(&probes).iter().all(|w| w.abs() > 0.5) {
+                let tighter =
+                    container[c].is_none_or(|e: usize| box_volume(d).total_cmp(&box_volume(e)).then(d.cmp(&e)).is_lt());
+                if tighter {
+                    container[c] = Some(d);
+                }
+            }
+        }
+    }
+    container
 }
 
 #[cfg(test)]

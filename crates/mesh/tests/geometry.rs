@@ -3,6 +3,7 @@
 mod common;
 
 use common::{cube, icosphere, torus, volume};
+use rbfskel_mesh::TriMesh;
 
 #[test]
 fn sphere_vertex_normals_point_radially() {
@@ -23,6 +24,67 @@ fn orient_outward_flips_an_inside_out_mesh() {
         assert!((volume(&m) - v).abs() < 1e-12 * v.abs().max(1.0));
         assert_eq!(m.orient_outward(), 0, "already outward");
     }
+}
+
+/// Shells of radius 1, 0.7 and 0.3 about one centre, the middle one facing
+/// `middle_in`ward: a hollow ball with a ball loose in its cavity.
+fn nested_balls(middle_in: bool) -> TriMesh {
+    let ball = |r: f64| icosphere(2).map_positions(|p| r * p);
+    let (mut pos, mut tris) = (Vec::new(), Vec::new());
+    for (k, m) in [ball(1.0), ball(0.7), ball(0.3)].into_iter().enumerate() {
+        let base = pos.len() as u64;
+        pos.extend_from_slice(m.positions());
+        let flip = k == 1 && middle_in;
+        tris.extend(m.triangles().iter().map(|t| {
+            let t = t.map(|v| base + u64::from(v));
+            if flip {
+                [t[0], t[2], t[1]]
+            } else {
+                t
+            }
+        }));
+    }
+    TriMesh::new(pos, tris).unwrap().0
+}
+
+#[test]
+fn orient_outward_keeps_a_cavity_facing_into_it() {
+    let hollow = nested_balls(true);
+    let mut m = hollow.clone();
+    assert_eq!(m.orient_outward(), 0, "a hollow ball with a ball inside is oriented already");
+    assert_eq!(m, hollow);
+    // Inside out as a whole: every shell flips back.
+    m.flip_triangles(|_| true);
+    assert_eq!(m.orient_outward(), 3);
+    assert_eq!(m, hollow);
+    // Only the outermost inside out: it alone is flipped, and the others
+    // keep their orientation relative to it.
+    let outer = icosphere(2).triangles().len();
+    let mut m = hollow.clone();
+    m.flip_triangles(|t| t < outer);
+    assert_eq!(m.orient_outward(), 3);
+    let mut want = hollow.clone();
+    want.flip_triangles(|t| t >= outer);
+    assert_eq!(m, want, "the contents follow their container");
+}
+
+#[test]
+fn a_cavity_bounds_the_solid_and_a_ball_in_it_is_a_body_of_its_own() {
+    use rbfskel_mesh::bodies::Bodies;
+    use rbfskel_mesh::Components;
+    let m = nested_balls(true);
+    let comps = Components::of(&m);
+    let bodies = Bodies::of(&m, &comps);
+    assert_eq!(comps.count, 3);
+    assert_eq!(bodies.of_component, [0, 0, 1], "the shell's two walls are one body, the loose ball another");
+    assert_eq!(bodies.n_buried(), 0, "a cavity's wall is the solid's boundary");
+    // Facing out instead, the middle shell is a part inside the outer
+    // one: buried, one body with it; the innermost ball, inside both, too.
+    let m = nested_balls(false);
+    let bodies = Bodies::of(&m, &Components::of(&m));
+    assert_eq!(bodies.of_component, [0, 0, 0]);
+    let outer = icosphere(2).n_vertices();
+    assert!(bodies.buried[outer..].iter().all(|&b| b) && !bodies.buried[..outer].iter().any(|&b| b));
 }
 
 #[test]

@@ -90,9 +90,9 @@ pub(crate) fn build(
         min_value,
     );
     let radius: Vec<f64> = clusters.centres.par_iter().map(|&c| distance(c)).collect();
-    // Only a wall changes a one-component body's surface (a body of
-    // several shells has no genus to keep either way).
-    let max_loops = match boundary.as_ref().filter(|_| !bodies.wall.is_empty()) {
+    // The genus is the solid's: a shell buried inside another or a wall
+    // inside one is no part of its boundary.
+    let max_loops = match boundary.as_ref() {
         None => loops_of_bodies(bodies, comps, cube.triangles(), &et),
         Some(solid) => loops_of_bodies(bodies, &Components::of(solid), solid.triangles(), &EdgeTopology::of(solid)),
     };
@@ -222,33 +222,36 @@ fn prune_clusters(
     (prune::keep(&clusters.centres, radius, &pruned, &target), stats)
 }
 
-/// The loops each body's skeleton may keep: the genus of a body of one
-/// component with its holes capped (`Components::capped_genus`), taken
-/// on the solid's surface (`surface`, its components `solid`: the mesh
-/// without the faces buried in the solid, so a wall inside a shell does
-/// not hide the shell's genus); none known (`None`) for several shells
-/// passing through each other, whose union's genus the shells' own do not
-/// give.
+/// The loops each body's skeleton may keep, from the solid's surface
+/// (`surface`, its components `solid`: the mesh without the faces buried
+/// in the solid, so a shell or a wall inside it does not hide its genus).
+/// A body bounded by one component: its genus with its holes capped
+/// (`Components::capped_genus`). A body bounded by several closed ones (a
+/// hollow ball, a part with cavities): their genera summed, since a solid
+/// has half as many independent loops as its boundary. None known
+/// (`None`) for shells passing through each other, whose union's genus
+/// their cut-open pieces do not give.
 fn loops_of_bodies(bodies: &Bodies, solid: &Components, surface: &[[u32; 3]], et: &EdgeTopology) -> Vec<Option<usize>> {
     let genus = solid.capped_genus(surface, et);
-    // The body of each component of the solid's surface, and how many
-    // such components each body has.
+    let closed: Vec<bool> = solid.euler(surface, et).iter().map(|e| e.closed).collect();
+    // The body of each component of the solid's surface.
     let mut body_of = vec![u32::MAX; solid.count];
     for (v, &c) in solid.vertex_label.iter().enumerate() {
         if c != u32::MAX && body_of[c as usize] == u32::MAX {
             body_of[c as usize] = bodies.vertex_body[v];
         }
     }
-    let mut parts = vec![0usize; bodies.count];
-    for &b in &body_of {
-        parts[b as usize] += 1;
+    let mut parts = vec![Vec::new(); bodies.count];
+    for (c, &b) in body_of.iter().enumerate() {
+        parts[b as usize].push(c);
     }
-    let mut out = vec![None; bodies.count];
-    for (g, &b) in genus.into_iter().zip(&body_of) {
-        let b = b as usize;
-        if bodies.n_components[b] == 1 && parts[b] == 1 {
-            out[b] = g;
-        }
-    }
-    out
+    parts
+        .iter()
+        .map(|cs| match cs.as_slice() {
+            [] => None,
+            [c] => genus[*c],
+            cs if cs.iter().all(|&c| closed[c]) => cs.iter().map(|&c| genus[c]).sum(),
+            _ => None,
+        })
+        .collect()
 }

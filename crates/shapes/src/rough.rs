@@ -160,6 +160,29 @@ pub fn unwelded(mesh: &TriMesh, at: DVec3, normal: DVec3, gap: f64) -> TriMesh {
     TriMesh::new(doubled, tris).expect("a re-indexed valid mesh is valid").0
 }
 
+/// `outer` with a copy of `inner` inside it as a component of its own,
+/// facing inward (`cavity`: the inner wall of a hollow part, which bounds
+/// the solid from inside) or outward as `outer` does (a double-layer scan,
+/// a shell left inside a solid, whose solid is `outer`'s).
+pub fn nested(outer: &TriMesh, inner: &TriMesh, cavity: bool) -> TriMesh {
+    let n = outer.n_vertices() as u64;
+    let pos: Vec<DVec3> = outer.positions().iter().chain(inner.positions()).copied().collect();
+    let tris: Vec<[u64; 3]> = outer
+        .triangles()
+        .iter()
+        .map(|t| t.map(u64::from))
+        .chain(inner.triangles().iter().map(|&[a, b, c]| {
+            let t = [a, b, c].map(|v| u64::from(v) + n);
+            if cavity {
+                [t[0], t[2], t[1]]
+            } else {
+                t
+            }
+        }))
+        .collect();
+    TriMesh::new(pos, tris).expect("two valid meshes side by side are valid").0
+}
+
 /// A 2 × 0.4 × 0.4 bar of two boxes merged along their shared face, the
 /// face kept: a wall inside the solid, meeting its surface along four edges
 /// of three triangles each, as a CAD model of two regions is exported.
