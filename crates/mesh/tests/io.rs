@@ -345,6 +345,19 @@ fn off_with_comments_counts_on_header_line_polygons_and_colours() {
     assert!(has_warning(&w, "mesh is open (3 boundary edges)"), "{w:?}");
 }
 
+#[test]
+fn off_lines_past_the_declared_faces_are_reported() {
+    // The header counts 11 faces of the cube's 12 triangles: the twelfth is
+    // not read, and the warning says so rather than leave a hole unseen.
+    let s = "OFF\n8 11 0\n-1 -1 -1\n1 -1 -1\n-1 1 -1\n1 1 -1\n-1 -1 1\n1 -1 1\n-1 1 1\n1 1 1\n\
+        3 0 2 3\n3 0 3 1\n3 4 5 7\n3 4 7 6\n3 0 1 5\n3 0 5 4\n3 2 6 7\n3 2 7 3\n3 0 4 6\n3 0 6 2\n3 1 3 7\n\
+        3 1 7 5\n# a trailing comment is nothing\n";
+    let dir = TempDir::new("offextra");
+    let (m, w) = read_ok(&dir.write("cube.off", s.as_bytes()));
+    assert_eq!(m.triangles().len(), 11);
+    assert!(has_warning(&w, "ignored 1 line(s) after the 11 faces the header declares (from line 22)"), "{w:?}");
+}
+
 // ---------------------------------------------------------------------- OBJ
 
 #[test]

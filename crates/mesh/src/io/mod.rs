@@ -489,7 +489,7 @@ fn parse_mapped(data: &[u8], len: u64, format: Format) -> Result<ReadMesh, MeshE
     let soup = match format {
         Format::Obj => obj::parse(data),
         Format::Ply => ply::parse(data),
-        Format::Off => off::parse(data),
+        Format::Off => off::parse(data, &mut warnings),
         Format::Stl => stl::parse(data, len, &mut warnings),
     }?;
     // STL stores every triangle's corners separately, so welding there is the

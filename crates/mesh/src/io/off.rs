@@ -41,7 +41,7 @@ fn syntax(line: usize, msg: impl Into<String>) -> MeshErrorKind {
 }
 
 /// Parses an OFF file into a soup.
-pub(crate) fn parse(data: &[u8]) -> Result<Soup, MeshErrorKind> {
+pub(crate) fn parse(data: &[u8], warnings: &mut Vec<super::Warning>) -> Result<Soup, MeshErrorKind> {
     let text = String::from_utf8_lossy(data);
     let mut lines = Lines { text: &text, pos: 0, line: 0 };
     let not_off = || mismatch("OFF", data, "the content does not start with an OFF header");
@@ -131,6 +131,20 @@ pub(crate) fn parse(data: &[u8]) -> Result<Soup, MeshErrorKind> {
             return Err(syntax(l, format!("face {i} declares {n} vertices but lists only {}", idx.len())));
         }
         soup.push_polygon(&idx);
+    }
+    // Lines past the faces the header counts are not read: a header that
+    // undercounts (an editor's append, a concatenated file) would drop
+    // faces unseen, so it is said.
+    let mut extra = 0usize;
+    let mut first_extra = None;
+    while let Some((l, _)) = lines.next() {
+        extra += 1;
+        first_extra.get_or_insert(l);
+    }
+    if let Some(l) = first_extra {
+        warnings.push(super::Warning(format!(
+            "ignored {extra} line(s) after the {nf} faces the header declares (from line {l})"
+        )));
     }
     Ok(soup)
 }
