@@ -137,6 +137,28 @@ fn a_double_layer_gives_the_outer_surfaces_skeleton() {
     assert!(t.mean_dist_r < 0.08 && t.coverage > 0.95, "mean {:.3} r, coverage {:.3}", t.mean_dist_r, t.coverage);
 }
 
+/// A scan noisier than its edges are long (noise of 1.5 mean edges):
+/// the field follows the noise and most ascents stop on its bumps, so the
+/// run is done again on the surface smoothed, and gives the quadruped's
+/// skeleton, all of it in one piece, with a warning that says so.
+#[test]
+fn a_scan_noisier_than_its_edges_is_smoothed_and_gives_its_skeleton() {
+    let quad = rbfskel_shapes::quadruped();
+    let clean = run(&quad.mesh(6000), &Params::default(), &NoProgress).expect("runs").skeleton.stats();
+    let noisy = rough::jittered(&quad.mesh(6000), 1.5, 3);
+    let out = run(&noisy, &Params::default(), &NoProgress).expect("runs");
+    assert!(out.report.warnings.iter().any(|w| w.contains("once smoothed")), "{:?}", out.report.warnings);
+    let s = out.skeleton.stats();
+    assert_eq!((s.components, s.loops), (1, 0), "{s:?}");
+    assert!(s.leaves.abs_diff(clean.leaves) <= 1, "{} leaves, {} clean", s.leaves, clean.leaves);
+    let truth = rbfskel_eval::Truth::from_json(&quad.truth().to_json()).expect("a shape's truth parses");
+    let t = compare_truth(&out.skeleton, &truth);
+    // The smoothed surface is not the clean one: its legs wander by the
+    // noise, a fair share of their radius, so the bar is looser than the
+    // clean shapes' 0.1 r. Without the retry: 8 nodes in 2 components.
+    assert!(t.coverage > 0.95 && t.mean_dist_r < 0.25, "mean {:.3} r, coverage {:.3}", t.mean_dist_r, t.coverage);
+}
+
 fn referenced(mesh: &rbfskel_mesh::TriMesh) -> usize {
     let mut used = vec![false; mesh.n_vertices()];
     for t in mesh.triangles() {

@@ -10,6 +10,9 @@
 //! parent), so the solid is the same, and afterwards no point of the
 //! surface is farther than the limit from a vertex.
 //!
+//! [`taubin_smoothed`] is the other resampling a run may try: a scan so
+//! noisy that the field cannot follow its surface.
+//!
 //! Written here rather than taken from a crate: what is needed is a
 //! conforming, orientation-keeping, deterministic midpoint split that keeps
 //! the input's vertices first and unchanged (so the vertex map of the input
@@ -121,6 +124,44 @@ fn split_triangle(t: [u32; 3], pos: &[DVec3], mid: &dyn Fn(u32, u32) -> Option<u
     }
 }
 
+/// `mesh` smoothed by Taubin's λ|μ filter (SIGGRAPH 1995): `passes` pairs
+/// of a shrinking step toward the mean of each vertex's neighbours
+/// (λ = 0.5) and an inflating one away from it (μ = −0.53), which damps the
+/// surface's finest wiggles, a scanner's noise, without shrinking it as
+/// plain Laplacian smoothing does. Connectivity and the vertex numbering
+/// are kept, so a vertex map over the smoothed mesh is one over `mesh`.
+///
+/// Written here rather than taken from a crate: the mesh crates that offer
+/// it bring their own mesh types and much more; on this one it is two
+/// passes over the edges.
+pub fn taubin_smoothed(mesh: &TriMesh, passes: usize) -> TriMesh {
+    let edges = EdgeTopology::of(mesh).edges;
+    let n = mesh.n_vertices();
+    let mut degree = vec![0u32; n];
+    for e in &edges {
+        degree[e[0] as usize] += 1;
+        degree[e[1] as usize] += 1;
+    }
+    let mut pos = mesh.positions().to_vec();
+    let mut sum = vec![DVec3::ZERO; n];
+    for _ in 0..passes {
+        for k in [0.5, -0.53] {
+            sum.fill(DVec3::ZERO);
+            for e in &edges {
+                let (a, b) = (e[0] as usize, e[1] as usize);
+                sum[a] += pos[b];
+                sum[b] += pos[a];
+            }
+            for ((p, s), &d) in pos.iter_mut().zip(&sum).zip(&degree) {
+                if d > 0 {
+                    *p += k * (*s / f64::from(d) - *p);
+                }
+            }
+        }
+    }
+    TriMesh { positions: pos, triangles: mesh.triangles.clone() }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -164,5 +205,27 @@ mod tests {
         let normals = fine.vertex_normals();
         let zero = normals.iter().filter(|n| **n == DVec3::ZERO || !n.is_finite()).count();
         assert_eq!(zero, 0);
+    }
+
+    #[test]
+    fn taubin_smoothing_damps_noise_without_shrinking_the_shape() {
+        // A cube's faces, finely split, each vertex pushed along a fixed
+        // pseudo-random direction: the smoothed mesh lies nearer the cube's
+        // faces than the noisy one and keeps its size.
+        let fine = split_long_edges(&TriMesh::cuboid(DVec3::splat(1.0)), 0.05);
+        let mut noisy = fine.clone();
+        for (k, p) in noisy.positions.iter_mut().enumerate() {
+            let t = k as f64 * 2.399_963;
+            *p += 0.01 * DVec3::new(t.cos(), t.sin(), (1.7 * t).cos());
+        }
+        let off_face = |m: &TriMesh| {
+            let d: f64 = m.positions().iter().map(|p| (p.abs().max_element() - 1.0).abs()).sum();
+            d / m.n_vertices() as f64
+        };
+        let smooth = taubin_smoothed(&noisy, 10);
+        assert_eq!(smooth.triangles(), noisy.triangles());
+        assert!(off_face(&smooth) < 0.5 * off_face(&noisy), "{} vs {}", off_face(&smooth), off_face(&noisy));
+        let size = |m: &TriMesh| m.positions().iter().map(|p| p.length()).sum::<f64>() / m.n_vertices() as f64;
+        assert!((size(&smooth) / size(&fine) - 1.0).abs() < 0.02, "{} vs {}", size(&smooth), size(&fine));
     }
 }

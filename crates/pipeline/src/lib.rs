@@ -249,7 +249,15 @@ enum Resample {
     /// Whenever any edge is: the retry of a mesh on which the field
     /// failed as given ([`run`]).
     Always,
+    /// The mesh is the input smoothed, after the input failed as given
+    /// ([`run`]): resampled if coarse, and not retried again.
+    Smoothed,
 }
+
+/// Taubin passes of the smoothed retry ([`run`]): enough to damp noise of
+/// a couple of edge lengths, few enough to keep a finger (measured in
+/// docs/TUNING.md).
+const SMOOTHING_PASSES: usize = 10;
 
 fn fit_field_sampled(input: &TriMesh, params: &Params, resample: Resample) -> Result<FittedField, PipelineError> {
     params.validate()?;
@@ -353,7 +361,9 @@ fn resolve(params: &Params, sample: &SurfaceSample) -> Resolved {
 /// than [`RESAMPLE_FAILED_SHARE`] of its ascents then fail and it has edges
 /// longer than `FitParams::max_edge` (a long low-poly cylinder: fine caps,
 /// sides of one sliver each), the run is done again with those edges
-/// split, and the run whose ascents converged more is kept.
+/// split, and the run whose ascents converged more is kept; one of short
+/// edges whose ascents fail as much (a noisy scan) is run again smoothed
+/// by Taubin's filter, and the same choice made.
 pub fn run(input: &TriMesh, params: &Params, progress: &dyn Progress) -> Result<Output, PipelineError> {
     run_sampled(input, params, progress, Resample::IfCoarse)
 }
@@ -402,25 +412,48 @@ fn run_sampled(
             (s.escaped + s.stalled) as f64 / started as f64
         }
     };
-    if !refined
-        && failed(&stats) > RESAMPLE_FAILED_SHARE
-        && rbfskel_mesh::refine::longest_edge(cube) > params.fit.max_edge
-    {
-        if let Ok(mut again) = run_sampled(input, params, progress, Resample::Always) {
-            if failed(&again.report.shrink) < failed(&stats) {
-                again.report.warnings.insert(
-                    0,
-                    format!(
+    // A mesh whose ascents largely failed is tried again: first with its
+    // long edges split, where it has any (a long low-poly cylinder), then,
+    // if that did not fix it, smoothed (the same vertices, Taubin's
+    // filter): a noisy scan fails the same way, its field following the
+    // noise and the ascents stopping on its bumps. The run that fails
+    // least is kept, and says what was done.
+    if resample == Resample::IfCoarse && failed(&stats) > RESAMPLE_FAILED_SHARE {
+        let mut best: Option<(Output, String)> = None;
+        let best_share =
+            |best: &Option<(Output, String)>| best.as_ref().map_or(failed(&stats), |b| failed(&b.0.report.shrink));
+        if !refined && rbfskel_mesh::refine::longest_edge(cube) > params.fit.max_edge {
+            if let Ok(again) = run_sampled(input, params, progress, Resample::Always) {
+                if failed(&again.report.shrink) < failed(&stats) {
+                    let why = format!(
                         "{:.0}% of the ascents failed on the mesh as given: its edges longer than {} cube units were \
                          split and the field fitted again",
                         100.0 * failed(&stats),
                         params.fit.max_edge
-                    ),
-                );
-                // Both runs: the first's time is the retry's cost.
-                again.report.timings.total = t_all.elapsed().as_secs_f64();
-                return Ok(again);
+                    );
+                    best = Some((again, why));
+                }
             }
+        }
+        if best_share(&best) > RESAMPLE_FAILED_SHARE {
+            let smooth = rbfskel_mesh::refine::taubin_smoothed(input, SMOOTHING_PASSES);
+            if let Ok(again) = run_sampled(&smooth, params, progress, Resample::Smoothed) {
+                if failed(&again.report.shrink) < best_share(&best) {
+                    let why = format!(
+                        "{:.0}% of the ascents failed on the mesh as given, {:.0}% once smoothed ({SMOOTHING_PASSES} \
+                         Taubin passes): the skeleton is the smoothed surface's (a noisy scan?)",
+                        100.0 * failed(&stats),
+                        100.0 * failed(&again.report.shrink),
+                    );
+                    best = Some((again, why));
+                }
+            }
+        }
+        if let Some((mut again, why)) = best {
+            again.report.warnings.insert(0, why);
+            // Every run: the first's time is the retries' cost.
+            again.report.timings.total = t_all.elapsed().as_secs_f64();
+            return Ok(again);
         }
     }
     if stats.converged == 0 {

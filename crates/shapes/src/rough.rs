@@ -319,6 +319,21 @@ fn mean_edge(mesh: &TriMesh) -> f64 {
     sum / (3 * mesh.triangles().len()).max(1) as f64
 }
 
+/// `mesh` with every vertex moved by Gaussian noise of `sigma` mean edge
+/// lengths along each axis (Box–Muller over a fixed seed): a noisy scan,
+/// whose triangles fold over each other where the noise exceeds an edge.
+pub fn jittered(mesh: &TriMesh, sigma: f64, seed: u64) -> TriMesh {
+    let s = sigma * mean_edge(mesh);
+    let mut state = seed;
+    let mut gauss = || {
+        let (u, v) = (crate::rng::uniform(&mut state).max(1e-300), crate::rng::uniform(&mut state));
+        (-2.0 * u.ln()).sqrt() * (std::f64::consts::TAU * v).cos()
+    };
+    let moved: Vec<DVec3> = mesh.positions().iter().map(|&p| p + s * DVec3::new(gauss(), gauss(), gauss())).collect();
+    let tris: Vec<[u64; 3]> = mesh.triangles().iter().map(|t| t.map(u64::from)).collect();
+    TriMesh::new(moved, tris).expect("moved vertices keep a valid mesh valid").0
+}
+
 /// Thirty separate bodies on a 6 × 5 grid, none touching: spheres,
 /// capsules in five directions and tori in three planes, in turn, each
 /// scaled by 0.6 to 1 (so the thinnest are a quarter of the thickest): a
