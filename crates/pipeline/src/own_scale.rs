@@ -103,8 +103,12 @@ pub(crate) fn redo_small_bodies(
     let tiny: Vec<bool> = share.iter().map(|&s| s < MIN_BODY_SHARE).collect();
     let (label, n_labels) = skel.component_labels();
     let missing_loops = fewer_loops_than_genus(skel, &label, n_labels, &nodes_of, max_loops);
+    let ball = round_bodies(skel, cube, bodies, &nodes_of, prepared);
     let redo = |b: usize| {
-        tiny[b] || nodes_of[b].len() < FEW_NODES || failed(b) || (missing_loops[b] && share[b] < LOOPS_REDO_SHARE)
+        tiny[b]
+            || (nodes_of[b].len() < FEW_NODES && !ball[b])
+            || failed(b)
+            || (missing_loops[b] && share[b] < LOOPS_REDO_SHARE)
     };
     // Each body's triangles, gathered in one pass: scanning the whole mesh
     // per small body would make a scene of many small parts quadratic.
@@ -158,6 +162,43 @@ pub(crate) fn redo_small_bodies(
     gone.sort_unstable();
     remove_nodes(skel, &gone);
     done
+}
+
+/// A body with one node whose inscribed ball reaches this share of its
+/// farthest vertex is a ball (dimensionless): its node is its skeleton,
+/// and a run on its own scale would find the same node again, at the cost
+/// of a whole run (a scene of thirty balls spent 35 s on them). A ball
+/// reads about 1, a cube 0.58, a 2:1 box 0.41, so anything less round is
+/// still run again.
+const ROUND_SHARE: f64 = 0.8;
+
+/// Whether each body got a single node that is the centre of a ball
+/// filling it ([`ROUND_SHARE`]).
+fn round_bodies(
+    skel: &Skeleton,
+    cube: &TriMesh,
+    bodies: &Bodies,
+    nodes_of: &[Vec<u32>],
+    prepared: &CubeMesh,
+) -> Vec<bool> {
+    let centre: Vec<Option<(DVec3, f64)>> = nodes_of
+        .iter()
+        .map(|n| match n.as_slice() {
+            [k] if !skel.radius.is_empty() => {
+                let k = *k as usize;
+                let scale = prepared.normalization.scale;
+                Some((prepared.normalization.to_cube(skel.nodes[k]), skel.radius[k] / scale))
+            }
+            _ => None,
+        })
+        .collect();
+    let mut farthest = vec![0.0f64; bodies.count];
+    for (v, &b) in bodies.vertex_body.iter().enumerate() {
+        if let Some(Some((c, _))) = centre.get(b as usize) {
+            farthest[b as usize] = farthest[b as usize].max(cube.positions()[v].distance(*c));
+        }
+    }
+    centre.iter().zip(&farthest).map(|(c, &f)| c.is_some_and(|(_, r)| f > 0.0 && r >= ROUND_SHARE * f)).collect()
 }
 
 /// How a body redone got its new skeleton.
