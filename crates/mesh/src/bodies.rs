@@ -104,6 +104,19 @@ pub struct Bodies {
     /// Whether each triangle is part of a wall inside the solid; empty
     /// when none is.
     pub wall: Vec<bool>,
+    /// Pairs of vertices `[a, b]` (`a < b`) of different components that
+    /// are neighbours on the solid's surface though no mesh edge joins
+    /// them: where a part enters another, each vertex on the rim of its
+    /// buried region with the nearest unburied vertex of the part it
+    /// enters. A union's surface is its parts' exposed pieces glued along
+    /// the curves where they cross, and these pairs stand for the glue: a
+    /// limb modelled as a separate shell pushed into a body is joined to
+    /// the body wherever a welded one would be by its mesh edges.
+    pub seams: Vec<[u32; 2]>,
+    /// For each buried vertex, the component of another part that holds
+    /// it deepest; `u32::MAX` for the others (and for a wall's vertices,
+    /// held by their own component). Empty when nothing is held.
+    pub holder: Vec<u32>,
 }
 
 impl Bodies {
@@ -135,6 +148,8 @@ impl Bodies {
         let nc = comps.count;
         let mut buried = vec![false; n];
         let mut parent: Vec<u32> = (0..nc as u32).collect();
+        let mut holder = vec![u32::MAX; n];
+        let mut seams = Vec::new();
         if nc > 1 {
             let pos = mesh.positions();
             let mut tris_of: Vec<Vec<[u32; 3]>> = vec![Vec::new(); nc];
@@ -198,6 +213,13 @@ impl Bodies {
             // A vertex in the solid of the others joins its component to
             // each part that holds it; one inside a cavity of its shell
             // (the sum below ½) joins none.
+            // The part holding each buried vertex deepest.
+            let mut deepest = vec![0.0f64; n];
+            for &(v, d, w) in &touched {
+                if buried[v as usize] && w > deepest[v as usize] {
+                    (deepest[v as usize], holder[v as usize]) = (w, d);
+                }
+            }
             for (v, d, _) in touched {
                 if others_winding[v as usize] > INSIDE_OTHER {
                     let c = comps.vertex_label[v as usize];
@@ -205,6 +227,11 @@ impl Bodies {
                     parent[a.max(b) as usize] = a.min(b);
                 }
             }
+        }
+        if holder.iter().any(|&h| h != u32::MAX) {
+            seams = seams_of(mesh, comps, &buried, &holder);
+        } else {
+            holder = Vec::new();
         }
         let wall = internal_walls(mesh, &mut buried);
         let mut label_of_root = vec![u32::MAX; nc];
@@ -224,13 +251,58 @@ impl Bodies {
             .iter()
             .map(|&c| if c == u32::MAX { u32::MAX } else { of_component[c as usize] })
             .collect();
-        Self { vertex_body, of_component, count: n_components.len(), buried, n_components, wall }
+        Self { vertex_body, of_component, count: n_components.len(), buried, n_components, wall, seams, holder }
     }
 
     /// Vertices inside the solid rather than on its boundary.
     pub fn n_buried(&self) -> usize {
         self.buried.iter().filter(|&&b| b).count()
     }
+}
+
+/// The seams of [`Bodies::seams`]: each unburied vertex on a mesh edge to
+/// a buried one (`holder` the part holding that one) paired with the
+/// nearest unburied vertex of the holder, deduplicated and sorted.
+fn seams_of(mesh: &TriMesh, comps: &Components, buried: &[bool], holder: &[u32]) -> Vec<[u32; 2]> {
+    let mut rim: Vec<(u32, u32)> = Vec::new();
+    for t in mesh.triangles() {
+        for k in 0..3 {
+            let (a, b) = (t[k], t[(k + 1) % 3]);
+            for (u, v) in [(a, b), (b, a)] {
+                if !buried[u as usize] && buried[v as usize] && holder[v as usize] != u32::MAX {
+                    rim.push((holder[v as usize], u));
+                }
+            }
+        }
+    }
+    rim.sort_unstable();
+    rim.dedup();
+    let pos = mesh.positions();
+    let mut exposed_of: Vec<Vec<u32>> = vec![Vec::new(); comps.count];
+    let mut needed = vec![false; comps.count];
+    for &(d, _) in &rim {
+        needed[d as usize] = true;
+    }
+    for (v, &c) in comps.vertex_label.iter().enumerate() {
+        if c != u32::MAX && needed[c as usize] && !buried[v] {
+            exposed_of[c as usize].push(v as u32);
+        }
+    }
+    let mut seams: Vec<[u32; 2]> = rim
+        .chunk_by(|x, y| x.0 == y.0)
+        .flat_map(|group| {
+            let exposed = &exposed_of[group[0].0 as usize];
+            let index = crate::spatial::PointIndex::new(&exposed.iter().map(|&v| pos[v as usize]).collect::<Vec<_>>());
+            group
+                .iter()
+                .filter_map(|&(_, u)| index.nearest(pos[u as usize]).map(|(k, _)| (u, exposed[k])))
+                .map(|(u, w)| [u.min(w), u.max(w)])
+                .collect::<Vec<_>>()
+        })
+        .collect();
+    seams.sort_unstable();
+    seams.dedup();
+    seams
 }
 
 /// For each component, the other components whose boxes overlap its box,

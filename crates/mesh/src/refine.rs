@@ -45,14 +45,46 @@ pub fn median_edge(mesh: &TriMesh) -> f64 {
     *len.select_nth_unstable_by(mid, f64::total_cmp).1
 }
 
+/// The vertices of the components of `mesh` (labelled by `comps`) that
+/// have more than `share` of their area in triangles with an edge longer
+/// than `len`, which lie farther than about `len / 2` from every vertex;
+/// `None` when no component has. Area, not a count of edges: a CAD export
+/// or a shell built from primitives can have nearly all its vertices in
+/// small fillets or caps and nearly all its surface in a few long slivers
+/// between them. By component, since a part that is all slivers beside a
+/// finely meshed one is unseen however small its share of the whole.
+pub fn unseen_parts(mesh: &TriMesh, comps: &crate::Components, len: f64, share: f64) -> Option<Vec<bool>> {
+    let pos = mesh.positions();
+    let mut area = vec![(0.0f64, 0.0f64); comps.count];
+    for (t, &c) in mesh.triangles().iter().zip(&comps.triangle_label) {
+        let [a, b, p] = t.map(|v| pos[v as usize]);
+        let at = 0.5 * (b - a).cross(p - a).length();
+        let longest = a.distance(b).max(b.distance(p)).max(p.distance(a));
+        let s = &mut area[c as usize];
+        s.1 += at;
+        if longest > len {
+            s.0 += at;
+        }
+    }
+    let unseen: Vec<bool> = area.iter().map(|&(l, a)| a > 0.0 && l > share * a).collect();
+    unseen.iter().any(|&u| u).then(|| comps.vertex_label.iter().map(|&c| c != u32::MAX && unseen[c as usize]).collect())
+}
+
 /// `mesh` with every edge longer than `max_len` split at its midpoint,
 /// pass after pass, until none is: the same surface, its triangles
 /// subdivided, the input's vertices first with their indices unchanged and
 /// the new ones after them, faces keeping their orientation. A mesh whose
 /// edges are all short enough comes back as it is.
 pub fn split_long_edges(mesh: &TriMesh, max_len: f64) -> TriMesh {
+    split_long_edges_of(mesh, max_len, &vec![true; mesh.n_vertices()])
+}
+
+/// [`split_long_edges`] for the edges between vertices with `part[v]`
+/// only (a set of whole components, so the result stays conforming).
+pub fn split_long_edges_of(mesh: &TriMesh, max_len: f64, part: &[bool]) -> TriMesh {
     let mut positions = mesh.positions().to_vec();
     let mut triangles: Vec<[u32; 3]> = mesh.triangles().to_vec();
+    let mut part = part.to_vec();
     // Each pass halves the long edges; the cap only guards a non-finite
     // or vanishing limit, which the callers do not pass.
     for _ in 0..64 {
@@ -63,10 +95,14 @@ pub fn split_long_edges(mesh: &TriMesh, max_len: f64) -> TriMesh {
         let mut midpoint: HashMap<[u32; 2], u32> = HashMap::new();
         for e in &edges.edges {
             let (a, b) = (positions[e[0] as usize], positions[e[1] as usize]);
-            if a.distance(b) > max_len {
+            if a.distance(b) > max_len && part[e[0] as usize] && part[e[1] as usize] {
                 midpoint.insert(*e, positions.len() as u32);
                 positions.push(0.5 * (a + b));
+                part.push(true);
             }
+        }
+        if midpoint.is_empty() {
+            break;
         }
         let mid = |a: u32, b: u32| midpoint.get(&[a.min(b), a.max(b)]).copied();
         let mut next = Vec::with_capacity(triangles.len() * 2);

@@ -185,6 +185,33 @@ impl Components {
             .collect()
     }
 
+    /// The boundary loops of each component that are not boundary of
+    /// `whole`, a mesh it was cut from by taking triangles away (`whole` =
+    /// [`EdgeTopology::of`] that mesh), each as its component and its
+    /// vertices: where a part of a union was cut along the region buried
+    /// in another part, the seams along which the union's surface is
+    /// glued, not holes.
+    pub fn cut_loops(
+        &self,
+        triangles: &[[u32; 3]],
+        edges: &EdgeTopology,
+        whole: &EdgeTopology,
+    ) -> Vec<(u32, Vec<u32>)> {
+        if edges.n_boundary() == 0 {
+            return Vec::new();
+        }
+        let on_boundary_of_whole = |a: u32, b: u32| {
+            let e = [a.min(b), a.max(b)];
+            whole.edges.binary_search(&e).is_ok_and(|i| whole.face_count[i] == 1)
+        };
+        boundary_walks(triangles, edges)
+            .0
+            .into_iter()
+            .filter(|(walk, _)| walk.len() >= 2 && !on_boundary_of_whole(walk[0], walk[1]))
+            .map(|(walk, _)| (self.vertex_label[walk[0] as usize], walk))
+            .collect()
+    }
+
     /// The genus of each component with its holes capped, whatever their
     /// size: the handles of the solid a user sees. A hole is a missed spot
     /// or a cut, and neither adds a handle; an opening that cuts through a

@@ -254,6 +254,15 @@ enum Resample {
     Smoothed,
 }
 
+/// A component of the mesh with more than this share of its area in
+/// triangles with an edge longer than twice the RBF radius (whose middles
+/// no constraint reaches within a kernel's width) has its long edges split
+/// before the fit, even when most of the mesh's edges are short: slivers
+/// between fine caps or fillets. Not lower: a hand whose palm is 7% such
+/// triangles gives its five fingers as it is and loses one refined
+/// (docs/TUNING.md).
+pub const UNSEEN_AREA_SHARE: f64 = 0.25;
+
 /// Taubin passes of the smoothed retry ([`run`]): enough to damp noise of
 /// a couple of edge lengths, few enough to keep a finger (measured in
 /// docs/TUNING.md).
@@ -277,11 +286,21 @@ fn fit_field_sampled(input: &TriMesh, params: &Params, resample: Resample) -> Re
     // ones come after them).
     // The longest edge first: it costs no allocation, and where it is
     // short enough the median is too.
+    // So is one with much of its area beyond the field's reach of any
+    // vertex, however fine the rest ([`UNSEEN_AREA_SHARE`]).
     let max_edge = params.fit.max_edge;
-    let refine = rbfskel_mesh::refine::longest_edge(&prepared.cube) > max_edge
+    let longest = rbfskel_mesh::refine::longest_edge(&prepared.cube);
+    let reach = 2.0 * params.fit.rbf_radius.unwrap_or_else(|| default_rbf_radius(prepared.cube.mean_edge_length()));
+    let mut refine = longest > max_edge
         && (resample == Resample::Always || rbfskel_mesh::refine::median_edge(&prepared.cube) > max_edge);
     if refine {
         prepared.cube = rbfskel_mesh::refine::split_long_edges(&prepared.cube, params.fit.max_edge);
+    } else if longest > reach {
+        let comps = Components::of(&prepared.cube);
+        if let Some(part) = rbfskel_mesh::refine::unseen_parts(&prepared.cube, &comps, reach, UNSEEN_AREA_SHARE) {
+            prepared.cube = rbfskel_mesh::refine::split_long_edges_of(&prepared.cube, max_edge, &part);
+            refine = true;
+        }
     }
     let components = Components::of(&prepared.cube);
     let bodies = Bodies::of(&prepared.cube, &components);

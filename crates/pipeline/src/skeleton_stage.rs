@@ -8,7 +8,7 @@ use rayon::prelude::*;
 use rbfskel_field::Field;
 use rbfskel_mesh::bodies::Bodies;
 use rbfskel_mesh::spatial::SurfaceDistance;
-use rbfskel_mesh::{Components, CubeMesh, EdgeTopology};
+use rbfskel_mesh::{Components, CubeMesh, EdgeTopology, TriMesh};
 use rbfskel_skeleton::centre::{self, SurfaceSamples};
 use rbfskel_skeleton::cluster;
 use rbfskel_skeleton::prune::{PruneParams, PruneStats};
@@ -80,21 +80,50 @@ pub(crate) fn build(
     let inside = rbfskel_mesh::inside::InsideTest::new(if bodies.wall.is_empty() { cube } else { surface });
     let n_outside = keep_clusters_inside(&mut clusters, &mut field_places, &inside);
     let min_value = 0.5 * params.fit.constraints.inner_value;
-    let (raw, graph) = connect::link_clusters(
-        field,
-        &clusters.centres,
-        &clusters.of_point,
-        &et.edges,
-        &inside,
-        params.shrink.step,
-        min_value,
-    );
+    // Clusters are linked where their vertices are neighbours on the
+    // solid's surface: along mesh edges, and across the seams where one
+    // part enters another. A seam's ends are the vertices nearest the
+    // crossing, whose climbs fail most often, so each end stands for the
+    // nearest vertex along its part's edges that reached a cluster; the
+    // pairs enter the graph as extra vertices joined by an edge.
+    let (edges, cluster_of): Linked = if bodies.seams.is_empty() {
+        ((&et.edges[..]).into(), (&clusters.of_point[..]).into())
+    } else {
+        let mut nearest = clusters.of_point.clone();
+        connect::map_every_vertex(&et.edges, &mut nearest);
+        let n = nearest.len() as u32;
+        let mut of = clusters.of_point.clone();
+        let mut edges = et.edges.clone();
+        for (k, &[u, w]) in bodies.seams.iter().enumerate() {
+            of.extend([nearest[u as usize], nearest[w as usize]]);
+            edges.push([n + 2 * k as u32, n + 2 * k as u32 + 1]);
+        }
+        (edges.into(), of.into())
+    };
+    let (raw, graph) =
+        connect::link_clusters(field, &clusters.centres, &cluster_of, &edges, &inside, params.shrink.step, min_value);
+    // A body is one solid: the pieces the links left apart are joined.
+    let mut group = vec![0u32; clusters.centres.len()];
+    for (v, c) in clusters.of_point.iter().enumerate() {
+        if let Some(c) = c {
+            group[*c as usize] = bodies.vertex_body[v];
+        }
+    }
+    let (graph, _) = connect::join_body_pieces(&clusters.centres, &graph, &group, &inside, params.shrink.step);
     let radius: Vec<f64> = clusters.centres.par_iter().map(|&c| distance(c)).collect();
     // The genus is the solid's: a shell buried inside another or a wall
     // inside one is no part of its boundary.
     let max_loops = match boundary.as_ref() {
-        None => loops_of_bodies(bodies, comps, cube.triangles(), &et),
-        Some(solid) => loops_of_bodies(bodies, &Components::of(solid), solid.triangles(), &EdgeTopology::of(solid)),
+        None => loops_of_bodies(cube, bodies, comps, comps, cube.triangles(), &et, &et),
+        Some(solid) => loops_of_bodies(
+            cube,
+            bodies,
+            comps,
+            &Components::of(solid),
+            solid.triangles(),
+            &EdgeTopology::of(solid),
+            &et,
+        ),
     };
     let (kept, prune_stats) = prune_clusters(&clusters, &radius, &graph, bodies, &max_loops, &dist, params, resolved);
     let prune::Kept { centres: mut kept_centres, radius: mut kept_radius, links, cluster, node_of_cluster } = kept;
@@ -158,6 +187,11 @@ pub(crate) fn build(
         max_loops,
     }
 }
+
+/// The vertex pairs clusters are linked through, and the cluster of each
+/// vertex: the mesh's own, or with the seams' pairs added as extra
+/// vertices.
+type Linked<'a> = (std::borrow::Cow<'a, [[u32; 2]]>, std::borrow::Cow<'a, [Option<u32>]>);
 
 /// Drops the clusters outside the solid: a maximum of the field past an
 /// opening of the surface, or beyond a part thinner than the field
@@ -223,35 +257,147 @@ fn prune_clusters(
 }
 
 /// The loops each body's skeleton may keep, from the solid's surface
-/// (`surface`, its components `solid`: the mesh without the faces buried
-/// in the solid, so a shell or a wall inside it does not hide its genus).
+/// (`surface`, its components `solid`, its edges `et`: the mesh without
+/// the faces buried in the solid, so a shell or a wall inside it does not
+/// hide its genus; `whole` the edges of `mesh`, the mesh it was cut from,
+/// whose components are `comps`).
+///
 /// A body bounded by one component: its genus with its holes capped
 /// (`Components::capped_genus`). A body bounded by several closed ones (a
 /// hollow ball, a part with cavities): their genera summed, since a solid
-/// has half as many independent loops as its boundary. None known
-/// (`None`) for shells passing through each other, whose union's genus
-/// their cut-open pieces do not give.
-fn loops_of_bodies(bodies: &Bodies, solid: &Components, surface: &[[u32; 3]], et: &EdgeTopology) -> Vec<Option<usize>> {
+/// has half as many independent loops as its boundary. A body of parts
+/// passing through each other: its surface is the parts' exposed pieces
+/// glued along the curves where they cross, and a curve has χ = 0, so its
+/// χ is the exposed pieces' summed, each with its own holes capped and
+/// its cuts left open; its genus is (2 − χ)/2. A part that crosses
+/// another between its vertices shows no cut of its own, only the other
+/// part's cut loops around it: its buried regions are then found from
+/// those loops (two loops whose centres are joined by a segment inside the
+/// part bound one region: a leg through a plate), each a region of genus
+/// 0 with b loops (χ = 2 − b) taken off its χ. Where χ comes out odd the
+/// genus is rounded up: more loops allowed, never a real one opened.
+/// `None` (no bound) where the pieces are non-manifold or show no cut at
+/// all (open shells merely touching).
+fn loops_of_bodies(
+    mesh: &TriMesh,
+    bodies: &Bodies,
+    comps: &Components,
+    solid: &Components,
+    surface: &[[u32; 3]],
+    et: &EdgeTopology,
+    whole: &EdgeTopology,
+) -> Vec<Option<usize>> {
     let genus = solid.capped_genus(surface, et);
-    let closed: Vec<bool> = solid.euler(surface, et).iter().map(|e| e.closed).collect();
-    // The body of each component of the solid's surface.
+    let euler = solid.euler(surface, et);
+    // The cut loops of each piece: the part (component of `mesh`) holding
+    // each, and its centre.
+    let mut cuts: Vec<Vec<(u32, DVec3)>> = vec![Vec::new(); solid.count];
+    if !bodies.holder.is_empty() {
+        let pos = mesh.positions();
+        for (piece, walk) in solid.cut_loops(surface, et, whole) {
+            let h = bodies.holder[walk[0] as usize];
+            if h != u32::MAX {
+                let centre = walk.iter().map(|&v| pos[v as usize]).sum::<DVec3>() / walk.len() as f64;
+                cuts[piece as usize].push((h, centre));
+            }
+        }
+    }
+    // The body and the part of each component of the solid's surface.
     let mut body_of = vec![u32::MAX; solid.count];
+    let mut part_of = vec![u32::MAX; solid.count];
     for (v, &c) in solid.vertex_label.iter().enumerate() {
         if c != u32::MAX && body_of[c as usize] == u32::MAX {
             body_of[c as usize] = bodies.vertex_body[v];
+            part_of[c as usize] = comps.vertex_label[v];
         }
     }
     let mut parts = vec![Vec::new(); bodies.count];
     for (c, &b) in body_of.iter().enumerate() {
         parts[b as usize].push(c);
     }
+    let glued = |cs: &[usize]| -> Option<usize> {
+        // The cut loops each part holds: the part cut, and the loop's centre.
+        let mut held: std::collections::BTreeMap<u32, Vec<(u32, DVec3)>> = std::collections::BTreeMap::new();
+        for &c in cs {
+            for &(h, centre) in &cuts[c] {
+                held.entry(h).or_default().push((part_of[c], centre));
+            }
+        }
+        let part_triangles = |part: u32| {
+            mesh.triangles().iter().zip(&comps.triangle_label).filter(move |&(_, &l)| l == part).map(|(t, _)| *t)
+        };
+        let solid_of = |part: u32| {
+            let tris: Vec<[u32; 3]> = part_triangles(part).collect();
+            rbfskel_mesh::inside::InsideTest::of_triangles(mesh.positions(), &tris)
+        };
+        if held.is_empty() {
+            return None;
+        }
+        let cut_parts: std::collections::BTreeSet<u32> =
+            cs.iter().filter(|&&c| !cuts[c].is_empty()).map(|&c| part_of[c]).collect();
+        let (mut chi, mut shells_genus) = (0i64, 0usize);
+        for &c in cs {
+            let (e, g) = (&euler[c], genus[c]?);
+            let holds = held.contains_key(&part_of[c]);
+            if e.closed && !holds {
+                // A shell of its own: a cavity's wall.
+                shells_genus += g;
+            } else if e.closed && cut_parts.contains(&part_of[c]) {
+                // Seen cut elsewhere: its pieces are counted there.
+                chi += e.chi;
+            } else if e.closed {
+                // Uncut: its buried regions from the loops around it. Two
+                // loops on the same part bound one region when this part's
+                // surface runs from one to the other inside that part: the
+                // points of its surface nearest the segment between the
+                // loops' centres are inside it, as a leg's are along the
+                // plate it crosses; the bar a ring dips through, from the
+                // ring's entry to its exit, is not.
+                let loops = &held[&part_of[c]];
+                let own = TriMesh::new(
+                    mesh.positions().to_vec(),
+                    part_triangles(part_of[c]).map(|t| t.map(u64::from)).collect(),
+                )
+                .ok()?
+                .0;
+                let own = SurfaceDistance::new(&own);
+                let mut other = std::collections::BTreeMap::new();
+                let mut region: Vec<u32> = (0..loops.len() as u32).collect();
+                for i in 0..loops.len() {
+                    for j in i + 1..loops.len() {
+                        let ((a, p), (b, q)) = (loops[i], loops[j]);
+                        if a != b {
+                            continue;
+                        }
+                        let near: Option<Vec<DVec3>> =
+                            (1..8).map(|k| own.closest(p.lerp(q, k as f64 / 8.0)).map(|(x, _)| x)).collect();
+                        let cut = other.entry(a).or_insert_with(|| solid_of(a));
+                        if near.is_some_and(|near| cut.flags(&near).iter().all(|&f| f)) {
+                            rbfskel_skeleton::graph::paths::union(&mut region, i as u32, j as u32);
+                        }
+                    }
+                }
+                let mut sizes: std::collections::BTreeMap<u32, i64> = std::collections::BTreeMap::new();
+                for i in 0..loops.len() as u32 {
+                    *sizes.entry(rbfskel_mesh::union_find::find(&mut region, i)).or_default() += 1;
+                }
+                chi += e.chi - sizes.values().map(|b| 2 - b).sum::<i64>();
+            } else if cuts[c].is_empty() {
+                return None;
+            } else {
+                let own_holes = e.boundary_loops - cuts[c].len() as i64;
+                chi += e.chi + own_holes;
+            }
+        }
+        Some(usize::try_from((2 - chi + 1) / 2).unwrap_or(0) + shells_genus)
+    };
     parts
         .iter()
         .map(|cs| match cs.as_slice() {
             [] => None,
             [c] => genus[*c],
-            cs if cs.iter().all(|&c| closed[c]) => cs.iter().map(|&c| genus[c]).sum(),
-            _ => None,
+            cs if cs.iter().all(|&c| euler[c].closed) && bodies.holder.is_empty() => cs.iter().map(|&c| genus[c]).sum(),
+            cs => glued(cs),
         })
         .collect()
 }

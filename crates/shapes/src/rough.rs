@@ -494,6 +494,50 @@ pub fn sliver_capsule(half_length: f64, radius: f64, around: usize) -> TriMesh {
     TriMesh::new(pos, tris).expect("a sliver capsule is valid").0
 }
 
+/// `shape`, a union of capsules, as a model built from primitives is
+/// exported: each capsule a [`sliver_capsule`] of its own (`around`
+/// vertices round), placed on its axis, all of them passing through each
+/// other as separate shells. Nearly every vertex is on a cap; the
+/// cylinders between are long slivers, and the parts meet nowhere along a
+/// mesh edge.
+///
+/// # Panics
+/// If a primitive is not a capsule with two distinct ends.
+pub fn sliver_soup(shape: &Shape, around: usize) -> TriMesh {
+    let (mut pos, mut tris) = (Vec::new(), Vec::new());
+    for p in &shape.primitives {
+        let Primitive::Capsule { a, b, radius } = *p else { panic!("{}: only capsules", shape.name) };
+        assert!(a != b, "{}: a ball is no sliver capsule", shape.name);
+        let turn = glam::DQuat::from_rotation_arc(DVec3::X, (b - a).normalize());
+        let part = sliver_capsule(0.5 * a.distance(b), radius, around).map_positions(|q| 0.5 * (a + b) + turn * q);
+        let base = pos.len() as u64;
+        pos.extend_from_slice(part.positions());
+        tris.extend(part.triangles().iter().map(|t| t.map(|v| base + u64::from(v))));
+    }
+    TriMesh::new(pos, tris).expect("placed sliver capsules are valid").0
+}
+
+/// A bar along x (half extents 1.5 × 0.2 × 0.2, a box of 12 triangles) and
+/// a ring of slivers ([`sliver_torus`], radius 0.6, tube 0.15) standing in
+/// the xz plane around its middle, passing through the bar at x = ±0.6:
+/// two separate shells whose union has two handles (the ring's upper and
+/// lower arcs, each closed by the bar between the crossings).
+pub fn ring_through_bar() -> TriMesh {
+    let bar = TriMesh::cuboid(v(1.5, 0.2, 0.2));
+    let stand = glam::DQuat::from_rotation_x(std::f64::consts::FRAC_PI_2);
+    let ring = sliver_torus(0.6, 0.15, 32, 12).map_positions(|q| stand * q);
+    nested(&bar, &ring, false)
+}
+
+/// A ball of radius 1 (meshed with about `vertices` vertices) with a
+/// 24-sided [`prism`] of radius 0.15 and length 4 through its centre:
+/// two shells, the prism's sides slivers as long as it is, whose union's
+/// skeleton is the prism's axis.
+pub fn skewer(vertices: usize) -> TriMesh {
+    let ball = Shape { name: "ball", primitives: vec![Primitive::sphere(DVec3::ZERO, 1.0)], noise: None };
+    nested(&ball.mesh(vertices), &prism(24, 0.15, 2.0), false)
+}
+
 /// A torus around the z axis (radii `big` and `small`) as CAD exports
 /// tessellate a revolved part: `rings` rings of `around` vertices each,
 /// evenly round the big circle, joined by bands of slivers as long as a
@@ -779,6 +823,26 @@ pub fn all(vertices: usize) -> Vec<Rough> {
             leaves: 0,
         },
         Rough {
+            name: "ring_through_bar".into(),
+            what: "a ring of slivers through a 12-triangle bar, two shells whose union has two handles",
+            mesh: ring_through_bar(),
+            shape: None,
+            same_solid: false,
+            components: 1,
+            loops: 2,
+            leaves: 2,
+        },
+        Rough {
+            name: "skewer".into(),
+            what: "a 24-sided prism of slivers through a ball, two shells",
+            mesh: skewer(vertices),
+            shape: None,
+            same_solid: false,
+            components: 1,
+            loops: 0,
+            leaves: 2,
+        },
+        Rough {
             name: "capsule_slivers".into(),
             what: "a cylinder of slivers as long as the capsule, as CAD exports give",
             mesh: sliver_capsule(0.75, 0.25, around),
@@ -804,19 +868,35 @@ const HOLE_RADII: [f64; 5] = [0.015, 0.025, 0.035, 0.045, 0.03];
 ///
 /// - `scene`: every body gets its component and the topology is met, but
 ///   at 4,000 vertices the mean distance to the axes is above the bar
-///   (0.100 r; met at 40,000), and the skeleton stage takes about a
-///   minute at 4,000 and 40,000 vertices: a dozen small bodies are each
-///   run on their own scale with a dense field (`docs/TUNING.md`).
+///   (0.100 r; met at 40,000). Its balls are no longer run again on their
+///   own scale (`own_scale::ROUND_SHARE`): 16 s → 1.8 s, the same nodes'
+///   count and distances (`docs/TUNING.md`).
+/// - `quadruped_sliver_soup`: one component, no loop, every point inside,
+///   but 7 leaves for 6 (a second path down a front leg) and a mean
+///   distance of 0.16 r to the axes, coverage 93%: the thin legs' caps
+///   give the field little to hold them by.
 pub fn unmet(vertices: usize) -> Vec<Rough> {
     let scene = scene();
-    vec![Rough {
-        name: "scene".into(),
-        what: "thirty separate spheres, capsules and tori of varied size",
-        mesh: scene.mesh(vertices),
-        shape: Some(scene),
-        same_solid: true,
-        components: 30,
-        loops: 10,
-        leaves: 20,
-    }]
+    vec![
+        Rough {
+            name: "scene".into(),
+            what: "thirty separate spheres, capsules and tori of varied size",
+            mesh: scene.mesh(vertices),
+            shape: Some(scene),
+            same_solid: true,
+            components: 30,
+            loops: 10,
+            leaves: 20,
+        },
+        Rough {
+            name: "quadruped_sliver_soup".into(),
+            what: "each capsule a shell of its own, of slivers between fine caps, all passing through each other",
+            mesh: sliver_soup(&crate::quadruped(), (((vertices / 8) as f64) * 2.0).sqrt().round() as usize),
+            shape: Some(crate::quadruped()),
+            same_solid: true,
+            components: 1,
+            loops: 0,
+            leaves: 6,
+        },
+    ]
 }

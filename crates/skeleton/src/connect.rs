@@ -497,6 +497,92 @@ pub fn link_clusters(
     (raw, kept)
 }
 
+/// Clusters examined around each cluster by [`join_body_pieces`]: its
+/// nearest ones, of any piece.
+pub const JOIN_CANDIDATES: usize = 16;
+
+/// Joins the pieces of each body's cluster graph into one, and returns
+/// the graph with the links added and how many were. A body is one
+/// connected solid, so its skeleton is one connected graph; links from
+/// mesh edges leave it in pieces where the climbs between them failed (a
+/// part thinner than the field resolves, a crossing of two parts whose
+/// vertices near it climbed into the thicker one). Pieces are joined
+/// Kruskal style, shortest first, by segments between a cluster and one
+/// of its [`JOIN_CANDIDATES`] nearest in another piece of the same body
+/// (`group[c]`), each segment sampled every `step` and taken only if it
+/// stays inside the solid: a piece with no such neighbour stays apart.
+/// Deterministic: candidates are ordered by length, then by their ends.
+pub fn join_body_pieces(
+    centres: &[DVec3],
+    g: &ClusterGraph,
+    group: &[u32],
+    inside: &rbfskel_mesh::inside::InsideTest,
+    step: f64,
+) -> (ClusterGraph, usize) {
+    let n = centres.len();
+    let mut parent: Vec<u32> = (0..n as u32).collect();
+    for l in &g.links {
+        union(&mut parent, l[0], l[1]);
+    }
+    // Bodies with more than one piece.
+    let mut first_root: std::collections::HashMap<u32, u32> = std::collections::HashMap::new();
+    let mut split = std::collections::HashSet::new();
+    for c in 0..n as u32 {
+        let r = rbfskel_mesh::union_find::find(&mut parent, c);
+        match first_root.entry(group[c as usize]) {
+            std::collections::hash_map::Entry::Vacant(e) => {
+                e.insert(r);
+            }
+            std::collections::hash_map::Entry::Occupied(e) => {
+                if *e.get() != r {
+                    split.insert(group[c as usize]);
+                }
+            }
+        }
+    }
+    if split.is_empty() {
+        return (g.clone(), 0);
+    }
+    let members: Vec<u32> = (0..n as u32).filter(|&c| split.contains(&group[c as usize])).collect();
+    let index =
+        rbfskel_mesh::spatial::PointIndex::new(&members.iter().map(|&c| centres[c as usize]).collect::<Vec<_>>());
+    let roots: Vec<u32> = {
+        let mut p = parent.clone();
+        (0..n as u32).map(|c| rbfskel_mesh::union_find::find(&mut p, c)).collect()
+    };
+    let mut candidates: Vec<(f64, u32, u32)> = members
+        .par_iter()
+        .flat_map_iter(|&a| {
+            index
+                .nearest_n(centres[a as usize], JOIN_CANDIDATES + 1)
+                .into_iter()
+                .map(|(k, d2)| (d2, members[k]))
+                .filter(|&(_, b)| {
+                    a < b && group[a as usize] == group[b as usize] && roots[a as usize] != roots[b as usize]
+                })
+                .map(|(d2, b)| (d2, a, b))
+                .collect::<Vec<_>>()
+        })
+        .collect();
+    candidates.sort_by(|x, y| x.0.total_cmp(&y.0).then(x.1.cmp(&y.1)).then(x.2.cmp(&y.2)));
+    let mut out: Vec<([u32; 2], u32)> = g.links.iter().copied().zip(g.support.iter().copied()).collect();
+    let mut added = 0;
+    for (_, a, b) in candidates {
+        if rbfskel_mesh::union_find::find(&mut parent, a) == rbfskel_mesh::union_find::find(&mut parent, b) {
+            continue;
+        }
+        let one = ClusterGraph { links: vec![[a, b]], support: vec![0] };
+        let (pts, _) = link_samples(centres, &one, step);
+        if inside.flags(&pts).iter().all(|&f| f) {
+            union(&mut parent, a, b);
+            out.push(([a, b], 0));
+            added += 1;
+        }
+    }
+    out.sort_unstable();
+    (ClusterGraph { links: out.iter().map(|x| x.0).collect(), support: out.iter().map(|x| x.1).collect() }, added)
+}
+
 /// Moved attachments are drawn straight (see [`build_skeleton`]); one whose
 /// segment would leave the solid (a limb entering a curved body) goes back
 /// to the link it replaced, where that link is not already present.
