@@ -355,6 +355,40 @@ mod tests {
     }
 
     #[test]
+    fn a_part_pushed_into_another_is_seamed_to_it_along_the_crossing() {
+        // A thin bar pushed half into a thicker box from its +x face.
+        let mesh = join(&[
+            boxed(DVec3::new(0.5, 0.5, 0.5), DVec3::ZERO),
+            boxed(DVec3::new(0.6, 0.12, 0.12), DVec3::new(0.8, 0.03, 0.02)),
+        ]);
+        let comps = Components::of(&mesh);
+        let bodies = Bodies::of(&mesh, &comps);
+        assert_eq!(bodies.count, 1);
+        assert!(!bodies.seams.is_empty());
+        let pos = mesh.positions();
+        for &[a, b] in &bodies.seams {
+            let (ca, cb) = (comps.vertex_label[a as usize], comps.vertex_label[b as usize]);
+            assert_ne!(ca, cb, "a seam joins two parts");
+            assert!(!bodies.buried[a as usize] && !bodies.buried[b as usize], "both ends on the solid's surface");
+            // Both ends near the face x = 0.5 the bar crosses, within an
+            // edge of it.
+            for p in [pos[a as usize], pos[b as usize]] {
+                assert!((p.x - 0.5).abs() <= 0.21, "{p} is not at the crossing");
+            }
+        }
+        for (v, &h) in bodies.holder.iter().enumerate() {
+            assert_eq!(h != u32::MAX, bodies.buried[v], "a buried vertex has its holder, an exposed one none");
+        }
+        // Apart, nothing is held and nothing is seamed.
+        let apart = join(&[
+            boxed(DVec3::new(0.5, 0.5, 0.5), DVec3::ZERO),
+            boxed(DVec3::new(0.6, 0.12, 0.12), DVec3::new(2.0, 0.0, 0.0)),
+        ]);
+        let b = Bodies::of(&apart, &Components::of(&apart));
+        assert!(b.seams.is_empty() && b.holder.is_empty());
+    }
+
+    #[test]
     fn overlapping_shells_are_one_body_and_separate_ones_are_not() {
         // Halves chosen so that no vertex lies on another box's face, where
         // the winding is ½ and either answer would be right.

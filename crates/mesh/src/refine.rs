@@ -221,6 +221,32 @@ mod tests {
     }
 
     #[test]
+    fn only_a_part_mostly_of_slivers_is_unseen_and_split() {
+        // A finely split cube beside a long prism whose sides are slivers
+        // (a box of 12 triangles, 4 long): the prism alone is flagged, and
+        // splitting the flagged part leaves the cube's triangles as they were.
+        let cube = split_long_edges(&TriMesh::cuboid(DVec3::splat(0.5)), 0.1);
+        let stick = TriMesh::cuboid(DVec3::new(2.0, 0.05, 0.05)).map_positions(|p| p + DVec3::new(0.0, 2.0, 0.0));
+        let n = cube.n_vertices() as u64;
+        let pos: Vec<DVec3> = cube.positions().iter().chain(stick.positions()).copied().collect();
+        let tris: Vec<[u64; 3]> = cube
+            .triangles()
+            .iter()
+            .map(|t| t.map(u64::from))
+            .chain(stick.triangles().iter().map(|t| t.map(|v| u64::from(v) + n)))
+            .collect();
+        let both = TriMesh::new(pos, tris).unwrap().0;
+        let comps = crate::Components::of(&both);
+        let part = unseen_parts(&both, &comps, 0.4, 0.25).expect("the stick is unseen");
+        assert!(part[..n as usize].iter().all(|&p| !p) && part[n as usize..].iter().all(|&p| p));
+        let split = split_long_edges_of(&both, 0.1, &part);
+        assert!(longest_edge(&split) <= 0.1 + 1e-12);
+        assert_eq!(&split.triangles()[..cube.triangles().len()], cube.triangles(), "the cube untouched");
+        assert!((split.area() - both.area()).abs() < 1e-9 * both.area());
+        assert!(unseen_parts(&cube, &crate::Components::of(&cube), 0.4, 0.25).is_none());
+    }
+
+    #[test]
     fn a_fine_mesh_is_left_alone() {
         let b = TriMesh::cuboid(DVec3::splat(0.01));
         let same = split_long_edges(&b, 0.1);

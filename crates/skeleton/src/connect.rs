@@ -696,6 +696,30 @@ mod tests {
     use super::*;
 
     #[test]
+    fn a_bodys_pieces_are_joined_inside_the_solid_and_only_there() {
+        use rbfskel_mesh::TriMesh;
+        let bar = TriMesh::cuboid(DVec3::new(1.0, 0.1, 0.1));
+        let inside = rbfskel_mesh::inside::InsideTest::new(&bar);
+        // Two pieces along the bar, and a cluster above it (outside the
+        // solid between): the pieces are joined by their nearest ends.
+        let centres: Vec<DVec3> = [-0.8, -0.4, 0.3, 0.8].iter().map(|&x| DVec3::new(x, 0.0, 0.0)).collect();
+        let g = ClusterGraph { links: vec![[0, 1], [2, 3]], support: vec![1, 1] };
+        let (joined, added) = join_body_pieces(&centres, &g, &[0; 4], &inside, 0.02);
+        assert_eq!(added, 1);
+        assert_eq!(joined.links, [[0, 1], [1, 2], [2, 3]]);
+        // Different bodies are never joined.
+        let (_, added) = join_body_pieces(&centres, &g, &[0, 0, 1, 1], &inside, 0.02);
+        assert_eq!(added, 0);
+        // A piece reached only by segments that leave the solid stays apart
+        // (here it is wholly above the bar).
+        let mut off = centres.clone();
+        off[2] = DVec3::new(0.3, 0.5, 0.0);
+        off[3] = DVec3::new(0.8, 0.5, 0.0);
+        let (_, added) = join_body_pieces(&off, &g, &[0; 4], &inside, 0.02);
+        assert_eq!(added, 0);
+    }
+
+    #[test]
     fn every_vertex_of_a_body_gets_its_nearest_node_along_edges() {
         // A path 0-1-2-3-4 with nodes at 0 and 4, and an isolated vertex 5.
         let edges = [[0, 1], [1, 2], [2, 3], [3, 4]];
