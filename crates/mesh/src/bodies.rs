@@ -39,14 +39,12 @@ pub const WALL_SIDE: f64 = 0.4;
 /// The triangles of walls inside the solid (see [`WALL_SIDE`]), and their
 /// vertices marked as buried but for those on the edges where a wall meets
 /// the rest of the surface, which are on the boundary too. Such a wall meets
-/// the surface along edges of three or more triangles, so a mesh without an
-/// edge on an odd number of triangles is not looked at (nor one whose walls
-/// meet it only along edges of four); empty then.
-fn internal_walls(mesh: &TriMesh, buried: &mut [bool]) -> Vec<bool> {
-    if crate::topology::every_edge_even(mesh) {
-        return Vec::new();
-    }
-    let edges = crate::EdgeTopology::of(mesh);
+/// the surface along edges of three or more triangles (`edges` =
+/// [`crate::EdgeTopology::of`] the mesh), so a mesh without one is not
+/// looked at; empty then. Edges of four count: two shells welded where
+/// they touch (a post under a bar, their contact faces on one another)
+/// meet there.
+fn internal_walls(mesh: &TriMesh, edges: &crate::EdgeTopology, buried: &mut [bool]) -> Vec<bool> {
     if edges.n_nonmanifold() == 0 {
         return Vec::new();
     }
@@ -144,6 +142,12 @@ impl Bodies {
     /// Finds the bodies of `mesh`, whose components are `comps`. Labels
     /// are in order of each body's lowest component, so deterministic.
     pub fn of(mesh: &TriMesh, comps: &Components) -> Self {
+        Self::of_with_edges(mesh, comps, &crate::EdgeTopology::of(mesh))
+    }
+
+    /// [`Bodies::of`] with the mesh's edges (`edges` =
+    /// [`crate::EdgeTopology::of`] `mesh`) already at hand.
+    pub fn of_with_edges(mesh: &TriMesh, comps: &Components, edges: &crate::EdgeTopology) -> Self {
         let n = mesh.n_vertices();
         let nc = comps.count;
         let mut buried = vec![false; n];
@@ -233,7 +237,7 @@ impl Bodies {
         } else {
             holder = Vec::new();
         }
-        let wall = internal_walls(mesh, &mut buried);
+        let wall = internal_walls(mesh, edges, &mut buried);
         let mut label_of_root = vec![u32::MAX; nc];
         let mut of_component = vec![0u32; nc];
         let mut n_components = Vec::new();

@@ -223,6 +223,8 @@ pub struct FittedField {
     pub normals: Vec<DVec3>,
     /// The connected components of `prepared.cube`.
     pub components: Components,
+    /// Its edges, shared by the bodies and the skeleton stage.
+    pub edges: rbfskel_mesh::EdgeTopology,
     /// Its bodies.
     pub bodies: Bodies,
     /// Seconds spent orienting, normalising and sampling, and fitting.
@@ -303,7 +305,8 @@ fn fit_field_sampled(input: &TriMesh, params: &Params, resample: Resample) -> Re
         }
     }
     let components = Components::of(&prepared.cube);
-    let bodies = Bodies::of(&prepared.cube, &components);
+    let edges = rbfskel_mesh::EdgeTopology::of(&prepared.cube);
+    let bodies = Bodies::of_with_edges(&prepared.cube, &components, &edges);
     // A wall inside the solid is no part of its boundary: the normals of
     // the vertices where it meets the boundary come from the boundary's
     // faces alone (the solid's surface keeps the vertices' indices).
@@ -354,7 +357,18 @@ fn fit_field_sampled(input: &TriMesh, params: &Params, resample: Resample) -> Re
     }
     let normals = sample.normals;
     let seconds = (prepare_seconds, fit_seconds);
-    Ok(FittedField { fitted, prepared, resolved, warnings, normals, components, bodies, seconds, refined: refine })
+    Ok(FittedField {
+        fitted,
+        prepared,
+        resolved,
+        warnings,
+        normals,
+        components,
+        edges,
+        bodies,
+        seconds,
+        refined: refine,
+    })
 }
 
 /// The values a run uses where `params` leaves them to the mesh.
@@ -403,7 +417,7 @@ fn run_sampled(
     let mut timings = Timings::default();
 
     progress.start("fitting the field", 1);
-    let FittedField { fitted, prepared, resolved, mut warnings, normals, components, bodies, seconds, refined } =
+    let FittedField { fitted, prepared, resolved, mut warnings, normals, components, edges, bodies, seconds, refined } =
         fit_field_sampled(input, params, resample)?;
     progress.finish();
     (timings.prepare, timings.fit) = seconds;
@@ -486,8 +500,16 @@ fn run_sampled(
 
     let t = Instant::now();
     progress.start("building the skeleton", 1);
-    let built =
-        skeleton_stage::build(fitted.field.as_ref(), &prepared, &components, &bodies, &shrunk, params, &resolved);
+    let built = skeleton_stage::build(
+        fitted.field.as_ref(),
+        &prepared,
+        &components,
+        &edges,
+        &bodies,
+        &shrunk,
+        params,
+        &resolved,
+    );
     if built.skeleton.nodes.is_empty() {
         let open = boundary_edges(cube);
         if open > 0 {

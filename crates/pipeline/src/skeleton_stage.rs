@@ -38,18 +38,20 @@ pub(crate) struct Built {
 }
 
 /// Builds the skeleton from the ascents `shrunk` of the vertices of
-/// `prepared.cube`: each step a call into `rbfskel_skeleton`.
+/// `prepared.cube` (its components `comps`, edges `et` and bodies):
+/// each step a call into `rbfskel_skeleton`.
+#[allow(clippy::too_many_arguments)]
 pub(crate) fn build(
     field: &dyn Field,
     prepared: &CubeMesh,
     comps: &Components,
+    et: &EdgeTopology,
     bodies: &Bodies,
     shrunk: &shrink::Shrunk,
     params: &Params,
     resolved: &Resolved,
 ) -> Built {
     let cube = &prepared.cube;
-    let et = EdgeTopology::of(cube);
     // Distances are to the solid's surface: without the faces buried in
     // another part of a body, which are inside it.
     let boundary = bodies.solid_surface(cube);
@@ -114,7 +116,7 @@ pub(crate) fn build(
     // The genus is the solid's: a shell buried inside another or a wall
     // inside one is no part of its boundary.
     let max_loops = match boundary.as_ref() {
-        None => loops_of_bodies(cube, bodies, comps, comps, cube.triangles(), &et, &et),
+        None => loops_of_bodies(cube, bodies, comps, comps, cube.triangles(), et, et),
         Some(solid) => loops_of_bodies(
             cube,
             bodies,
@@ -122,7 +124,7 @@ pub(crate) fn build(
             &Components::of(solid),
             solid.triangles(),
             &EdgeTopology::of(solid),
-            &et,
+            et,
         ),
     };
     let (kept, prune_stats) = prune_clusters(&clusters, &radius, &graph, bodies, &max_loops, &dist, params, resolved);

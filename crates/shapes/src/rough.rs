@@ -529,6 +529,27 @@ pub fn ring_through_bar() -> TriMesh {
     nested(&bar, &ring, false)
 }
 
+/// A bar along x (half extents 1.5 × 0.2 × 0.2) resting on a post (0.2 ×
+/// 0.2 × 1 half extents) below its middle, two boxes with their edges
+/// split to 0.1, the post's top face lying on the bar's bottom face, the
+/// vertices they share welded as a reader welds them: one component whose
+/// two contact faces lie on one another inside the solid, meeting the
+/// rest along edges of four triangles (a T, as an assembly is exported).
+pub fn post_under_bar() -> TriMesh {
+    let bar = rbfskel_mesh::refine::split_long_edges(&TriMesh::cuboid(v(1.5, 0.2, 0.2)), 0.1);
+    let post = rbfskel_mesh::refine::split_long_edges(&TriMesh::cuboid(v(0.2, 0.2, 1.0)), 0.1)
+        .map_positions(|p| p - v(0.0, 0.0, 1.2));
+    let n = bar.n_vertices() as i64;
+    let pos: Vec<DVec3> = bar.positions().iter().chain(post.positions()).copied().collect();
+    let faces: Vec<[i64; 3]> = bar
+        .triangles()
+        .iter()
+        .map(|t| t.map(i64::from))
+        .chain(post.triangles().iter().map(|t| t.map(|v| i64::from(v) + n)))
+        .collect();
+    rbfskel_mesh::from_arrays(pos, &faces).expect("two boxes are a valid mesh").mesh
+}
+
 /// A ball of radius 1 (meshed with about `vertices` vertices) with a
 /// 24-sided [`prism`] of radius 0.15 and length 4 through its centre:
 /// two shells, the prism's sides slivers as long as it is, whose union's
@@ -831,6 +852,16 @@ pub fn all(vertices: usize) -> Vec<Rough> {
             components: 1,
             loops: 2,
             leaves: 2,
+        },
+        Rough {
+            name: "post_under_bar".into(),
+            what: "a bar on a post, two boxes welded where they touch, their contact faces left inside",
+            mesh: post_under_bar(),
+            shape: None,
+            same_solid: false,
+            components: 1,
+            loops: 0,
+            leaves: 3,
         },
         Rough {
             name: "skewer".into(),
