@@ -539,15 +539,9 @@ pub fn post_under_bar() -> TriMesh {
     let bar = rbfskel_mesh::refine::split_long_edges(&TriMesh::cuboid(v(1.5, 0.2, 0.2)), 0.1);
     let post = rbfskel_mesh::refine::split_long_edges(&TriMesh::cuboid(v(0.2, 0.2, 1.0)), 0.1)
         .map_positions(|p| p - v(0.0, 0.0, 1.2));
-    let n = bar.n_vertices() as i64;
-    let pos: Vec<DVec3> = bar.positions().iter().chain(post.positions()).copied().collect();
-    let faces: Vec<[i64; 3]> = bar
-        .triangles()
-        .iter()
-        .map(|t| t.map(i64::from))
-        .chain(post.triangles().iter().map(|t| t.map(|v| i64::from(v) + n)))
-        .collect();
-    rbfskel_mesh::from_arrays(pos, &faces).expect("two boxes are a valid mesh").mesh
+    let both = nested(&bar, &post, false);
+    let faces: Vec<[i64; 3]> = both.triangles().iter().map(|t| t.map(i64::from)).collect();
+    rbfskel_mesh::from_arrays(both.positions().to_vec(), &faces).expect("two boxes are a valid mesh").mesh
 }
 
 /// A ball of radius 1 (meshed with about `vertices` vertices) with a
