@@ -307,6 +307,19 @@ fn concave_polygons_are_triangulated_inside_their_outline() {
 }
 
 #[test]
+fn ply_with_a_second_vertex_element_or_one_without_coordinates_is_refused() {
+    // Found by fuzzing: an empty first "vertex" element and a second one
+    // with the coordinates left no positions for the faces' indices.
+    let s = "ply\nformat ascii 1.0\nelement vertex 3\nelement vertex 3\nproperty float x\nproperty float y\n\
+        property float z\nelement face 1\nproperty list uchar int vertex_indices\nend_header\n\
+        0 0 0\n1 0 0\n0 1 0\n3 0 1 2\n";
+    expect_err("two.ply", s.as_bytes(), &["two.ply", "more than one \"vertex\" element"]);
+    let s = "ply\nformat ascii 1.0\nelement vertex 3\nelement face 1\nproperty list uchar int vertex_indices\n\
+        end_header\n3 0 1 2\n";
+    expect_err("bare.ply", s.as_bytes(), &["bare.ply", "no \"x\" property"]);
+}
+
+#[test]
 fn ply_header_claiming_four_billion_vertices_fails_fast() {
     let t = Instant::now();
     let s = "ply\nformat binary_little_endian 1.0\nelement vertex 4000000000\nproperty float x\nproperty float y\n\

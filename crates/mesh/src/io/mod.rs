@@ -233,6 +233,10 @@ impl Soup {
         for (k, &(first_tri, start)) in self.polygons.iter().enumerate() {
             let end = self.polygons.get(k + 1).map_or(self.polygon_indices.len(), |p| p.1 as usize);
             let idx = &self.polygon_indices[start as usize..end];
+            // An index past the vertices is reported by `finish`'s checks.
+            if idx.iter().any(|&i| i as usize >= self.positions.len()) {
+                continue;
+            }
             let pts: Vec<DVec3> = idx.iter().map(|&i| self.positions[i as usize]).collect();
             let Some((u, v)) = plane_of(&pts) else { continue };
             flat.clear();

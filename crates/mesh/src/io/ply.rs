@@ -323,13 +323,21 @@ fn read_body<R: Values>(r: &mut R, h: &Header) -> Result<Soup, MeshErrorKind> {
     let Some(vi) = h.elements.iter().position(|e| e.name == "vertex") else {
         return Err(MeshErrorKind::Malformed("the PLY header declares no \"vertex\" element".into()));
     };
+    // A second "vertex" or "face" element would be read as data of no
+    // meaning, and the first one's count would bound indices into the
+    // other's positions.
+    for name in ["vertex", "face"] {
+        if h.elements.iter().filter(|e| e.name == name).count() > 1 {
+            return Err(MeshErrorKind::Malformed(format!("the PLY header declares more than one \"{name}\" element")));
+        }
+    }
     let n_vertices = h.elements[vi].count;
     let fi = h.elements.iter().position(|e| e.name == "face");
     let mut soup = Soup::default();
     let mut idx: Vec<u32> = Vec::new();
 
     for (ei, el) in h.elements.iter().enumerate() {
-        if el.props.is_empty() || el.count == 0 {
+        if el.count == 0 || (el.props.is_empty() && ei != vi) {
             continue;
         }
         let types = element_types(el);
