@@ -94,3 +94,25 @@ fn a_long_thin_low_poly_cylinder_gives_its_axis() {
     }
     assert!(hi - lo > 1.6, "the skeleton spans {lo}..{hi} of -1.2..1.2");
 }
+
+#[test]
+fn a_paper_thin_plate_gives_its_midline_forking_to_the_corners() {
+    // 2 × 1 × 0.02 in 8 vertices: a hundredth of the field's default
+    // resolution thick, so every ascent leaves it until the field is fitted
+    // again at its thickness (the thin retry). Its medial axis is a sheet
+    // whose curve skeleton is the rectangle's: a midline along the long
+    // axis, forking at each end toward the corners.
+    let m = TriMesh::cuboid(DVec3::new(1.0, 0.5, 0.01));
+    let out = skeletonize(&m);
+    sane("plate", &m, &out);
+    assert_eq!(out.skeleton.stats().leaves, 4, "plate: {:?}", out.skeleton.stats());
+    let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
+    for p in &out.skeleton.nodes {
+        assert!(p.z.abs() < 0.005, "plate: node {p} off the mid-plane");
+        if p.x.abs() < 0.4 {
+            assert!(p.y.abs() < 0.1, "plate: node {p} off the midline");
+        }
+        (lo, hi) = (lo.min(p.x), hi.max(p.x));
+    }
+    assert!(hi - lo > 1.6, "plate: the skeleton spans {lo}..{hi} of -1..1");
+}

@@ -150,6 +150,65 @@ impl<'a> SurfaceDistance<'a> {
     }
 }
 
+impl SurfaceDistance<'_> {
+    /// [`SurfaceDistance::closest`] among the triangles that face `n`'s
+    /// way back (normal · n < 0): the far side of a part seen from a point
+    /// whose outward normal is `n`. This leaves out the triangles at a
+    /// sharp edge or corner, which cut into any ball tangent there and
+    /// would shrink it to nothing.
+    fn closest_facing(&self, p: DVec3, n: DVec3) -> Option<(DVec3, f64)> {
+        let mut best: Option<(DVec3, f64)> = None;
+        for (k, _) in self.vertices.nearest_n(p, Self::K) {
+            let v = self.vertex_of[k] as usize;
+            for &t in &self.tris_at[self.at[v] as usize..self.at[v + 1] as usize] {
+                let [a, b, c] = self.mesh.triangles()[t as usize].map(|i| self.mesh.positions()[i as usize]);
+                if (b - a).cross(c - a).dot(n) >= 0.0 {
+                    continue;
+                }
+                let q = closest_point_on_triangle(p, a, b, c);
+                let d = distance(q, p);
+                if !d.is_nan() && best.is_none_or(|(_, bd)| d < bd) {
+                    best = Some((q, d));
+                }
+            }
+        }
+        best
+    }
+
+    /// Radius of the largest ball inside the surface tangent at `p` with
+    /// outward normal `n`, at most `max_r`: the shrinking-ball iteration
+    /// (Ma, Bae and Choi 2012) against the closest point on the triangles
+    /// facing back (`closest_facing`) rather than the nearest vertex, so that a coarse mesh's thickness is
+    /// read from its faces: on a plate tessellated more coarsely than it is
+    /// thick, the nearest vertex across lies far to the side and the
+    /// vertex-based ball overestimates the thickness several times.
+    pub fn inscribed_radius(&self, p: DVec3, n: DVec3, max_r: f64) -> f64 {
+        let mut r = max_r;
+        for _ in 0..40 {
+            let c = p - r * n;
+            // A tree query at a non-finite point has no answer to give.
+            if !c.is_finite() {
+                return r;
+            }
+            let Some((q, d)) = self.closest_facing(c, n) else { return r };
+            if d >= r * (1.0 - 1e-9) {
+                break;
+            }
+            let pq = p - q;
+            let denom = 2.0 * n.dot(pq);
+            if denom <= 0.0 {
+                break;
+            }
+            let r_new = pq.length_squared() / denom;
+            if r_new.is_nan() || r_new >= r * (1.0 - 1e-9) {
+                break;
+            }
+            r = r_new;
+        }
+        r
+    }
+}
+
 /// Squared lengths outside this range may have overflowed or underflowed.
 const SAFE_SQUARE: std::ops::Range<f64> = 1e-280..1e280;
 
@@ -254,6 +313,34 @@ pub fn grid_groups(points: &[DVec3], extra: impl Fn(usize) -> u32, cell: f64) ->
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// A box of half sizes `h`, two triangles a face, outward.
+    fn coarse_box(h: DVec3) -> crate::TriMesh {
+        let p: Vec<DVec3> =
+            (0..8).map(|i| DVec3::new([-1.0, 1.0][i & 1], [-1.0, 1.0][i >> 1 & 1], [-1.0, 1.0][i >> 2]) * h).collect();
+        let quads = [[0, 2, 3, 1], [4, 5, 7, 6], [0, 1, 5, 4], [2, 6, 7, 3], [0, 4, 6, 2], [1, 3, 7, 5]];
+        let tris = quads.iter().flat_map(|q| [[q[0], q[1], q[2]], [q[0], q[2], q[3]]]).collect();
+        crate::TriMesh::new(p, tris).expect("a box").0
+    }
+
+    #[test]
+    fn the_inscribed_ball_of_a_coarse_plate_is_half_its_thickness() {
+        let m = coarse_box(DVec3::new(1.0, 1.0, 0.01));
+        let sd = SurfaceDistance::new(&m);
+        // From the top face, where no vertex lies across within the plate's
+        // width: the vertices' ball would be about half the plate wide.
+        let r = sd.inscribed_radius(DVec3::new(0.3, -0.2, 0.01), DVec3::Z, 1.0);
+        assert!((r - 0.01).abs() < 1e-9, "{r}");
+        // Capped where the surface does not close within it.
+        let r = sd.inscribed_radius(DVec3::new(0.0, 0.0, 0.01), -DVec3::Z, 0.5);
+        assert_eq!(r, 0.5);
+        // At a cube's corner, with the corner's averaged normal, the ball
+        // is held by the far faces, not cut to nothing by the corner's own.
+        let cube = coarse_box(DVec3::ONE);
+        let r = SurfaceDistance::new(&cube).inscribed_radius(DVec3::ONE, DVec3::ONE.normalize(), 4.0);
+        let expected = 2.0 / (1.0 + 1.0 / 3f64.sqrt());
+        assert!((r - expected).abs() < 1e-6, "{r} for {expected}");
+    }
 
     #[test]
     fn matches_brute_force() {

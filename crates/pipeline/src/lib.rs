@@ -482,6 +482,30 @@ fn run_sampled(
                 }
             }
         }
+        // A part thinner than the kernel resolves (a plate, a sheet of
+        // metal, a leaf) fails whatever its tessellation: its ascents
+        // cross it and leave. It is fitted again with a kernel, constraint
+        // offset and sampling that follow its thickness. Only a mesh of one
+        // body: of several, each body whose ascents failed is run again on
+        // its own (`own_scale`), and gets this retry there, without a
+        // kernel fitted to a thin body narrowing the thick ones' field.
+        if best_share(&best) > RESAMPLE_FAILED_SHARE && params.fit.rbf_radius.is_none() && bodies.count == 1 {
+            if let Some((finer, r)) = thinner_params(params, cube, &normals, &shrunk.outcome, resolved.rbf_radius) {
+                if let Ok(again) = run_sampled(input, &finer, progress, Resample::Always) {
+                    if failed(&again.report.shrink) < best_share(&best) {
+                        let why = format!(
+                            "{:.0}% of the ascents failed: the shape is thinner than the field resolved (inscribed \
+                             radius {r:.4} cube units where they failed), so the field was fitted again with an RBF \
+                             radius of {:.4}; {:.0}% failed then",
+                            100.0 * failed(&stats),
+                            again.report.resolved.rbf_radius,
+                            100.0 * failed(&again.report.shrink),
+                        );
+                        best = Some((again, why));
+                    }
+                }
+            }
+        }
         if let Some((mut again, why)) = best {
             again.report.warnings.insert(0, why);
             // Every run: the first's time is the retries' cost.
@@ -567,7 +591,90 @@ fn run_sampled(
     Ok(Output { skeleton, report })
 }
 
-/// Ascents that fail above this share of the vertices are warned about.
+/// The RBF radius of the thin retry ([`run`]) over the median inscribed
+/// radius where the ascents failed (dimensionless): the partition of
+/// unity's rule for a thin patch (`PouParams::thin_share`), a kernel three
+/// half-thicknesses wide, which keeps a maximum inside the cross-section.
+pub const THIN_RETRY_RADII: f64 = 3.0;
+
+/// The thin retry is made only when it narrows the kernel to this share of
+/// the one that failed, or less: a kernel nearly as wide fails alike.
+const THIN_RETRY_NARROWING: f64 = 0.75;
+
+/// Most vertices the thin retry's resampling may make: a large part thin
+/// everywhere, split to its kernel's width, would otherwise run to tens of
+/// millions; past this the kernel is widened to the finest sampling this
+/// allows.
+const THIN_RETRY_MAX_VERTICES: f64 = 400_000.0;
+
+/// Smallest RBF radius of the thin retry, cube units: a part thinner than
+/// a third of this (a thousandth of the mesh's size, or a degenerate solid
+/// of no volume) is beyond what resampling can resolve within
+/// [`THIN_RETRY_MAX_VERTICES`], and is not retried.
+const THIN_RETRY_MIN_RADIUS: f64 = 0.005;
+
+/// The parameters of the thin retry of a run whose ascents failed, and the
+/// median inscribed radius they follow, in cube units; `None` when that
+/// radius would not narrow the kernel [`THIN_RETRY_NARROWING`] times. The
+/// radius is read where the ascents failed (at most 2,000 of those
+/// vertices, evenly taken), from the faces
+/// (`SurfaceDistance::inscribed_radius`), since a coarse mesh's vertices
+/// lie far apart across a thin part. The constraint offset is at most half
+/// of it, so the normal constraints stay inside; the sampling follows the
+/// kernel, so the kernel has samples to follow.
+fn thinner_params(
+    params: &Params,
+    cube: &TriMesh,
+    normals: &[DVec3],
+    outcome: &[shrink::Outcome],
+    rbf_radius: f64,
+) -> Option<(Params, f64)> {
+    use rayon::prelude::*;
+    let failed: Vec<usize> = (0..cube.n_vertices().min(outcome.len()))
+        .filter(|&v| {
+            matches!(outcome[v], shrink::Outcome::Escaped | shrink::Outcome::Stalled)
+                && normals[v] != DVec3::ZERO
+                && normals[v].is_finite()
+        })
+        .collect();
+    if failed.is_empty() {
+        return None;
+    }
+    let surface = rbfskel_mesh::spatial::SurfaceDistance::new(cube);
+    let stride = failed.len().div_ceil(2000);
+    let mut radii: Vec<f64> = failed
+        .par_iter()
+        .step_by(stride)
+        .map(|&v| surface.inscribed_radius(cube.positions()[v], normals[v], 1.0))
+        .collect();
+    radii.sort_by(f64::total_cmp);
+    let r = radii[radii.len() / 2];
+    // Splitting a triangle whose longest edge is l to edges of at most e
+    // makes about (l / e)² triangles: bounded by their sum, a sliver as
+    // much as a wide part.
+    let p = cube.positions();
+    let spread: f64 = cube
+        .triangles()
+        .iter()
+        .map(|t| {
+            let [a, b, c] = t.map(|i| p[i as usize]);
+            a.distance_squared(b).max(b.distance_squared(c)).max(c.distance_squared(a))
+        })
+        .sum();
+    let finest_edge = 0.5 * (spread / THIN_RETRY_MAX_VERTICES).sqrt();
+    let c = (THIN_RETRY_RADII * r).max(finest_edge);
+    if c.is_nan() || c > THIN_RETRY_NARROWING * rbf_radius || c < THIN_RETRY_MIN_RADIUS {
+        return None;
+    }
+    let mut finer = params.clone();
+    finer.fit.rbf_radius = Some(c);
+    finer.fit.max_edge = finer.fit.max_edge.min(2.0 * c);
+    finer.fit.sample_spacing = finer.fit.sample_spacing.min(c / 1.5);
+    finer.fit.constraints.offset = finer.fit.constraints.offset.min(0.5 * r);
+    Some((finer, r))
+}
+
+/// Ascents that fail above this share of the vertices are warned about./// Ascents that fail above this share of the vertices are warned about.
 pub const ESCAPE_WARNING_SHARE: f64 = 0.01;
 
 /// A warning when more than [`ESCAPE_WARNING_SHARE`] of the ascents did

@@ -618,7 +618,8 @@ pub fn prism(n: usize, radius: f64, half_length: f64) -> TriMesh {
 }
 
 /// Low-poly solids as rough members (an 8-vertex box, an 8-sided
-/// cylinder, a triangular prism, a tetrahedron), so that the quality table
+/// cylinder, a triangular prism, a tetrahedron, a plate thinner than the
+/// field's default resolution), so that the quality table
 /// has their rows; `tests/low_poly.rs` checks their skeletons' geometry.
 /// They are not unions of swept spheres, so they carry no truth: a user
 /// expects one component without loops, a segment along the long axis of
@@ -652,6 +653,7 @@ pub fn low_poly() -> Vec<Rough> {
             2,
         ),
         member("bar_walled", "two boxes merged along a shared face, the face kept inside", walled_bar(), 2),
+        member("plate_8", "a plate of 8 vertices, 2 × 1 × 0.02", TriMesh::cuboid(v(1.0, 0.5, 0.01)), 4),
     ]
 }
 
