@@ -116,3 +116,34 @@ fn a_paper_thin_plate_gives_its_midline_forking_to_the_corners() {
     }
     assert!(hi - lo > 1.6, "plate: the skeleton spans {lo}..{hi} of -1..1");
 }
+
+#[test]
+fn a_thin_plate_beside_a_ball_gets_its_own_skeleton_and_no_failure_warning() {
+    // Two bodies: the shared field resolves the ball and not the plate,
+    // which is run again on its own and, failing there as a whole, at its
+    // thickness; the shared run's failures on it then say nothing about
+    // the skeleton.
+    let plate = TriMesh::cuboid(DVec3::new(1.0, 0.5, 0.01));
+    let ball = rbfskel_shapes::Shape {
+        name: "ball",
+        primitives: vec![rbfskel_shapes::Primitive::sphere(DVec3::new(2.2, 0.0, 0.0), 0.5)],
+        noise: None,
+    }
+    .mesh(1500);
+    let mut pos = plate.positions().to_vec();
+    let mut tris: Vec<[u64; 3]> = plate.triangles().iter().map(|t| t.map(u64::from)).collect();
+    let base = pos.len() as u64;
+    pos.extend_from_slice(ball.positions());
+    tris.extend(ball.triangles().iter().map(|t| t.map(|i| u64::from(i) + base)));
+    let m = TriMesh::new(pos, tris).unwrap().0;
+    let out = skeletonize(&m);
+    let s = out.skeleton.stats();
+    assert_eq!((s.components, s.loops, s.leaves), (2, 0, 4), "{s:?}");
+    for p in out.skeleton.nodes.iter().filter(|p| p.x < 1.1) {
+        assert!(p.z.abs() < 0.005 && p.y.abs() < 0.5, "plate: node {p} off its mid-plane");
+    }
+    let ball_nodes: Vec<_> = out.skeleton.nodes.iter().filter(|p| p.x > 1.6).collect();
+    assert!(!ball_nodes.is_empty() && ball_nodes.iter().all(|p| p.distance(DVec3::new(2.2, 0.0, 0.0)) < 0.1));
+    let w = &out.report.warnings;
+    assert!(!w.iter().any(|w| w.contains("did not converge")), "{w:?}");
+}

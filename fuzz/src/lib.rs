@@ -69,6 +69,9 @@ pub fn check_pipeline(data: &[u8]) {
         // the mesh's own sampling, and the resampling is tested on its own
         // (rbfskel_mesh::refine, tests/low_poly.rs).
         params.fit.max_edge = f64::MAX;
+        // The same for the thin retry's resampling: a few hundred vertices
+        // still take its path.
+        params.thin_retry_max_vertices = Some(500);
         if let Ok(out) = pipeline::run(&mesh, &params, &NoProgress) {
             check_skeleton(&mesh, &out.skeleton);
         }

@@ -489,7 +489,12 @@ fn run_sampled(
         // body: of several, each body whose ascents failed is run again on
         // its own (`own_scale`), and gets this retry there, without a
         // kernel fitted to a thin body narrowing the thick ones' field.
-        if best_share(&best) > RESAMPLE_FAILED_SHARE && params.fit.rbf_radius.is_none() && bodies.count == 1 {
+        // The scalable field only: a kernel this fine wants a sample too
+        // large for the dense solve, and the other constructions were
+        // chosen by the user.
+        let scalable = matches!(params.fit.solver, Solver::Auto | Solver::Pou);
+        if best_share(&best) > RESAMPLE_FAILED_SHARE && params.fit.rbf_radius.is_none() && bodies.count == 1 && scalable
+        {
             if let Some((finer, r)) = thinner_params(params, cube, &normals, &shrunk.outcome, resolved.rbf_radius) {
                 if let Ok(again) = run_sampled(input, &finer, progress, Resample::Always) {
                     if failed(&again.report.shrink) < best_share(&best) {
@@ -520,7 +525,6 @@ fn run_sampled(
         }
         return Err(PipelineError::NothingConverged { escaped: stats.escaped, stalled: stats.stalled });
     }
-    warnings.extend(failed_ascents(&shrunk, &stats, &bodies, &prepared));
 
     let t = Instant::now();
     progress.start("building the skeleton", 1);
@@ -553,6 +557,7 @@ fn run_sampled(
     );
     progress.finish();
     timings.skeleton = t.elapsed().as_secs_f64();
+    warnings.extend(failed_ascents(&shrunk, &bodies, &redone.replaced, &prepared));
     if redone.single_nodes > 0 {
         warnings.push(format!(
             "{} bodies too small for any field got a single node at their centroid",
@@ -601,11 +606,12 @@ pub const THIN_RETRY_RADII: f64 = 3.0;
 /// the one that failed, or less: a kernel nearly as wide fails alike.
 const THIN_RETRY_NARROWING: f64 = 0.75;
 
-/// Most vertices the thin retry's resampling may make: a large part thin
+/// Most vertices the thin retry's resampling may make, unless
+/// `Params::thin_retry_max_vertices` says otherwise: a large part thin
 /// everywhere, split to its kernel's width, would otherwise run to tens of
 /// millions; past this the kernel is widened to the finest sampling this
 /// allows.
-const THIN_RETRY_MAX_VERTICES: f64 = 400_000.0;
+pub const THIN_RETRY_MAX_VERTICES: usize = 200_000;
 
 /// Smallest RBF radius of the thin retry, cube units: a part thinner than
 /// a third of this (a thousandth of the mesh's size, or a degenerate solid
@@ -661,7 +667,11 @@ fn thinner_params(
             a.distance_squared(b).max(b.distance_squared(c)).max(c.distance_squared(a))
         })
         .sum();
-    let finest_edge = 0.5 * (spread / THIN_RETRY_MAX_VERTICES).sqrt();
+    let budget = params.thin_retry_max_vertices.unwrap_or(THIN_RETRY_MAX_VERTICES);
+    if budget == 0 {
+        return None;
+    }
+    let finest_edge = 0.5 * (spread / budget as f64).sqrt();
     let c = (THIN_RETRY_RADII * r).max(finest_edge);
     if c.is_nan() || c > THIN_RETRY_NARROWING * rbf_radius || c < THIN_RETRY_MIN_RADIUS {
         return None;
@@ -680,32 +690,32 @@ pub const ESCAPE_WARNING_SHARE: f64 = 0.01;
 /// A warning when more than [`ESCAPE_WARNING_SHARE`] of the ascents did
 /// not converge inside, saying where: the body with the most, and the
 /// place (a cell of a quarter cube unit, in the input's coordinates) where
-/// they crowd, which is where the field is too coarse for the shape.
-fn failed_ascents(
-    shrunk: &shrink::Shrunk,
-    stats: &ShrinkStats,
-    bodies: &Bodies,
-    prepared: &CubeMesh,
-) -> Option<String> {
-    let bad = stats.escaped + stats.stalled;
-    let total = stats.converged + bad;
-    if (bad as f64) <= ESCAPE_WARNING_SHARE * total as f64 {
-        return None;
-    }
+/// they crowd, which is where the field is too coarse for the shape. The
+/// bodies in `replaced` (ascending), whose skeleton came from a run of
+/// their own, are left out: that run resolved them.
+fn failed_ascents(shrunk: &shrink::Shrunk, bodies: &Bodies, replaced: &[usize], prepared: &CubeMesh) -> Option<String> {
     let failed = |o: &shrink::Outcome| matches!(o, shrink::Outcome::Escaped | shrink::Outcome::Stalled);
     let mut per_body = vec![(0usize, 0usize); bodies.count];
     let mut cells: std::collections::BTreeMap<[i64; 3], usize> = std::collections::BTreeMap::new();
+    let (mut escaped, mut stalled, mut total) = (0usize, 0usize, 0usize);
     let pos = prepared.cube.positions();
     for (v, o) in shrunk.outcome.iter().enumerate() {
         let b = bodies.vertex_body[v];
-        if b == u32::MAX || *o == shrink::Outcome::Skipped {
+        if b == u32::MAX || *o == shrink::Outcome::Skipped || replaced.binary_search(&(b as usize)).is_ok() {
             continue;
         }
         per_body[b as usize].1 += 1;
+        total += 1;
         if failed(o) {
             per_body[b as usize].0 += 1;
+            escaped += usize::from(*o == shrink::Outcome::Escaped);
+            stalled += usize::from(*o == shrink::Outcome::Stalled);
             *cells.entry((pos[v] * 4.0).floor().as_i64vec3().to_array()).or_default() += 1;
         }
+    }
+    let bad = escaped + stalled;
+    if (bad as f64) <= ESCAPE_WARNING_SHARE * total as f64 {
+        return None;
     }
     let (body, &(n_bad, n_all)) = per_body.iter().enumerate().max_by_key(|(b, c)| (c.0, std::cmp::Reverse(*b)))?;
     let (cell, n_cell) = cells.iter().max_by_key(|(c, n)| (**n, std::cmp::Reverse(**c)))?;
@@ -716,9 +726,9 @@ fn failed_ascents(
         String::new()
     };
     Some(format!(
-        "{bad} of {total} ascents did not converge inside ({} escaped, {} stalled); {which}{n_cell} of them within a \
-         quarter cube unit of ({:.4}, {:.4}, {:.4}): the field is too coarse for the shape there",
-        stats.escaped, stats.stalled, at.x, at.y, at.z
+        "{bad} of {total} ascents did not converge inside ({escaped} escaped, {stalled} stalled); {which}{n_cell} of \
+         them within a quarter cube unit of ({:.4}, {:.4}, {:.4}): the field is too coarse for the shape there",
+        at.x, at.y, at.z
     ))
 }
 

@@ -45,7 +45,7 @@ const LOOPS_REDO_SHARE: f64 = 0.5;
 pub const MIN_BODY_SHARE: f64 = 0.01;
 
 /// What [`redo_small_bodies`] did.
-#[derive(Clone, Copy, Debug, Default)]
+#[derive(Clone, Debug, Default)]
 pub(crate) struct Redone {
     /// Bodies skeletonised on their own.
     pub own_runs: usize,
@@ -55,6 +55,10 @@ pub(crate) struct Redone {
     /// Bodies below [`MIN_BODY_SHARE`], given one node at their centroid
     /// without a run of their own.
     pub below_minimum: usize,
+    /// The bodies whose skeleton is now their own run's, ascending: the
+    /// shared field's failures there no longer say anything about the
+    /// skeleton.
+    pub replaced: Vec<usize>,
 }
 
 /// Runs each body that got fewer than [`FEW_NODES`] nodes, whose ascents
@@ -150,7 +154,10 @@ pub(crate) fn redo_small_bodies(
     for (b, own, vertices, kind) in redone {
         match kind {
             Kind::BelowMinimum => done.below_minimum += 1,
-            Kind::OwnRun => done.own_runs += 1,
+            Kind::OwnRun => {
+                done.own_runs += 1;
+                done.replaced.push(b);
+            }
             Kind::OwnRunFoundNothing => {
                 done.own_runs += 1;
                 done.single_nodes += 1;
@@ -161,6 +168,7 @@ pub(crate) fn redo_small_bodies(
     }
     gone.sort_unstable();
     remove_nodes(skel, &gone);
+    done.replaced.sort_unstable();
     done
 }
 

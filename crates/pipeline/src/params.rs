@@ -36,6 +36,10 @@ pub struct Params {
     /// avoids the dense solver when it would not fit. `None`: three
     /// quarters of the machine's memory.
     pub max_memory_bytes: Option<u64>,
+    /// Most vertices the thin retry may resample a mesh to (a part thinner
+    /// than the field, fitted again at its thickness: see [`crate::run`]);
+    /// 0 turns the retry off. `None`: [`crate::THIN_RETRY_MAX_VERTICES`].
+    pub thin_retry_max_vertices: Option<usize>,
 }
 
 /// The values a run used where [`Params`] left them to the mesh, or where
