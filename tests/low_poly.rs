@@ -130,12 +130,7 @@ fn a_thin_plate_beside_a_ball_gets_its_own_skeleton_and_no_failure_warning() {
         noise: None,
     }
     .mesh(1500);
-    let mut pos = plate.positions().to_vec();
-    let mut tris: Vec<[u64; 3]> = plate.triangles().iter().map(|t| t.map(u64::from)).collect();
-    let base = pos.len() as u64;
-    pos.extend_from_slice(ball.positions());
-    tris.extend(ball.triangles().iter().map(|t| t.map(|i| u64::from(i) + base)));
-    let m = TriMesh::new(pos, tris).unwrap().0;
+    let m = TriMesh::concat([&plate, &ball]);
     let out = skeletonize(&m);
     let s = out.skeleton.stats();
     assert_eq!((s.components, s.loops, s.leaves), (2, 0, 4), "{s:?}");

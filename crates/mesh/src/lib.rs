@@ -197,6 +197,23 @@ impl TriMesh {
         Self { positions: self.positions.iter().map(|&p| f(p)).collect(), triangles: self.triangles.clone() }
     }
 
+    /// The meshes side by side in one: their vertices one after another,
+    /// each triangle renumbered, nothing welded (shells that pass through
+    /// each other, as an exporter writes a model's parts).
+    ///
+    /// # Panics
+    /// If they hold more than `u32::MAX` vertices in all.
+    pub fn concat<'a>(parts: impl IntoIterator<Item = &'a TriMesh>) -> Self {
+        let (mut positions, mut triangles) = (Vec::new(), Vec::new());
+        for m in parts {
+            let base = u32::try_from(positions.len()).expect("at most u32::MAX vertices");
+            positions.extend_from_slice(&m.positions);
+            triangles.extend(m.triangles.iter().map(|t| t.map(|v| v + base)));
+        }
+        u32::try_from(positions.len()).expect("at most u32::MAX vertices");
+        Self { positions, triangles }
+    }
+
     /// Reverses the orientation of the given triangles.
     pub fn flip_triangles(&mut self, which: impl Fn(usize) -> bool) {
         for (i, t) in self.triangles.iter_mut().enumerate() {

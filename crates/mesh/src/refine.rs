@@ -227,18 +227,11 @@ mod tests {
         // splitting the flagged part leaves the cube's triangles as they were.
         let cube = split_long_edges(&TriMesh::cuboid(DVec3::splat(0.5)), 0.1);
         let stick = TriMesh::cuboid(DVec3::new(2.0, 0.05, 0.05)).map_positions(|p| p + DVec3::new(0.0, 2.0, 0.0));
-        let n = cube.n_vertices() as u64;
-        let pos: Vec<DVec3> = cube.positions().iter().chain(stick.positions()).copied().collect();
-        let tris: Vec<[u64; 3]> = cube
-            .triangles()
-            .iter()
-            .map(|t| t.map(u64::from))
-            .chain(stick.triangles().iter().map(|t| t.map(|v| u64::from(v) + n)))
-            .collect();
-        let both = TriMesh::new(pos, tris).unwrap().0;
+        let n = cube.n_vertices();
+        let both = TriMesh::concat([&cube, &stick]);
         let comps = crate::Components::of(&both);
         let part = unseen_parts(&both, &comps, 0.4, 0.25).expect("the stick is unseen");
-        assert!(part[..n as usize].iter().all(|&p| !p) && part[n as usize..].iter().all(|&p| p));
+        assert!(part[..n].iter().all(|&p| !p) && part[n..].iter().all(|&p| p));
         let split = split_long_edges_of(&both, 0.1, &part);
         assert!(longest_edge(&split) <= 0.1 + 1e-12);
         assert_eq!(&split.triangles()[..cube.triangles().len()], cube.triangles(), "the cube untouched");

@@ -134,11 +134,19 @@ impl<'a> SurfaceDistance<'a> {
     /// The surface point closest to `p` and its distance; `None` for a mesh
     /// without triangles.
     pub fn closest(&self, p: DVec3) -> Option<(DVec3, f64)> {
+        self.closest_among(p, |_, _, _| true)
+    }
+
+    /// [`SurfaceDistance::closest`] among the triangles `abc` that `keep`.
+    fn closest_among(&self, p: DVec3, keep: impl Fn(DVec3, DVec3, DVec3) -> bool) -> Option<(DVec3, f64)> {
         let mut best: Option<(DVec3, f64)> = None;
         for (k, _) in self.vertices.nearest_n(p, Self::K) {
             let v = self.vertex_of[k] as usize;
             for &t in &self.tris_at[self.at[v] as usize..self.at[v + 1] as usize] {
                 let [a, b, c] = self.mesh.triangles()[t as usize].map(|i| self.mesh.positions()[i as usize]);
+                if !keep(a, b, c) {
+                    continue;
+                }
                 let q = closest_point_on_triangle(p, a, b, c);
                 let d = distance(q, p);
                 if !d.is_nan() && best.is_none_or(|(_, bd)| d < bd) {
@@ -157,22 +165,7 @@ impl SurfaceDistance<'_> {
     /// sharp edge or corner, which cut into any ball tangent there and
     /// would shrink it to nothing.
     fn closest_facing(&self, p: DVec3, n: DVec3) -> Option<(DVec3, f64)> {
-        let mut best: Option<(DVec3, f64)> = None;
-        for (k, _) in self.vertices.nearest_n(p, Self::K) {
-            let v = self.vertex_of[k] as usize;
-            for &t in &self.tris_at[self.at[v] as usize..self.at[v + 1] as usize] {
-                let [a, b, c] = self.mesh.triangles()[t as usize].map(|i| self.mesh.positions()[i as usize]);
-                if (b - a).cross(c - a).dot(n) >= 0.0 {
-                    continue;
-                }
-                let q = closest_point_on_triangle(p, a, b, c);
-                let d = distance(q, p);
-                if !d.is_nan() && best.is_none_or(|(_, bd)| d < bd) {
-                    best = Some((q, d));
-                }
-            }
-        }
-        best
+        self.closest_among(p, |a, b, c| (b - a).cross(c - a).dot(n) < 0.0)
     }
 
     /// Radius of the largest ball inside the surface tangent at `p` with

@@ -3,6 +3,7 @@
 mod common;
 
 use common::{cube, icosphere, torus, volume};
+use glam::DVec3;
 use rbfskel_mesh::TriMesh;
 
 #[test]
@@ -176,4 +177,15 @@ fn holes_touching_at_a_vertex_add_no_handle() {
     // and one more vertex: still the torus.
     assert_eq!((e[0].boundary_loops, e[0].chi), (1, -1), "{e:?}");
     assert_eq!(e[0].genus(), 1, "{e:?}");
+}
+
+#[test]
+fn concatenated_meshes_keep_their_vertices_in_order_and_renumber_the_later_triangles() {
+    let a = TriMesh::cuboid(DVec3::ONE);
+    let b = TriMesh::cuboid(DVec3::splat(0.5)).map_positions(|p| p + DVec3::X * 3.0);
+    let both = TriMesh::concat([&a, &b]);
+    assert_eq!(both.positions(), [a.positions(), b.positions()].concat().as_slice());
+    let shifted: Vec<[u32; 3]> = b.triangles().iter().map(|t| t.map(|v| v + 8)).collect();
+    assert_eq!(both.triangles(), [a.triangles(), shifted.as_slice()].concat().as_slice());
+    assert_eq!(both.topology().components, 2);
 }

@@ -596,12 +596,6 @@ fn run_sampled(
     Ok(Output { skeleton, report })
 }
 
-/// The RBF radius of the thin retry ([`run`]) over the median inscribed
-/// radius where the ascents failed (dimensionless): the partition of
-/// unity's rule for a thin patch (`PouParams::thin_share`), a kernel three
-/// half-thicknesses wide, which keeps a maximum inside the cross-section.
-pub const THIN_RETRY_RADII: f64 = 3.0;
-
 /// The thin retry is made only when it narrows the kernel to this share of
 /// the one that failed, or less: a kernel nearly as wide fails alike.
 const THIN_RETRY_NARROWING: f64 = 0.75;
@@ -672,7 +666,9 @@ fn thinner_params(
         return None;
     }
     let finest_edge = 0.5 * (spread / budget as f64).sqrt();
-    let c = (THIN_RETRY_RADII * r).max(finest_edge);
+    // The partition of unity's kernel for a thin patch, three
+    // half-thicknesses wide, which keeps a maximum inside the cross-section.
+    let c = (rbfskel_field::PouParams::default().thin_share * r).max(finest_edge);
     if c.is_nan() || c > THIN_RETRY_NARROWING * rbf_radius || c < THIN_RETRY_MIN_RADIUS {
         return None;
     }

@@ -60,16 +60,15 @@ pub fn cut_open(mesh: &TriMesh, at: DVec3, normal: DVec3) -> TriMesh {
 /// through each other, as CAD exports give. Its solid is the shape's.
 pub fn soup(shape: &Shape, vertices: usize) -> TriMesh {
     let total: f64 = shape.primitives.iter().map(Primitive::area).sum();
-    let (mut pos, mut tris) = (Vec::new(), Vec::new());
-    for p in &shape.primitives {
-        let part = Shape { name: "part", primitives: vec![*p], noise: None };
-        let n = ((vertices as f64 * p.area() / total) as usize).max(64);
-        let m = part.mesh(n);
-        let base = pos.len() as u64;
-        pos.extend_from_slice(m.positions());
-        tris.extend(m.triangles().iter().map(|t| t.map(|v| base + u64::from(v))));
-    }
-    TriMesh::new(pos, tris).expect("meshed parts are valid").0
+    let parts: Vec<TriMesh> = shape
+        .primitives
+        .iter()
+        .map(|p| {
+            let part = Shape { name: "part", primitives: vec![*p], noise: None };
+            part.mesh(((vertices as f64 * p.area() / total) as usize).max(64))
+        })
+        .collect();
+    TriMesh::concat(&parts)
 }
 
 /// Splits every edge with both ends where `dense` holds at its midpoint,
@@ -165,22 +164,12 @@ pub fn unwelded(mesh: &TriMesh, at: DVec3, normal: DVec3, gap: f64) -> TriMesh {
 /// the solid from inside) or outward as `outer` does (a double-layer scan,
 /// a shell left inside a solid, whose solid is `outer`'s).
 pub fn nested(outer: &TriMesh, inner: &TriMesh, cavity: bool) -> TriMesh {
-    let n = outer.n_vertices() as u64;
-    let pos: Vec<DVec3> = outer.positions().iter().chain(inner.positions()).copied().collect();
-    let tris: Vec<[u64; 3]> = outer
-        .triangles()
-        .iter()
-        .map(|t| t.map(u64::from))
-        .chain(inner.triangles().iter().map(|&[a, b, c]| {
-            let t = [a, b, c].map(|v| u64::from(v) + n);
-            if cavity {
-                [t[0], t[2], t[1]]
-            } else {
-                t
-            }
-        }))
-        .collect();
-    TriMesh::new(pos, tris).expect("two valid meshes side by side are valid").0
+    let mut both = TriMesh::concat([outer, inner]);
+    if cavity {
+        let k = outer.triangles().len();
+        both.flip_triangles(|t| t >= k);
+    }
+    both
 }
 
 /// A 2 × 0.4 × 0.4 bar of two boxes merged along their shared face, the
@@ -504,17 +493,17 @@ pub fn sliver_capsule(half_length: f64, radius: f64, around: usize) -> TriMesh {
 /// # Panics
 /// If a primitive is not a capsule with two distinct ends.
 pub fn sliver_soup(shape: &Shape, around: usize) -> TriMesh {
-    let (mut pos, mut tris) = (Vec::new(), Vec::new());
-    for p in &shape.primitives {
-        let Primitive::Capsule { a, b, radius } = *p else { panic!("{}: only capsules", shape.name) };
-        assert!(a != b, "{}: a ball is no sliver capsule", shape.name);
-        let turn = glam::DQuat::from_rotation_arc(DVec3::X, (b - a).normalize());
-        let part = sliver_capsule(0.5 * a.distance(b), radius, around).map_positions(|q| 0.5 * (a + b) + turn * q);
-        let base = pos.len() as u64;
-        pos.extend_from_slice(part.positions());
-        tris.extend(part.triangles().iter().map(|t| t.map(|v| base + u64::from(v))));
-    }
-    TriMesh::new(pos, tris).expect("placed sliver capsules are valid").0
+    let parts: Vec<TriMesh> = shape
+        .primitives
+        .iter()
+        .map(|p| {
+            let Primitive::Capsule { a, b, radius } = *p else { panic!("{}: only capsules", shape.name) };
+            assert!(a != b, "{}: a ball is no sliver capsule", shape.name);
+            let turn = glam::DQuat::from_rotation_arc(DVec3::X, (b - a).normalize());
+            sliver_capsule(0.5 * a.distance(b), radius, around).map_positions(|q| 0.5 * (a + b) + turn * q)
+        })
+        .collect();
+    TriMesh::concat(&parts)
 }
 
 /// A bar along x (half extents 1.5 × 0.2 × 0.2, a box of 12 triangles) and
