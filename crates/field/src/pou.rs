@@ -52,10 +52,12 @@ pub struct PouParams {
     /// Largest medial-ball radius considered (a vertex whose ball does not
     /// close, on an open mesh, is capped here).
     pub max_ball: f64,
-    /// RBF radius of a patch on a tube or a small blob over its medial
-    /// radius (dimensionless; 0 keeps `rbf_radius` everywhere): a patch
-    /// is on one when its sample points spread little across it in both
-    /// directions (not a sheet).
+    /// RBF radius of a patch on a tube, a small blob or a sheet over its
+    /// medial radius (dimensionless; 0 keeps `rbf_radius` everywhere): a
+    /// patch is on a tube or blob when its sample points spread little
+    /// across it in both directions, on a sheet when they lie on two
+    /// facing sides closer than twice the normal offset (a sheet's patch
+    /// also has its offset cut to half its medial radius).
     pub thin_share: f64,
 }
 
@@ -86,8 +88,9 @@ pub struct PouInfo {
     pub max_patch_constraints: usize,
     /// Vertices outside every patch after construction (0 unless broken).
     pub uncovered_vertices: usize,
-    /// Patches on a tube or blob thinner than the RBF radius allows, fitted
-    /// with a kernel that follows its thickness ([`PouParams::thin_share`]).
+    /// Patches on a tube, blob or sheet thinner than the RBF radius allows,
+    /// fitted with a kernel that follows its thickness
+    /// ([`PouParams::thin_share`]).
     pub thin_patches: usize,
 }
 
@@ -171,12 +174,8 @@ impl PouField {
         params: &PouParams,
     ) -> Result<Self, FieldError> {
         let vindex = PointIndex::new(points);
-        // The ball cannot be thinner than the normal offset: noise below that
-        // scale would otherwise make pin-prick patches.
-        let radii: Vec<f64> = medial_radii(points, normals, &vindex, params.max_ball)
-            .into_iter()
-            .map(|r| r.max(constraint_params.offset * 2.0))
-            .collect();
+        let floor = constraint_params.offset * 2.0;
+        let radii = floored_radii(points, normals, &vindex, constraint_params, params);
         // Patch centres: medial points from the largest ball down (ties by
         // index), each kept unless an existing centre is within `spacing`
         // of its radius. Sorted order makes the choice deterministic.
@@ -189,7 +188,9 @@ impl PouField {
         for &i in &order {
             let m = points[i] - radii[i] * normals[i];
             let r = radii[i];
-            let sep = params.spacing * r;
+            // A sheet's patches are as wide as the floor's (`radius_of`),
+            // so they are spaced like them, not by its thinner radius.
+            let sep = params.spacing * r.max(floor);
             let reach = (sep / cell).ceil() as i64;
             let (kx, ky, kz) = key(m);
             let mut near = false;
@@ -200,7 +201,7 @@ impl PouField {
                             for &j in list {
                                 let (cj, rj) = centres[j as usize];
                                 // Close to a centre of similar or larger size.
-                                if cj.distance(m) < sep.max(params.spacing * rj.min(r)) && rj >= r * 0.999 {
+                                if cj.distance(m) < sep.max(params.spacing * rj.min(r).max(floor)) && rj >= r * 0.999 {
                                     near = true;
                                     break 'scan;
                                 }
@@ -284,14 +285,17 @@ impl PouField {
                 let (chosen, cell) = thin(points, &inside, radius, params.max_patch_vertices);
                 let pts: Vec<DVec3> = chosen.iter().map(|&i| points[i]).collect();
                 let ns: Vec<DVec3> = chosen.iter().map(|&i| normals[i]).collect();
-                let cons = Constraints::from_vertices(&pts, &ns, constraint_params);
                 // A part thinner than the kernel in both directions across it
-                // (a tail, a finger) gets a kernel that follows its
-                // thickness: with the global one its cross-section has no
-                // maximum of its own and its points climb to the body.
-                let thin = params.thin_share > 0.0
-                    && params.thin_share * r < dense.rbf_radius
-                    && is_tube(points, &vindex, c, r);
+                // (a tail, a finger), or a sheet thinner than it (a wing, a
+                // fin), gets a kernel that follows its thickness: with the
+                // global one its cross-section has no maximum of its own
+                // and its points climb to the body or out of the sheet.
+                let narrow = params.thin_share > 0.0 && params.thin_share * r < dense.rbf_radius;
+                let sheet = narrow && (r < floor || is_sheet(points, normals, &vindex, c, r));
+                let thin = narrow && (sheet || is_tube(points, &vindex, c, r));
+                // The inner constraints stay on their own side of a sheet.
+                let own = ConstraintParams { offset: constraint_params.offset.min(0.5 * r), ..*constraint_params };
+                let cons = Constraints::from_vertices(&pts, &ns, if sheet { &own } else { constraint_params });
                 let c_thin = if thin { params.thin_share * r } else { dense.rbf_radius };
                 // The kernel must span the thinned sample, not the input's spacing:
                 // a narrow kernel over sparse samples makes a bumpy field.
@@ -337,11 +341,12 @@ impl PouField {
 /// well beyond its thickness in two directions.
 const TUBE_BALL: f64 = 4.0;
 
-/// How many sample points have their medial ball in a tube or blob too
-/// thin for the kernel `params.rbf_radius` (under 1/[`PouParams::thin_share`]
-/// of it) that the surface surrounds: the parts a single global kernel
-/// cannot resolve. Stricter than the patches' own test, which also takes
-/// sharp edges and corners (harmless there: they get a finer kernel).
+/// How many sample points have their medial ball in a tube, blob or sheet
+/// too thin for the kernel `params.rbf_radius` (under
+/// 1/[`PouParams::thin_share`] of it) that the surface surrounds: the parts
+/// a single global kernel cannot resolve. Stricter than the patches' own
+/// test, which also takes sharp edges and corners (harmless there: they get
+/// a finer kernel).
 pub fn count_thin_points(
     points: &[DVec3],
     normals: &[DVec3],
@@ -352,16 +357,17 @@ pub fn count_thin_points(
         return 0;
     }
     let index = PointIndex::new(points);
-    let radii = medial_radii(points, normals, &index, params.max_ball);
+    let radii = floored_radii(points, normals, &index, constraint_params, params);
     (0..points.len())
         .into_par_iter()
         .filter(|&i| {
-            let r = radii[i].max(constraint_params.offset * 2.0);
+            let r = radii[i];
             if normals[i] == DVec3::ZERO || params.thin_share * r >= params.rbf_radius {
                 return false;
             }
+            // A tube or blob, or a sheet: any part the surface surrounds.
             let near = index.within(points[i] - r * normals[i], TUBE_BALL * r);
-            spread_like_a_tube(points, &near, r) && surrounded(normals, &near)
+            near.len() >= 4 && surrounded(normals, &near)
         })
         .count()
 }
@@ -391,11 +397,50 @@ const TUBE_SPREAD: f64 = 1.2;
 
 /// Whether the medial ball at `centre` of radius `r` sits in a part thin
 /// in both directions across it (a tube or a small blob), and not in a
-/// sheet, whose width is its reach and needs no finer kernel: from the
-/// covariance of the sample points within [`TUBE_BALL`] radii.
+/// sheet ([`is_sheet`]): from the covariance of the sample points within
+/// [`TUBE_BALL`] radii.
 fn is_tube(points: &[DVec3], index: &PointIndex, centre: DVec3, r: f64) -> bool {
     spread_like_a_tube(points, &index.within(centre, TUBE_BALL * r), r)
 }
+
+/// Each point's medial radius ([`medial_radii`]) as the patches use it:
+/// at least twice the normal offset, since noise below that scale would
+/// otherwise make pin-prick patches, except in a sheet thinner than that,
+/// whose two faces, not noise, closed the ball, and whose patches need the
+/// kernel and offset of its real thickness.
+fn floored_radii(
+    points: &[DVec3],
+    normals: &[DVec3],
+    index: &PointIndex,
+    constraint_params: &ConstraintParams,
+    params: &PouParams,
+) -> Vec<f64> {
+    let floor = constraint_params.offset * 2.0;
+    medial_radii(points, normals, index, params.max_ball)
+        .into_par_iter()
+        .enumerate()
+        .map(|(i, r)| {
+            if r < floor && params.thin_share > 0.0 && is_sheet(points, normals, index, points[i] - r * normals[i], r) {
+                r.max(MIN_SHEET_RADIUS)
+            } else {
+                r.max(floor)
+            }
+        })
+        .collect()
+}
+
+/// Whether the medial ball at `centre` of radius `r` lies between two
+/// facing sides of a sheet: the surface round it surrounds it (its
+/// normals cancel, unlike a sharp edge's two faces or a noisy scan's bumps
+/// over a tiny ball) yet spreads in a plane, not round a tube.
+fn is_sheet(points: &[DVec3], normals: &[DVec3], index: &PointIndex, centre: DVec3, r: f64) -> bool {
+    let near = index.within(centre, TUBE_BALL * r);
+    near.len() >= 4 && surrounded(normals, &near) && !spread_like_a_tube(points, &near, r)
+}
+
+/// Smallest medial radius of a sheet, cube units: below it the kernel
+/// would need a sample finer than any the fit makes.
+const MIN_SHEET_RADIUS: f64 = 0.002;
 
 /// [`is_tube`] for the sample points `near` the ball, already found.
 fn spread_like_a_tube(points: &[DVec3], near: &[(usize, f64)], r: f64) -> bool {
@@ -675,6 +720,46 @@ mod tests {
             for (y, z) in [(0.012, 0.0), (0.0, -0.012), (0.008, 0.008)] {
                 let off = f.value(DVec3::new(x, y, z));
                 assert!(off < axis, "f = {off} at ({x}, {y}, {z}) ≥ the axis's {axis}");
+            }
+        }
+    }
+
+    #[test]
+    fn a_fin_thinner_than_the_normal_offset_peaks_in_its_own_midplane() {
+        // A ball of radius 0.3 with a fin along x: a sheet 0.016 thick (its
+        // faces at z = ±0.008, under the inward offset of 0.01, so the
+        // global field's inner constraints would cross it) and 0.4 wide,
+        // reaching 0.5 beyond the ball, sampled 0.01 apart.
+        let (ball, ball_n) = crate::fibonacci_sphere(2800, 0.3);
+        let h = 0.008;
+        let off_fin = |q: DVec3| q.x < 0.2 || q.z.abs() > 0.02 || q.y.abs() > 0.21;
+        let (mut p, mut n): (Vec<DVec3>, Vec<DVec3>) =
+            ball.into_iter().zip(ball_n).filter(|&(q, _)| off_fin(q)).unzip();
+        for i in 0..=60 {
+            for j in 0..=40 {
+                let (x, y) = (0.2 + 0.01 * i as f64, -0.2 + 0.01 * j as f64);
+                if x.hypot(y) > 0.3 {
+                    for side in [-1.0, 1.0] {
+                        p.push(DVec3::new(x, y, side * h));
+                        n.push(DVec3::new(0.0, 0.0, side));
+                    }
+                }
+            }
+        }
+        let f = PouField::fit(&p, &n, &Default::default(), &Default::default()).unwrap();
+        assert!(f.info.thin_patches > 0);
+        // The fin's own fit: zero on its faces (the global kernel's reads
+        // 0.37 there, its zero set outside the fin) and, in its midplane,
+        // above the inward constraints' value, where an ascent counts as
+        // converged inside (the global kernel's reads 0.65).
+        for x in [0.4, 0.5, 0.6, 0.7] {
+            for y in [-0.1, 0.0, 0.1] {
+                let mid = f.value(DVec3::new(x, y, 0.0));
+                assert!(mid > 1.0, "f = {mid} in the fin's midplane at ({x}, {y})");
+                for z in [-h, h] {
+                    let face = f.value(DVec3::new(x, y, z));
+                    assert!(face.abs() < 0.1, "f = {face} on the fin's face at ({x}, {y}, {z})");
+                }
             }
         }
     }
