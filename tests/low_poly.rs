@@ -142,3 +142,37 @@ fn a_thin_plate_beside_a_ball_gets_its_own_skeleton_and_no_failure_warning() {
     let w = &out.report.warnings;
     assert!(!w.iter().any(|w| w.contains("did not converge")), "{w:?}");
 }
+
+#[test]
+fn a_fin_thinner_than_the_normal_offset_gets_its_own_branch() {
+    // A capsule with a fin 0.006 thick (under the normal offset of 0.01
+    // once in the cube) pushed into it, as a CAD export gives it: two
+    // shells, the fin an 8-vertex box. Its vertices, even with its long
+    // edges split, lie 15 times farther apart than it is thick: without
+    // points sampled on its faces at its thickness
+    // (`SurfaceSample::with_thin_parts`) its ascents left it and it had
+    // no branch.
+    let capsule = rbfskel_shapes::Shape {
+        name: "capsule",
+        primitives: vec![rbfskel_shapes::Primitive::capsule(
+            DVec3::new(-0.75, 0.0, 0.0),
+            DVec3::new(0.75, 0.0, 0.0),
+            0.25,
+        )],
+        noise: None,
+    }
+    .mesh(2500);
+    let fin = TriMesh::cuboid(DVec3::new(0.3, 0.003, 0.4)).map_positions(|p| p + DVec3::new(0.0, 0.0, 0.55));
+    let m = TriMesh::concat([&capsule, &fin]);
+    let out = skeletonize(&m);
+    let s = out.skeleton.stats();
+    assert_eq!((s.components, s.loops), (1, 0), "{s:?}");
+    let in_fin: Vec<DVec3> = out.skeleton.nodes.iter().copied().filter(|p| p.z > 0.35).collect();
+    assert!(in_fin.iter().any(|p| p.z > 0.7), "no branch reaches into the fin: {in_fin:?}");
+    for p in &in_fin {
+        assert!(p.y.abs() < 0.003 && p.x.abs() < 0.3 && p.z < 0.95, "node {p} off the fin's mid-plane");
+    }
+    let rep = rbfskel_eval::evaluate(&m, &out.skeleton, rbfskel_eval::EvalParams { n_samples: 2000, seed: 1 }, None);
+    assert!(rep.inside.expect("has nodes").fraction > 0.999, "inside");
+    assert!(out.report.thin_sampling.added_points > 0, "{:?}", out.report.thin_sampling);
+}

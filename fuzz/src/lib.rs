@@ -72,6 +72,8 @@ pub fn check_pipeline(data: &[u8]) {
         // The same for the thin retry's resampling: a few hundred vertices
         // still take its path.
         params.thin_retry_max_vertices = Some(500);
+        // And the points sampled on thin sheets.
+        params.fit.thin_sample_max_points = 500;
         if let Ok(out) = pipeline::run(&mesh, &params, &NoProgress) {
             check_skeleton(&mesh, &out.skeleton);
         }

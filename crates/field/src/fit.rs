@@ -107,7 +107,16 @@ pub struct FitParams {
     /// is finer than this for the most part is left as it is (measurements
     /// in docs/TUNING.md).
     pub max_edge: f64,
+    /// Most surface points the scalable fields' sample may add on parts
+    /// thinner than the kernel ([`SurfaceSample::with_thin_parts`]); 0 adds
+    /// none.
+    pub thin_sample_max_points: usize,
 }
+
+/// The default of [`FitParams::thin_sample_max_points`]: a wing or fin the
+/// size of the shape, split to its thickness, stays within the memory and
+/// time of a mesh of a few hundred thousand vertices.
+pub const THIN_SAMPLE_MAX_POINTS: usize = 200_000;
 
 impl Default for FitParams {
     fn default() -> Self {
@@ -119,6 +128,7 @@ impl Default for FitParams {
             sample_spacing: 0.012,
             csrbf: CsrbfParams::default(),
             max_edge: 0.1,
+            thin_sample_max_points: THIN_SAMPLE_MAX_POINTS,
         }
     }
 }

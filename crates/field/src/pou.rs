@@ -291,7 +291,11 @@ impl PouField {
                 // global one its cross-section has no maximum of its own
                 // and its points climb to the body or out of the sheet.
                 let narrow = params.thin_share > 0.0 && params.thin_share * r < dense.rbf_radius;
-                let sheet = narrow && (r < floor || is_sheet(points, normals, &vindex, c, r));
+                // A sheet only below the floor, where the shared field's
+                // inner constraints cross it: a thicker one (an ear) keeps
+                // the shared kernel, since a finer one splits it into forks
+                // that differ from one resolution to the next (docs/TUNING.md).
+                let sheet = narrow && r < floor;
                 let thin = narrow && (sheet || is_tube(points, &vindex, c, r));
                 // The inner constraints stay on their own side of a sheet.
                 let own = ConstraintParams { offset: constraint_params.offset.min(0.5 * r), ..*constraint_params };
@@ -365,9 +369,11 @@ pub fn count_thin_points(
             if normals[i] == DVec3::ZERO || params.thin_share * r >= params.rbf_radius {
                 return false;
             }
-            // A tube or blob, or a sheet: any part the surface surrounds.
+            // A tube or blob, or a sheet thinner than the floor on radii,
+            // which the global field's inner constraints would cross.
             let near = index.within(points[i] - r * normals[i], TUBE_BALL * r);
-            near.len() >= 4 && surrounded(normals, &near)
+            let sheet = r < 2.0 * constraint_params.offset;
+            (sheet || spread_like_a_tube(points, &near, r)) && surrounded(normals, &near)
         })
         .count()
 }
@@ -440,7 +446,7 @@ fn is_sheet(points: &[DVec3], normals: &[DVec3], index: &PointIndex, centre: DVe
 
 /// Smallest medial radius of a sheet, cube units: below it the kernel
 /// would need a sample finer than any the fit makes.
-const MIN_SHEET_RADIUS: f64 = 0.002;
+pub(crate) const MIN_SHEET_RADIUS: f64 = 0.002;
 
 /// [`is_tube`] for the sample points `near` the ball, already found.
 fn spread_like_a_tube(points: &[DVec3], near: &[(usize, f64)], r: f64) -> bool {
@@ -465,7 +471,7 @@ fn spread_like_a_tube(points: &[DVec3], near: &[(usize, f64)], r: f64) -> bool {
 /// Eigenvalues of a symmetric 3×3 matrix, ascending, by the trigonometric
 /// solution of its characteristic cubic (Smith 1961): three values are all
 /// that is needed here, not a linear-algebra crate's decomposition.
-fn symmetric_eigenvalues(a: [[f64; 3]; 3]) -> [f64; 3] {
+pub(crate) fn symmetric_eigenvalues(a: [[f64; 3]; 3]) -> [f64; 3] {
     let p1 = a[0][1] * a[0][1] + a[0][2] * a[0][2] + a[1][2] * a[1][2];
     let q = (a[0][0] + a[1][1] + a[2][2]) / 3.0;
     if p1 <= 1e-300 {

@@ -28,7 +28,29 @@ pub struct SurfaceSample {
     /// Mean edge length of the mesh the sample came from: the spacing the
     /// default RBF radius and cluster range follow.
     pub mean_edge: f64,
+    /// The finest thinning cell of each point, where a part thinner than
+    /// the kernel wants one finer than the sample's spacing
+    /// ([`SurfaceSample::with_thin_parts`]); empty where none does.
+    pub finest_cell: Vec<f64>,
 }
+
+/// What [`SurfaceSample::with_thin_parts`] found and added.
+#[derive(Clone, Copy, Debug, Default, PartialEq, serde::Serialize)]
+pub struct ThinSampling {
+    /// Probe points (the sample thinned to a third of the kernel) whose
+    /// inscribed ball is thinner than the kernel resolves.
+    pub thin_probes: usize,
+    /// Points added on the triangles of those parts.
+    pub added_points: usize,
+    /// The finest spacing of the added points, cube units (0 when none).
+    pub finest_spacing: f64,
+}
+
+/// Spacing of the points added on a thin part over its inscribed radius:
+/// the partition of unity's kernel there is [`crate::PouParams::thin_share`]
+/// (3) radii wide, and a kernel wants samples at most two thirds of its
+/// width apart (the same ratio as the thin retry's sampling).
+pub const THIN_SAMPLE_SPACING: f64 = 2.0;
 
 impl SurfaceSample {
     /// Every vertex of a mesh in cube coordinates, with its area-weighted
@@ -39,7 +61,162 @@ impl SurfaceSample {
             normals: cube.vertex_normals(),
             area_vectors: area_vectors(cube),
             mean_edge: cube.mean_edge_length(),
+            finest_cell: Vec::new(),
         }
+    }
+
+    /// The sample of `cube` (this one, its first points the vertices) with
+    /// points added on the parts thinner than the kernel `rbf_radius`
+    /// resolves and than `below` (the partition of unity's floor on medial
+    /// radii, twice the normal offset), at most `max_points` of them.
+    ///
+    /// A sheet whose inscribed radius r is under that floor gets a kernel
+    /// of its own in the partition of unity, and that kernel needs samples
+    /// [`THIN_SAMPLE_SPACING`] r apart; a mesh's vertices are as far apart
+    /// as its modeller or scanner left them, often farther than a wing or
+    /// a fin is thick. So the surface, not the vertices, is sampled there:
+    /// the probes (the sample thinned to a third of the kernel, a count
+    /// that does not grow with the mesh's resolution) read the inscribed
+    /// radius from the faces (`SurfaceDistance::inscribed_radius`), and
+    /// each triangle near a thin probe gets a lattice of points at that
+    /// spacing, with its own normal, which thinning then keeps
+    /// ([`SurfaceSample::finest_cell`]). Triangles with a corner without a
+    /// normal (buried inside another part) get none. Past `max_points` the
+    /// spacing is widened until the points fit.
+    pub fn with_thin_parts(
+        mut self,
+        cube: &TriMesh,
+        rbf_radius: f64,
+        below: f64,
+        max_points: usize,
+    ) -> (Self, ThinSampling) {
+        use rayon::prelude::*;
+        let thin_share = crate::PouParams::default().thin_share;
+        let r_max = (rbf_radius / thin_share).min(below);
+        let mut info = ThinSampling::default();
+        if max_points == 0 || r_max.is_nan() || r_max <= 0.0 || self.points.len() != cube.n_vertices() {
+            return (self, info);
+        }
+        let probe_cell = rbf_radius / 3.0;
+        let probes = self.thinned(probe_cell);
+        let surface = rbfskel_mesh::spatial::SurfaceDistance::new(cube);
+        let thin: Vec<(DVec3, f64)> = probes
+            .points
+            .par_iter()
+            .zip(&probes.normals)
+            .filter_map(|(&p, &n)| {
+                // A part is thin where the far side closed the ball: the
+                // point it touched lies on the far half of the ball (beyond
+                // √2 r from `p`), not beside `p` as at a crease, and on a
+                // face turned back against `n`, not a scan's bump turned
+                // aside. Nothing thinner than the pou's thinnest sheet is
+                // sampled.
+                let (r, touched) = surface.inscribed_ball(p, n, r_max);
+                let across = touched
+                    .is_some_and(|(q, m)| q.distance(p) > std::f64::consts::SQRT_2 * r && m.dot(n) < -FACING_BACK);
+                (across && r < r_max * (1.0 - 1e-9)).then_some((p, r.max(crate::pou::MIN_SHEET_RADIUS)))
+            })
+            .collect();
+        // Sheets only: a tube this thin is fitted with its floored radius,
+        // which its vertices already sample. The thin probes of a sheet
+        // spread in its plane, those of a tube along a line (round it
+        // there is room for two or three): told apart by the middle
+        // spread of the thin probes within a few probe cells.
+        let index = rbfskel_mesh::spatial::PointIndex::new(&thin.iter().map(|t| t.0).collect::<Vec<_>>());
+        let spread = |p: DVec3| -> f64 {
+            let near = index.within(p, SHEET_PROBE_REACH * probe_cell);
+            if near.len() < 4 {
+                return 0.0;
+            }
+            let mean = near.iter().map(|&(j, _)| thin[j].0).sum::<DVec3>() / near.len() as f64;
+            let mut m = [[0.0f64; 3]; 3];
+            for &(j, _) in &near {
+                let d = (thin[j].0 - mean).to_array();
+                for a in 0..3 {
+                    for b in 0..3 {
+                        m[a][b] += d[a] * d[b] / near.len() as f64;
+                    }
+                }
+            }
+            crate::pou::symmetric_eigenvalues(m)[1].max(0.0).sqrt()
+        };
+        let on_sheet: Vec<bool> = thin.par_iter().map(|t| spread(t.0) > SHEET_PROBE_SPREAD * probe_cell).collect();
+        let thin: Vec<(DVec3, f64)> = thin.into_iter().zip(on_sheet).filter(|t| t.1).map(|t| t.0).collect();
+        info.thin_probes = thin.len();
+        if thin.is_empty() {
+            return (self, info);
+        }
+        let index = rbfskel_mesh::spatial::PointIndex::new(&thin.iter().map(|t| t.0).collect::<Vec<_>>());
+        let pos = cube.positions();
+        // Each triangle's wanted spacing: from the thinnest probe within a
+        // probe cell of its nearest point to one, so a triangle larger
+        // than the cell is reached from its corners and centroid alike.
+        let wanted: Vec<Option<f64>> = cube
+            .triangles()
+            .par_iter()
+            .map(|t| {
+                if t.iter().any(|&v| self.normals[v as usize] == DVec3::ZERO) {
+                    return None;
+                }
+                let [a, b, c] = t.map(|v| pos[v as usize]);
+                let r = [a, b, c, (a + b + c) / 3.0]
+                    .iter()
+                    .flat_map(|&q| index.within(q, 1.5 * probe_cell))
+                    .map(|(j, _)| thin[j].1)
+                    .fold(f64::INFINITY, f64::min);
+                r.is_finite().then_some(THIN_SAMPLE_SPACING * r)
+            })
+            .collect();
+        // Lattice points of a triangle with longest edge l at spacing s:
+        // m = ⌈l / s⌉ divisions, (m + 1)(m + 2)/2 points less the corners.
+        let divisions = |t: &[u32; 3], s: f64| -> usize {
+            let [a, b, c] = t.map(|v| pos[v as usize]);
+            let l = a.distance(b).max(b.distance(c)).max(c.distance(a));
+            ((l / s).ceil() as usize).max(1)
+        };
+        let count = |m: usize| (m + 1) * (m + 2) / 2 - 3;
+        let estimate: f64 =
+            cube.triangles().iter().zip(&wanted).filter_map(|(t, w)| w.map(|s| count(divisions(t, s)) as f64)).sum();
+        let widen = if estimate > max_points as f64 { (estimate / max_points as f64).sqrt() } else { 1.0 };
+        let mut finest = vec![f64::INFINITY; self.points.len()];
+        let mut finest_spacing = f64::INFINITY;
+        for (t, w) in cube.triangles().iter().zip(&wanted) {
+            let Some(s) = w.map(|s| s * widen) else { continue };
+            let mut m = divisions(t, s);
+            // A widened spacing can still overshoot on a sliver: the cap
+            // is the budget's, not a lattice's.
+            while info.added_points + count(m) > max_points && m > 1 {
+                m /= 2;
+            }
+            if info.added_points + count(m) > max_points {
+                break;
+            }
+            finest_spacing = finest_spacing.min(s);
+            for &v in t {
+                finest[v as usize] = finest[v as usize].min(s);
+            }
+            let [a, b, c] = t.map(|v| pos[v as usize]);
+            let area_vector = (b - a).cross(c - a) / 2.0;
+            let Some(normal) = area_vector.try_normalize() else { continue };
+            let share = area_vector / (count(m) + 3) as f64;
+            for i in 0..=m {
+                for j in 0..=m - i {
+                    let k = m - i - j;
+                    if i == m || j == m || k == m {
+                        continue;
+                    }
+                    let q = (a * i as f64 + b * j as f64 + c * k as f64) / m as f64;
+                    self.points.push(q);
+                    self.normals.push(normal);
+                    self.area_vectors.push(share);
+                    finest.push(s);
+                }
+            }
+            info.added_points = self.points.len() - cube.n_vertices();
+        }
+        info.finest_spacing = if finest_spacing.is_finite() { finest_spacing } else { 0.0 };
+        self.finest_cell = finest;
+        (self, info)
     }
 
     /// Number of points.
@@ -68,6 +245,45 @@ impl SurfaceSample {
     /// mean averages the jitter out, and on a clean mesh it lies within
     /// spacing²/(8·radius) of the surface, far below k.
     pub fn thinned(&self, spacing: f64) -> SurfaceSample {
+        // Points on a part thinner than the kernel keep their own, finer
+        // cells: a level per halving, each thinned on its own and the
+        // levels put side by side, coarsest first.
+        let level = |i: usize| -> u32 {
+            let fine = self.finest_cell.get(i).copied().unwrap_or(f64::INFINITY);
+            if fine < spacing {
+                ((spacing / fine).log2().ceil() as u32).min(MAX_LEVELS)
+            } else {
+                0
+            }
+        };
+        let levels: Vec<u32> = (0..self.len()).map(level).collect();
+        let deepest = levels.iter().copied().max().unwrap_or(0);
+        if deepest == 0 {
+            return self.thinned_uniformly(spacing);
+        }
+        let mut out = SurfaceSample { mean_edge: self.mean_edge, ..Default::default() };
+        for l in 0..=deepest {
+            let ids: Vec<usize> = (0..self.len()).filter(|&i| levels[i] == l).collect();
+            if ids.is_empty() {
+                continue;
+            }
+            let part = SurfaceSample {
+                points: ids.iter().map(|&i| self.points[i]).collect(),
+                normals: ids.iter().map(|&i| self.normals[i]).collect(),
+                area_vectors: ids.iter().map(|&i| self.area_vectors[i]).collect(),
+                mean_edge: self.mean_edge,
+                finest_cell: Vec::new(),
+            };
+            let t = part.thinned_uniformly(spacing / f64::from(1u32 << l));
+            out.points.extend(t.points);
+            out.normals.extend(t.normals);
+            out.area_vectors.extend(t.area_vectors);
+        }
+        out
+    }
+
+    /// [`SurfaceSample::thinned`] with one cell for every point.
+    fn thinned_uniformly(&self, spacing: f64) -> SurfaceSample {
         let side = self.surface_sides(spacing);
         let (group, reps) = grid_groups(&self.points, |i| side[i], spacing);
         let mut nsum = vec![DVec3::ZERO; reps.len()];
@@ -84,7 +300,7 @@ impl SurfaceSample {
             .map(|(&(p, c), n)| (p / f64::from(c), n.normalize_or_zero()))
             .unzip();
         let area_vectors = nsum.into_iter().filter(|n| *n != DVec3::ZERO).collect();
-        SurfaceSample { points, normals, area_vectors, mean_edge: self.mean_edge }
+        SurfaceSample { points, normals, area_vectors, mean_edge: self.mean_edge, finest_cell: Vec::new() }
     }
 
     /// Which side of the surface each point is on within its grid cell
@@ -114,6 +330,29 @@ impl SurfaceSample {
             .collect()
     }
 }
+
+/// Least cosine between a thin probe's normal, reversed, and that of the
+/// face across that closed its inscribed ball: the two faces of a sheet are
+/// near parallel, a scan's bumps that cut into a ball under the surface are
+/// turned aside (the smoothed noisy quadruped of `tests/rough_meshes.rs`
+/// had 147 probes on bumps without it, docs/TUNING.md).
+const FACING_BACK: f64 = 0.8;
+
+/// Reach, in probe cells, of the thin probes that tell a sheet from a tube
+/// in [`SurfaceSample::with_thin_parts`]: a few cells, so a sheet shows its
+/// plane and a tube's ring of two or three probes shows no width.
+const SHEET_PROBE_REACH: f64 = 3.0;
+
+/// Middle spread (square root of the middle eigenvalue of their
+/// covariance), in probe cells, above which the thin probes round a probe
+/// lie on a sheet: probes one cell apart over a disc of three cells spread
+/// about 1.5 cells each way in its plane, those round a tube under the
+/// floor radius (under 0.6 cells wide) at most about 0.4.
+const SHEET_PROBE_SPREAD: f64 = 0.6;
+
+/// Halvings of the thinning cell a thin part may ask for: 2⁸ finer than
+/// the sample's spacing is far below any kernel the fit makes.
+const MAX_LEVELS: u32 = 8;
 
 /// Each vertex's share of its triangles' area vectors (a third of each),
 /// unnormalised.
@@ -145,6 +384,32 @@ mod tests {
         assert!(sum.length() < 1e-12, "{sum}");
         for (p, a) in s.points.iter().zip(&s.area_vectors) {
             assert!(a.dot(*p) > 0.0, "area vector {a} at {p} points inward");
+        }
+    }
+
+    #[test]
+    fn only_a_sheet_thinner_than_the_floor_gets_points_on_its_faces() {
+        let split = |m: &TriMesh| rbfskel_mesh::refine::split_long_edges(m, 0.1);
+        // A plate 0.008 thick, its vertices 0.1 apart: 12 times its thickness.
+        let plate = split(&TriMesh::cuboid(DVec3::new(0.5, 0.5, 0.004)));
+        let (s, info) = SurfaceSample::of_mesh(&plate).with_thin_parts(&plate, 0.1, 0.02, 100_000);
+        assert!(info.thin_probes > 0 && info.added_points > 1000, "{info:?}");
+        assert!((info.finest_spacing - 0.008).abs() < 1e-3, "{info:?}");
+        for (p, n) in s.points[plate.n_vertices()..].iter().zip(&s.normals[plate.n_vertices()..]) {
+            let on_face = (p.z.abs() - 0.004).abs() < 1e-9 && n.z.abs() > 0.999;
+            let on_rim = (p.x.abs() - 0.5).abs() < 1e-9 || (p.y.abs() - 0.5).abs() < 1e-9;
+            assert!(on_face || on_rim, "added point {p} with normal {n} is on no face");
+        }
+        // Thinning keeps the finer points' own cells.
+        let plain = SurfaceSample::of_mesh(&plate).thinned(0.03).len();
+        assert!(s.thinned(0.03).len() > 4 * plain, "{} vs {plain}", s.thinned(0.03).len());
+        // The budget holds, by a wider spacing.
+        let (_, capped) = SurfaceSample::of_mesh(&plate).with_thin_parts(&plate, 0.1, 0.02, 500);
+        assert!(capped.added_points <= 500 && capped.finest_spacing > 0.05, "{capped:?}");
+        // A thick box, and a plate thicker than the floor: nothing added.
+        for thick in [split(&TriMesh::cuboid(DVec3::splat(0.5))), split(&TriMesh::cuboid(DVec3::new(0.5, 0.5, 0.03)))] {
+            let (_, info) = SurfaceSample::of_mesh(&thick).with_thin_parts(&thick, 0.1, 0.02, 100_000);
+            assert_eq!(info.added_points, 0, "{info:?}");
         }
     }
 

@@ -139,7 +139,16 @@ impl<'a> SurfaceDistance<'a> {
 
     /// [`SurfaceDistance::closest`] among the triangles `abc` that `keep`.
     fn closest_among(&self, p: DVec3, keep: impl Fn(DVec3, DVec3, DVec3) -> bool) -> Option<(DVec3, f64)> {
-        let mut best: Option<(DVec3, f64)> = None;
+        self.closest_triangle_among(p, keep).map(|(q, d, _)| (q, d))
+    }
+
+    /// [`SurfaceDistance::closest_among`] with the triangle's index.
+    fn closest_triangle_among(
+        &self,
+        p: DVec3,
+        keep: impl Fn(DVec3, DVec3, DVec3) -> bool,
+    ) -> Option<(DVec3, f64, u32)> {
+        let mut best: Option<(DVec3, f64, u32)> = None;
         for (k, _) in self.vertices.nearest_n(p, Self::K) {
             let v = self.vertex_of[k] as usize;
             for &t in &self.tris_at[self.at[v] as usize..self.at[v + 1] as usize] {
@@ -149,8 +158,8 @@ impl<'a> SurfaceDistance<'a> {
                 }
                 let q = closest_point_on_triangle(p, a, b, c);
                 let d = distance(q, p);
-                if !d.is_nan() && best.is_none_or(|(_, bd)| d < bd) {
-                    best = Some((q, d));
+                if !d.is_nan() && best.is_none_or(|(_, bd, _)| d < bd) {
+                    best = Some((q, d, t));
                 }
             }
         }
@@ -164,8 +173,8 @@ impl SurfaceDistance<'_> {
     /// whose outward normal is `n`. This leaves out the triangles at a
     /// sharp edge or corner, which cut into any ball tangent there and
     /// would shrink it to nothing.
-    fn closest_facing(&self, p: DVec3, n: DVec3) -> Option<(DVec3, f64)> {
-        self.closest_among(p, |a, b, c| (b - a).cross(c - a).dot(n) < 0.0)
+    fn closest_facing(&self, p: DVec3, n: DVec3) -> Option<(DVec3, f64, u32)> {
+        self.closest_triangle_among(p, |a, b, c| (b - a).cross(c - a).dot(n) < 0.0)
     }
 
     /// Radius of the largest ball inside the surface tangent at `p` with
@@ -176,14 +185,25 @@ impl SurfaceDistance<'_> {
     /// thick, the nearest vertex across lies far to the side and the
     /// vertex-based ball overestimates the thickness several times.
     pub fn inscribed_radius(&self, p: DVec3, n: DVec3, max_r: f64) -> f64 {
+        self.inscribed_ball(p, n, max_r).0
+    }
+
+    /// [`SurfaceDistance::inscribed_radius`] and the surface point across
+    /// that last shrank the ball with its triangle's unit normal (`None`
+    /// when nothing did): a ball closed by the far side of a part touches
+    /// it opposite `p`, on a face turned back against `n`; one cut by a
+    /// nearby face at a crease, a sliver or a scan's bump touches it beside
+    /// `p`, or on a face turned aside.
+    pub fn inscribed_ball(&self, p: DVec3, n: DVec3, max_r: f64) -> (f64, Option<(DVec3, DVec3)>) {
         let mut r = max_r;
+        let mut touched = None;
         for _ in 0..40 {
             let c = p - r * n;
             // A tree query at a non-finite point has no answer to give.
             if !c.is_finite() {
-                return r;
+                return (r, touched);
             }
-            let Some((q, d)) = self.closest_facing(c, n) else { return r };
+            let Some((q, d, t)) = self.closest_facing(c, n) else { return (r, touched) };
             if d >= r * (1.0 - 1e-9) {
                 break;
             }
@@ -197,8 +217,10 @@ impl SurfaceDistance<'_> {
                 break;
             }
             r = r_new;
+            let [a, b, c] = self.mesh.triangles()[t as usize].map(|i| self.mesh.positions()[i as usize]);
+            touched = Some((q, (b - a).cross(c - a).normalize_or_zero()));
         }
-        r
+        (r, touched)
     }
 }
 

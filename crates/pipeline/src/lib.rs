@@ -22,6 +22,7 @@ pub use progress::{NoProgress, Progress};
 pub use rbfskel_field::{default_rbf_radius, FitInfo, Solver, SolverInfo};
 
 use glam::DVec3;
+use rbfskel_field::sample::ThinSampling;
 pub use rbfskel_field::FitParams;
 use rbfskel_field::{FieldError, Fitted, MemoryBudget, SurfaceSample};
 use rbfskel_mesh::bodies::Bodies;
@@ -56,6 +57,8 @@ pub struct Report {
     /// those added by splitting edges longer than
     /// [`FitParams::max_edge`](rbfskel_field::FitParams::max_edge).
     pub n_sample_vertices: usize,
+    /// The surface points added on parts thinner than the kernel.
+    pub thin_sampling: ThinSampling,
     /// Mesh components.
     pub n_components: usize,
     /// Bodies: the connected parts of the solid (components that pass
@@ -232,6 +235,8 @@ pub struct FittedField {
     /// Whether the mesh's long edges were split for the fit
     /// (`FitParams::max_edge`).
     pub refined: bool,
+    /// The surface points added on parts thinner than the kernel.
+    pub thin_sampling: ThinSampling,
 }
 
 /// The first two stages of [`run`]: the mesh into the cube, and the field
@@ -316,12 +321,24 @@ fn fit_field_sampled(input: &TriMesh, params: &Params, resample: Resample) -> Re
     for (v, _) in bodies.buried.iter().enumerate().filter(|(_, &b)| b) {
         (sample.normals[v], sample.area_vectors[v]) = (DVec3::ZERO, DVec3::ZERO);
     }
+    // Parts thinner than the kernel sampled at their thickness, for the
+    // partition of unity's kernels there (the other constructions have one
+    // kernel for the whole shape, and the user chose them).
+    // Only where the choice is the partition of unity, made on the mesh's
+    // own sample: the global fields fit every vertex in the dense range.
+    let mut thin_sampling = ThinSampling::default();
     let resolved = resolve(params, &sample);
     let budget = MemoryBudget {
         limit: resolved.max_memory_bytes,
         other: other_stages_memory_bytes(prepared.cube.n_vertices()),
         threads: resolved.threads,
     };
+    if rbfskel_field::fit::choose_solver(&sample, &params.fit, &budget) == Solver::Pou {
+        let surface = solid.as_ref().unwrap_or(&prepared.cube);
+        let floor = 2.0 * params.fit.constraints.offset;
+        (sample, thin_sampling) =
+            sample.with_thin_parts(surface, resolved.rbf_radius, floor, params.fit.thin_sample_max_points);
+    }
     let prepare_seconds = t.elapsed().as_secs_f64();
     let t = Instant::now();
     let fitted = rbfskel_field::fit(&sample, &params.fit, &budget)?;
@@ -355,7 +372,9 @@ fn fit_field_sampled(input: &TriMesh, params: &Params, resample: Resample) -> Re
             warnings.push(format!("{} vertices are outside every field patch", info.uncovered_vertices));
         }
     }
-    let normals = sample.normals;
+    // The vertices' normals: the points added on thin parts follow them.
+    let mut normals = sample.normals;
+    normals.truncate(prepared.cube.n_vertices());
     let seconds = (prepare_seconds, fit_seconds);
     Ok(FittedField {
         fitted,
@@ -368,6 +387,7 @@ fn fit_field_sampled(input: &TriMesh, params: &Params, resample: Resample) -> Re
         bodies,
         seconds,
         refined: refine,
+        thin_sampling,
     })
 }
 
@@ -417,8 +437,19 @@ fn run_sampled(
     let mut timings = Timings::default();
 
     progress.start("fitting the field", 1);
-    let FittedField { fitted, prepared, resolved, mut warnings, normals, components, edges, bodies, seconds, refined } =
-        fit_field_sampled(input, params, resample)?;
+    let FittedField {
+        fitted,
+        prepared,
+        resolved,
+        mut warnings,
+        normals,
+        components,
+        edges,
+        bodies,
+        seconds,
+        refined,
+        thin_sampling,
+    } = fit_field_sampled(input, params, resample)?;
     progress.finish();
     (timings.prepare, timings.fit) = seconds;
 
@@ -589,6 +620,7 @@ fn run_sampled(
         prune: built.prune,
         n_mapped_by_neighbour: built.n_mapped_by_neighbour,
         n_sample_vertices: prepared.cube.n_vertices(),
+        thin_sampling,
         n_unmapped: skeleton.correspondence.iter().filter(|c| c.is_none()).count(),
         timings,
         warnings,
