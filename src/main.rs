@@ -195,6 +195,9 @@ struct SkeletonArgs {
     /// (the same surface), so it is sampled finely enough for the field.
     #[arg(long, default_value_t = defaults().fit.max_edge, allow_negative_numbers = true)]
     max_edge: f64,
+    /// Most points sampled on the faces of sheets thinner than twice the offset (wings, fins) at their thickness, for the scalable field; 0 samples none (the default: a noisy scan's folds cost it tens of seconds); 200000 suits meshes with such sheets
+    #[arg(long, value_name = "N", default_value_t = defaults().fit.thin_sample_max_points)]
+    sheet_points: usize,
     /// Support of the Wendland kernel of `--solver csrbf`, cube units.
     #[arg(long, default_value_t = defaults().fit.csrbf.support, allow_negative_numbers = true)]
     csrbf_support: f64,
@@ -251,6 +254,7 @@ const FLAGS: &[(&str, &str)] = &[
     ("fit.rbf_radius", "--rbf-radius"),
     ("fit.sample_spacing", "--pou-spacing"),
     ("fit.max_edge", "--max-edge"),
+    ("fit.thin_sample_max_points", "--sheet-points"),
     ("fit.csrbf.support", "--csrbf-support"),
     ("shrink.step", "--step"),
     ("shrink.max_steps", "--max-steps"),
@@ -304,6 +308,7 @@ impl SkeletonArgs {
         p.fit.sample_spacing = self.pou_spacing;
         p.fit.csrbf.support = self.csrbf_support;
         p.fit.max_edge = self.max_edge;
+        p.fit.thin_sample_max_points = self.sheet_points;
         p.shrink.step = self.step;
         p.shrink.max_steps = self.max_steps;
         p.shrink.refinements = self.refinements;

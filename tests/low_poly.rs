@@ -164,7 +164,9 @@ fn a_fin_thinner_than_the_normal_offset_gets_its_own_branch() {
     .mesh(2500);
     let fin = TriMesh::cuboid(DVec3::new(0.3, 0.003, 0.4)).map_positions(|p| p + DVec3::new(0.0, 0.0, 0.55));
     let m = TriMesh::concat([&capsule, &fin]);
-    let out = skeletonize(&m);
+    let mut params = Params::default();
+    params.fit.thin_sample_max_points = rbfskel_field::fit::THIN_SAMPLE_MAX_POINTS;
+    let out = run(&m, &params, &NoProgress).expect("runs");
     let s = out.skeleton.stats();
     assert_eq!((s.components, s.loops), (1, 0), "{s:?}");
     let in_fin: Vec<DVec3> = out.skeleton.nodes.iter().copied().filter(|p| p.z > 0.35).collect();

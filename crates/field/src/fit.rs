@@ -107,15 +107,18 @@ pub struct FitParams {
     /// is finer than this for the most part is left as it is (measurements
     /// in docs/TUNING.md).
     pub max_edge: f64,
-    /// Most surface points the scalable fields' sample may add on parts
-    /// thinner than the kernel ([`SurfaceSample::with_thin_parts`]); 0 adds
-    /// none.
+    /// Most surface points the scalable fields' sample may add on sheets
+    /// thinner than twice the normal offset
+    /// ([`SurfaceSample::with_thin_parts`]); 0, the default, adds none:
+    /// on a scan whose noise folds its surface the probes still find
+    /// sheets, and the run took 33 s instead of 2 (docs/TUNING.md).
+    /// [`THIN_SAMPLE_MAX_POINTS`] for a mesh with wings or fins.
     pub thin_sample_max_points: usize,
 }
 
-/// The default of [`FitParams::thin_sample_max_points`]: a wing or fin the
-/// size of the shape, split to its thickness, stays within the memory and
-/// time of a mesh of a few hundred thousand vertices.
+/// A bound for [`FitParams::thin_sample_max_points`] where it is wanted: a
+/// wing or fin the size of the shape, sampled at its thickness, stays
+/// within the memory and time of a mesh of a few hundred thousand vertices.
 pub const THIN_SAMPLE_MAX_POINTS: usize = 200_000;
 
 impl Default for FitParams {
@@ -128,7 +131,7 @@ impl Default for FitParams {
             sample_spacing: 0.012,
             csrbf: CsrbfParams::default(),
             max_edge: 0.1,
-            thin_sample_max_points: THIN_SAMPLE_MAX_POINTS,
+            thin_sample_max_points: 0,
         }
     }
 }

@@ -441,8 +441,31 @@ fn floored_radii(
 /// over a tiny ball) yet spreads in a plane, not round a tube.
 fn is_sheet(points: &[DVec3], normals: &[DVec3], index: &PointIndex, centre: DVec3, r: f64) -> bool {
     let near = index.within(centre, TUBE_BALL * r);
-    near.len() >= 4 && surrounded(normals, &near) && !spread_like_a_tube(points, &near, r)
+    near.len() >= 4 && surrounded(normals, &near) && two_faced(normals, &near) && !spread_like_a_tube(points, &near, r)
 }
+
+/// Whether the normals of the points `near` a ball lie along one axis,
+/// either way (the largest eigenvalue of their mean outer product over
+/// [`SHEET_ALIGNMENT`]): a sheet's two faces. A tube's ring of normals
+/// reads 0.5, a noisy scan's scattered ones about a third.
+fn two_faced(normals: &[DVec3], near: &[(usize, f64)]) -> bool {
+    let mut m = [[0.0f64; 3]; 3];
+    for &(i, _) in near {
+        let n = normals[i].to_array();
+        for a in 0..3 {
+            for b in 0..3 {
+                m[a][b] += n[a] * n[b] / near.len() as f64;
+            }
+        }
+    }
+    symmetric_eigenvalues(m)[2] > SHEET_ALIGNMENT
+}
+
+/// Least largest eigenvalue of the mean outer product of the normals round
+/// a sheet's medial ball ([`two_faced`]): 1 for two flat faces, 0.5 for a
+/// tube, about 1/3 for normals scattered by noise; a sheet curved by 30°
+/// across the ball still reads about 0.93.
+const SHEET_ALIGNMENT: f64 = 0.8;
 
 /// Smallest medial radius of a sheet, cube units: below it the kernel
 /// would need a sample finer than any the fit makes.

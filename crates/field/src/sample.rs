@@ -98,13 +98,25 @@ impl SurfaceSample {
             return (self, info);
         }
         let probe_cell = rbf_radius / 3.0;
-        let probes = self.thinned(probe_cell);
+        // Thinned uniformly: the probes are of the mesh as it came.
+        let (probes, coherence) = self.thinned_with_coherence(probe_cell);
         let surface = rbfskel_mesh::spatial::SurfaceDistance::new(cube);
-        let thin: Vec<(DVec3, f64)> = probes
-            .points
-            .par_iter()
-            .zip(&probes.normals)
-            .filter_map(|(&p, &n)| {
+        let probe_index = rbfskel_mesh::spatial::PointIndex::new(&probes.points);
+        // The far face of a sheet is a probe of its own, as large, facing
+        // the other way, across the ball (the thinning keeps a cell's two
+        // sides apart); on a noisy scan the few triangles turned over in a
+        // cell make only a small probe of the other side, or none.
+        let faced = |i: usize, r: f64| -> bool {
+            let (p, n) = (probes.points[i], probes.normals[i]);
+            let area = probes.area_vectors[i].length();
+            probe_index.within(p - 2.0 * r * n, probe_cell.max(r)).iter().any(|&(j, _)| {
+                probes.normals[j].dot(n) < -FACING_BACK && probes.area_vectors[j].length() > OPPOSITE_AREA * area
+            })
+        };
+        let thin: Vec<(DVec3, f64)> = (0..probes.len())
+            .into_par_iter()
+            .map(|i| (i, probes.points[i], probes.normals[i]))
+            .filter_map(|(i, p, n)| {
                 // A part is thin where the far side closed the ball: the
                 // point it touched lies on the far half of the ball (beyond
                 // √2 r from `p`), not beside `p` as at a crease, and on a
@@ -114,7 +126,8 @@ impl SurfaceSample {
                 let (r, touched) = surface.inscribed_ball(p, n, r_max);
                 let across = touched
                     .is_some_and(|(q, m)| q.distance(p) > std::f64::consts::SQRT_2 * r && m.dot(n) < -FACING_BACK);
-                (across && r < r_max * (1.0 - 1e-9)).then_some((p, r.max(crate::pou::MIN_SHEET_RADIUS)))
+                (across && r < r_max * (1.0 - 1e-9) && coherence[i] > SMOOTH_FACE && faced(i, r))
+                    .then_some((p, r.max(crate::pou::MIN_SHEET_RADIUS)))
             })
             .collect();
         // Sheets only: a tube this thin is fitted with its floored radius,
@@ -284,23 +297,31 @@ impl SurfaceSample {
 
     /// [`SurfaceSample::thinned`] with one cell for every point.
     fn thinned_uniformly(&self, spacing: f64) -> SurfaceSample {
+        self.thinned_with_coherence(spacing).0
+    }
+
+    /// [`SurfaceSample::thinned_uniformly`] and each stand-in's coherence:
+    /// the length of its members' summed area vectors over the sum of
+    /// their lengths, 1 on a smooth face, far less where a scan's noise
+    /// turns its triangles every way.
+    fn thinned_with_coherence(&self, spacing: f64) -> (SurfaceSample, Vec<f64>) {
         let side = self.surface_sides(spacing);
         let (group, reps) = grid_groups(&self.points, |i| side[i], spacing);
         let mut nsum = vec![DVec3::ZERO; reps.len()];
+        let mut lsum = vec![0.0f64; reps.len()];
         let mut psum = vec![(DVec3::ZERO, 0u32); reps.len()];
         for (i, &g) in group.iter().enumerate() {
             nsum[g as usize] += self.area_vectors[i];
+            lsum[g as usize] += self.area_vectors[i].length();
             psum[g as usize].0 += self.points[i];
             psum[g as usize].1 += 1;
         }
-        let (points, normals): (Vec<DVec3>, Vec<DVec3>) = psum
-            .iter()
-            .zip(&nsum)
-            .filter(|(_, n)| **n != DVec3::ZERO)
-            .map(|(&(p, c), n)| (p / f64::from(c), n.normalize_or_zero()))
-            .unzip();
-        let area_vectors = nsum.into_iter().filter(|n| *n != DVec3::ZERO).collect();
-        SurfaceSample { points, normals, area_vectors, mean_edge: self.mean_edge, finest_cell: Vec::new() }
+        let kept: Vec<usize> = (0..reps.len()).filter(|&g| nsum[g] != DVec3::ZERO).collect();
+        let points = kept.iter().map(|&g| psum[g].0 / f64::from(psum[g].1)).collect();
+        let normals = kept.iter().map(|&g| nsum[g].normalize_or_zero()).collect();
+        let area_vectors = kept.iter().map(|&g| nsum[g]).collect();
+        let coherence = kept.iter().map(|&g| nsum[g].length() / lsum[g]).collect();
+        (SurfaceSample { points, normals, area_vectors, mean_edge: self.mean_edge, finest_cell: Vec::new() }, coherence)
     }
 
     /// Which side of the surface each point is on within its grid cell
@@ -337,6 +358,17 @@ impl SurfaceSample {
 /// turned aside (the smoothed noisy quadruped of `tests/rough_meshes.rs`
 /// had 147 probes on bumps without it, docs/TUNING.md).
 const FACING_BACK: f64 = 0.8;
+
+/// Least coherence of a thin probe's cell (its members' summed area
+/// vectors over the sum of their lengths): a face of a sheet is smooth
+/// over a probe cell, a scan whose noise folds it over reads far less
+/// (the jittered quadruped of `tests/rough_meshes.rs`, docs/TUNING.md).
+const SMOOTH_FACE: f64 = 0.9;
+
+/// Least area of the probe across a sheet over the probe's own: a sheet's
+/// two faces are as large in each cell, the side of a noisy scan's cell
+/// that its turned-over triangles make is a small share of it.
+const OPPOSITE_AREA: f64 = 0.5;
 
 /// Reach, in probe cells, of the thin probes that tell a sheet from a tube
 /// in [`SurfaceSample::with_thin_parts`]: a few cells, so a sheet shows its
