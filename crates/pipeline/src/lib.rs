@@ -321,11 +321,10 @@ fn fit_field_sampled(input: &TriMesh, params: &Params, resample: Resample) -> Re
     for (v, _) in bodies.buried.iter().enumerate().filter(|(_, &b)| b) {
         (sample.normals[v], sample.area_vectors[v]) = (DVec3::ZERO, DVec3::ZERO);
     }
-    // Parts thinner than the kernel sampled at their thickness, for the
-    // partition of unity's kernels there (the other constructions have one
-    // kernel for the whole shape, and the user chose them).
-    // Only where the choice is the partition of unity, made on the mesh's
-    // own sample: the global fields fit every vertex in the dense range.
+    // Sheets thinner than the offset sampled at their thickness, when
+    // asked for, and only where the choice (made on the mesh's own
+    // sample) is the partition of unity: the global fields have one kernel
+    // and fit every vertex in the dense range.
     let mut thin_sampling = ThinSampling::default();
     let resolved = resolve(params, &sample);
     let budget = MemoryBudget {
@@ -333,7 +332,9 @@ fn fit_field_sampled(input: &TriMesh, params: &Params, resample: Resample) -> Re
         other: other_stages_memory_bytes(prepared.cube.n_vertices()),
         threads: resolved.threads,
     };
-    if rbfskel_field::fit::choose_solver(&sample, &params.fit, &budget) == Solver::Pou {
+    if params.fit.thin_sample_max_points > 0
+        && rbfskel_field::fit::choose_solver(&sample, &params.fit, &budget) == Solver::Pou
+    {
         let surface = solid.as_ref().unwrap_or(&prepared.cube);
         let floor = 2.0 * params.fit.constraints.offset;
         (sample, thin_sampling) =
