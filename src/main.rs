@@ -198,6 +198,9 @@ struct SkeletonArgs {
     /// Most points sampled on the faces of sheets thinner than twice the offset (wings, fins) at their thickness, for the scalable field; 0 samples none (the default: a noisy scan's folds cost it tens of seconds); 200000 suits meshes with such sheets
     #[arg(long, value_name = "N", default_value_t = defaults().fit.thin_sample_max_points)]
     sheet_points: usize,
+    /// Do not split the triangles of parts thinner than the field's kernel to their thickness before the fit (a low-poly chair's legs, a ladder's rungs)
+    #[arg(long)]
+    no_thin_split: bool,
     /// Support of the Wendland kernel of `--solver csrbf`, cube units.
     #[arg(long, default_value_t = defaults().fit.csrbf.support, allow_negative_numbers = true)]
     csrbf_support: f64,
@@ -309,6 +312,7 @@ impl SkeletonArgs {
         p.fit.csrbf.support = self.csrbf_support;
         p.fit.max_edge = self.max_edge;
         p.fit.thin_sample_max_points = self.sheet_points;
+        p.fit.split_thin_parts = !self.no_thin_split;
         p.shrink.step = self.step;
         p.shrink.max_steps = self.max_steps;
         p.shrink.refinements = self.refinements;

@@ -114,6 +114,11 @@ pub struct FitParams {
     /// sheets, and the run took 33 s instead of 2 (docs/TUNING.md).
     /// [`THIN_SAMPLE_MAX_POINTS`] for a mesh with wings or fins.
     pub thin_sample_max_points: usize,
+    /// Whether a mesh's triangles longer than the part they lie on is thick
+    /// are split first, so its thin parts are sampled across their width
+    /// (`rbfskel_mesh::refine::split_to_thickness`; the pipeline does it).
+    /// On by default; a body run again on its own scale is not split.
+    pub split_thin_parts: bool,
 }
 
 /// A bound for [`FitParams::thin_sample_max_points`] where it is wanted: a
@@ -132,6 +137,7 @@ impl Default for FitParams {
             csrbf: CsrbfParams::default(),
             max_edge: 0.1,
             thin_sample_max_points: 0,
+            split_thin_parts: true,
         }
     }
 }

@@ -76,40 +76,153 @@ pub fn unseen_parts(mesh: &TriMesh, comps: &crate::Components, len: f64, share: 
 /// the new ones after them, faces keeping their orientation. A mesh whose
 /// edges are all short enough comes back as it is.
 pub fn split_long_edges(mesh: &TriMesh, max_len: f64) -> TriMesh {
-    split_long_edges_of(mesh, max_len, &vec![true; mesh.n_vertices()])
+    split_to_limits(mesh, vec![max_len; mesh.triangles().len()])
 }
 
 /// [`split_long_edges`] for the edges between vertices with `part[v]`
 /// only (a set of whole components, so the result stays conforming).
 pub fn split_long_edges_of(mesh: &TriMesh, max_len: f64, part: &[bool]) -> TriMesh {
+    let limits = mesh.triangles().iter().map(|t| if part[t[0] as usize] { max_len } else { f64::INFINITY }).collect();
+    split_to_limits(mesh, limits)
+}
+
+/// `mesh` with its edges split, as [`split_long_edges`] does, until none is
+/// longer than `per_radius` times the thickness of the part it lies on, nor
+/// than `max_len`, but never for that below `min_len`: a low-poly chair's
+/// legs, a ladder's rungs or a wheel's spokes thinner than `max_len` get
+/// vertices across their width, which the field needs to resolve them (a
+/// bar sampled only at the four corners of its cross-section gets no
+/// maximum of its own inside it). The thickness of a triangle is the
+/// inscribed-ball radius at its centroid against the faces across
+/// ([`SurfaceDistance::thickness_across`]), which the split does not change,
+/// so each triangle's limit is read once and its pieces keep it.
+///
+/// Only triangles with an edge longer than `split.checked_above` are
+/// measured (a finely tessellated scan's are already short enough, and
+/// measuring millions would cost seconds); the others are left as they are.
+/// At most about `split.max_triangles` result: where the thickness asks for
+/// more, every limit is raised by the same factor, so the thinnest parts
+/// stay the finest.
+pub fn split_to_thickness(mesh: &TriMesh, split: &ThicknessSplit) -> TriMesh {
+    let ThicknessSplit { max_len, min_len, per_radius, min_thickness, max_thickness, checked_above, max_triangles } =
+        *split;
+    let surface = crate::spatial::SurfaceDistance::new(mesh);
+    let pos = mesh.positions();
+    let mut limits: Vec<f64> = mesh
+        .triangles()
+        .par_iter()
+        .map(|t| {
+            let [a, b, c] = t.map(|v| pos[v as usize]);
+            let longest = a.distance(b).max(b.distance(c)).max(c.distance(a));
+            let n = (b - a).cross(c - a).normalize_or_zero();
+            // A strip narrower than `min_thickness` spans a part thinner
+            // than that: the rim of a sheet, left to it.
+            let narrow = (b - a).cross(c - a).length() < longest * min_thickness;
+            if longest <= checked_above.max(min_len) || n == DVec3::ZERO || narrow {
+                return f64::INFINITY;
+            }
+            // A ball larger than the longest edge asks for no split, nor
+            // one thicker than `max_thickness`.
+            let max_r = (longest.min(max_len) / per_radius).min(max_thickness);
+            let r = surface.thickness_across((a + b + c) / 3.0, n, max_r, ACROSS);
+            if r < min_thickness || r >= max_r {
+                return f64::INFINITY;
+            }
+            (per_radius * r).clamp(min_len, max_len)
+        })
+        .collect();
+    // A triangle of area A split to edges of about L makes about
+    // 4 A / (√3 L²) equilateral pieces; midpoint splits leave them between
+    // L / 2 and L, so count them at L / √2.
+    let pieces: f64 = mesh
+        .triangles()
+        .iter()
+        .zip(&limits)
+        .map(|(t, &l)| {
+            let [a, b, c] = t.map(|v| pos[v as usize]);
+            if l.is_finite() {
+                (0.5 * (b - a).cross(c - a).length() * 8.0 / (3f64.sqrt() * l * l)).max(1.0)
+            } else {
+                1.0
+            }
+        })
+        .sum();
+    if pieces > max_triangles as f64 {
+        let k = (pieces / max_triangles as f64).sqrt();
+        limits.iter_mut().for_each(|l| *l *= k);
+    }
+    split_to_limits(mesh, limits)
+}
+
+/// The faces that bound a part's thickness are turned back against the
+/// measuring face's normal by more than this cosine (53°): the far side of
+/// a bar, a plate or a tube, not a box's, a wedge's or a triangular
+/// prism's faces beside it (90°, 70.5°, 60° from opposite), which would
+/// make every triangle near a convex edge "thin".
+const ACROSS: f64 = 0.6;
+
+/// What [`split_to_thickness`] splits, and how far.
+#[derive(Clone, Copy, Debug)]
+pub struct ThicknessSplit {
+    /// No edge longer than this stays.
+    pub max_len: f64,
+    /// No edge is split for thinness below this length.
+    pub min_len: f64,
+    /// Edge limit per unit of thickness (inscribed-ball radius).
+    pub per_radius: f64,
+    /// Parts thinner than this are not split for their thickness (a sheet
+    /// the field resolves only at its own scale, by other means).
+    pub min_thickness: f64,
+    /// Nor parts thicker than this (which the field resolves from a
+    /// sample `max_len` apart).
+    pub max_thickness: f64,
+    /// Triangles whose edges are all at most this long are not measured.
+    pub checked_above: f64,
+    /// About the most triangles the result may have.
+    pub max_triangles: usize,
+}
+
+/// Splits every edge longer than the limit of a triangle it borders, pass
+/// after pass; the pieces of a triangle keep its limit.
+fn split_to_limits(mesh: &TriMesh, mut limits: Vec<f64>) -> TriMesh {
     let mut positions = mesh.positions().to_vec();
     let mut triangles: Vec<[u32; 3]> = mesh.triangles().to_vec();
-    let mut part = part.to_vec();
-    // Each pass halves the long edges; the cap only guards a non-finite
-    // or vanishing limit, which the callers do not pass.
+    // Each pass halves the long edges; the cap only guards against a
+    // limit so small that the halvings would never reach it.
     for _ in 0..64 {
-        if max_len.is_nan() || max_len <= 0.0 || longest_edge_of(&positions, &triangles) <= max_len {
-            break;
-        }
-        let edges = EdgeTopology::of_triangles(&triangles);
-        let mut midpoint: HashMap<[u32; 2], u32> = HashMap::new();
-        for e in &edges.edges {
-            let (a, b) = (positions[e[0] as usize], positions[e[1] as usize]);
-            if a.distance(b) > max_len && part[e[0] as usize] && part[e[1] as usize] {
-                midpoint.insert(*e, positions.len() as u32);
-                positions.push(0.5 * (a + b));
-                part.push(true);
-            }
+        let mut long: Vec<[u32; 2]> = triangles
+            .par_iter()
+            .zip(&limits)
+            .flat_map_iter(|(t, &limit)| {
+                let positions = &positions;
+                (0..3).filter_map(move |k| {
+                    let (a, b) = (t[k], t[(k + 1) % 3]);
+                    // NaN or vanishing limits split nothing.
+                    (limit > 0.0 && positions[a as usize].distance(positions[b as usize]) > limit)
+                        .then(|| [a.min(b), a.max(b)])
+                })
+            })
+            .collect();
+        // New vertices numbered in edge order, whatever the thread count.
+        long.par_sort_unstable();
+        long.dedup();
+        let mut midpoint: HashMap<[u32; 2], u32> = HashMap::with_capacity(long.len());
+        for e in long {
+            midpoint.insert(e, positions.len() as u32);
+            positions.push(0.5 * (positions[e[0] as usize] + positions[e[1] as usize]));
         }
         if midpoint.is_empty() {
             break;
         }
         let mid = |a: u32, b: u32| midpoint.get(&[a.min(b), a.max(b)]).copied();
         let mut next = Vec::with_capacity(triangles.len() * 2);
-        for &t in &triangles {
+        let mut next_limits = Vec::with_capacity(triangles.len() * 2);
+        for (&t, &limit) in triangles.iter().zip(&limits) {
+            let before = next.len();
             split_triangle(t, &positions, &mid, &mut next);
+            next_limits.resize(next.len().max(before), limit);
         }
-        triangles = next;
+        (triangles, limits) = (next, next_limits);
     }
     let tris: Vec<[u64; 3]> = triangles.iter().map(|t| t.map(u64::from)).collect();
     TriMesh::new(positions, tris).expect("midpoint splits of a valid mesh are valid").0

@@ -173,8 +173,11 @@ impl SurfaceDistance<'_> {
     /// whose outward normal is `n`. This leaves out the triangles at a
     /// sharp edge or corner, which cut into any ball tangent there and
     /// would shrink it to nothing.
-    fn closest_facing(&self, p: DVec3, n: DVec3) -> Option<(DVec3, f64, u32)> {
-        self.closest_triangle_among(p, |a, b, c| (b - a).cross(c - a).dot(n) < 0.0)
+    fn closest_facing(&self, p: DVec3, n: DVec3, opposition: f64) -> Option<(DVec3, f64, u32)> {
+        self.closest_triangle_among(p, |a, b, c| {
+            let m = (b - a).cross(c - a);
+            m.dot(n) < -opposition * m.length()
+        })
     }
 
     /// Radius of the largest ball inside the surface tangent at `p` with
@@ -195,6 +198,19 @@ impl SurfaceDistance<'_> {
     /// nearby face at a crease, a sliver or a scan's bump touches it beside
     /// `p`, or on a face turned aside.
     pub fn inscribed_ball(&self, p: DVec3, n: DVec3, max_r: f64) -> (f64, Option<(DVec3, DVec3)>) {
+        self.inscribed_ball_across(p, n, max_r, 0.0)
+    }
+
+    /// [`SurfaceDistance::inscribed_radius`] against only the triangles
+    /// whose unit normal `m` has `m · n < −opposition`: the thickness of the
+    /// part `p` lies on, across it, rather than the distance to a convex
+    /// edge beside it (on a box, within d of an edge the ball against every
+    /// face turned back is d; the faces there are turned aside by 90°).
+    pub fn thickness_across(&self, p: DVec3, n: DVec3, max_r: f64, opposition: f64) -> f64 {
+        self.inscribed_ball_across(p, n, max_r, opposition).0
+    }
+
+    fn inscribed_ball_across(&self, p: DVec3, n: DVec3, max_r: f64, opposition: f64) -> (f64, Option<(DVec3, DVec3)>) {
         let mut r = max_r;
         let mut touched = None;
         for _ in 0..40 {
@@ -203,7 +219,7 @@ impl SurfaceDistance<'_> {
             if !c.is_finite() {
                 return (r, touched);
             }
-            let Some((q, d, t)) = self.closest_facing(c, n) else { return (r, touched) };
+            let Some((q, d, t)) = self.closest_facing(c, n, opposition) else { return (r, touched) };
             if d >= r * (1.0 - 1e-9) {
                 break;
             }

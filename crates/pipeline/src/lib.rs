@@ -259,6 +259,10 @@ enum Resample {
     /// The mesh is the input smoothed, after the input failed as given
     /// ([`run`]): resampled if coarse, and not retried again.
     Smoothed,
+    /// As `Always`, for the thin retry ([`run`]), whose `max_edge` and
+    /// kernel already follow the thin part's thickness: not split further
+    /// across thin parts.
+    AtThickness,
 }
 
 /// A component of the mesh with more than this share of its area in
@@ -269,6 +273,21 @@ enum Resample {
 /// triangles gives its five fingers as it is and loses one refined
 /// (docs/TUNING.md).
 pub const UNSEEN_AREA_SHARE: f64 = 0.25;
+
+/// Edges of a resampled mesh at most this many times the local thickness
+/// (the inscribed-ball radius) long: two or three vertices across each
+/// face of a bar, which the field needs to see its cross-section
+/// (docs/TUNING.md).
+pub const THICKNESS_SPACING: f64 = 1.0;
+
+/// Of a mesh not resampled, the triangles with an edge longer than this
+/// many median edges are measured for the split across thin parts.
+pub const LONG_EDGE_SHARE: f64 = 2.0;
+
+/// Most triangles the split across thin parts may make
+/// ([`rbfskel_mesh::refine::split_to_thickness`] coarsens its limits evenly
+/// beyond that).
+pub const THICKNESS_SPLIT_MAX_TRIANGLES: usize = 1_000_000;
 
 /// Taubin passes of the smoothed retry ([`run`]): enough to damp noise of
 /// a couple of edge lengths, few enough to keep a finger (measured in
@@ -299,7 +318,8 @@ fn fit_field_sampled(input: &TriMesh, params: &Params, resample: Resample) -> Re
     let longest = rbfskel_mesh::refine::longest_edge(&prepared.cube);
     let reach = 2.0 * params.fit.rbf_radius.unwrap_or_else(|| default_rbf_radius(prepared.cube.mean_edge_length()));
     let mut refine = longest > max_edge
-        && (resample == Resample::Always || rbfskel_mesh::refine::median_edge(&prepared.cube) > max_edge);
+        && (matches!(resample, Resample::Always | Resample::AtThickness)
+            || rbfskel_mesh::refine::median_edge(&prepared.cube) > max_edge);
     if refine {
         prepared.cube = rbfskel_mesh::refine::split_long_edges(&prepared.cube, params.fit.max_edge);
     } else if longest > reach {
@@ -308,6 +328,35 @@ fn fit_field_sampled(input: &TriMesh, params: &Params, resample: Resample) -> Re
             prepared.cube = rbfskel_mesh::refine::split_long_edges_of(&prepared.cube, max_edge, &part);
             refine = true;
         }
+    }
+    // Then split across its thin parts, where its triangles are longer
+    // than the part is thick: a chair's legs, a ladder's rungs, a wheel's
+    // spokes, sampled only along their edges, get no maximum inside. All of
+    // a resampled mesh's triangles are measured (they are as long as
+    // `max_edge` wherever the input's were longer); of a fine mesh only
+    // those much longer than its median edge, slivers.
+    if params.fit.split_thin_parts && resample != Resample::AtThickness {
+        let checked_above =
+            if refine { 0.0 } else { LONG_EDGE_SHARE * rbfskel_mesh::refine::median_edge(&prepared.cube) };
+        prepared.cube = rbfskel_mesh::refine::split_to_thickness(
+            &prepared.cube,
+            &rbfskel_mesh::refine::ThicknessSplit {
+                max_len: max_edge,
+                min_len: params.fit.sample_spacing,
+                per_radius: THICKNESS_SPACING,
+                // A sheet thinner than twice the offset is no cross-section the
+                // shared field can resolve, however sampled: the thin retry and
+                // the sheet sampling fit it at its own scale.
+                min_thickness: 2.0 * params.fit.constraints.offset,
+                // Thicker than the kernel, a part is resolved from a sample
+                // `max_edge` apart (the smallest default kernel: a body run
+                // on its own scale, a coarse flat polyhedron, otherwise grew
+                // spurs to every corner of its outline).
+                max_thickness: params.fit.rbf_radius.unwrap_or(rbfskel_field::fit::default_rbf_radius(0.0)),
+                checked_above,
+                max_triangles: THICKNESS_SPLIT_MAX_TRIANGLES,
+            },
+        );
     }
     let components = Components::of(&prepared.cube);
     let edges = rbfskel_mesh::EdgeTopology::of(&prepared.cube);
@@ -528,7 +577,7 @@ fn run_sampled(
         if best_share(&best) > RESAMPLE_FAILED_SHARE && params.fit.rbf_radius.is_none() && bodies.count == 1 && scalable
         {
             if let Some((finer, r)) = thinner_params(params, cube, &normals, &shrunk.outcome, resolved.rbf_radius) {
-                if let Ok(again) = run_sampled(input, &finer, progress, Resample::Always) {
+                if let Ok(again) = run_sampled(input, &finer, progress, Resample::AtThickness) {
                     if failed(&again.report.shrink) < best_share(&best) {
                         let why = format!(
                             "{:.0}% of the ascents failed: the shape is thinner than the field resolved (inscribed \

@@ -140,7 +140,13 @@ pub(crate) fn redo_small_bodies(
             let (own, kind) = if tiny[b] {
                 (single_node(&sub), Kind::BelowMinimum)
             } else {
-                match run(&sub, params, &NoProgress) {
+                // Not split across thin parts: scaled to fill its own
+                // cube, what is thin in it is the rim of a coarse flat
+                // polyhedron (a bone of 16 vertices), whose split grew a
+                // spur to every corner of its outline (docs/TUNING.md).
+                let mut own = params.clone();
+                own.fit.split_thin_parts = false;
+                match run(&sub, &own, &NoProgress) {
                     Ok(out) if !out.skeleton.nodes.is_empty() => (out.skeleton, Kind::OwnRun),
                     _ => (single_node(&sub), Kind::OwnRunFoundNothing),
                 }
