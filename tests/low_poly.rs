@@ -187,15 +187,8 @@ fn a_low_poly_ladder_gives_a_loop_between_each_pair_of_rungs() {
     // `max_edge`, have vertices only along the bars' edges, so the field
     // had no maximum inside the rungs (no loop, 8 leaves). Split to their
     // thickness, each rung gets its link and the ladder its four loops.
-    let bar = |half: DVec3, at: DVec3| TriMesh::cuboid(half).map_positions(move |p| p + at);
-    let mut parts = vec![
-        bar(DVec3::new(0.03, 0.03, 1.0), DVec3::new(-0.35, 0.0, 0.0)),
-        bar(DVec3::new(0.03, 0.03, 1.0), DVec3::new(0.35, 0.0, 0.0)),
-    ];
-    for k in 0..5 {
-        parts.push(bar(DVec3::new(0.35, 0.025, 0.025), DVec3::new(0.0, 0.0, -0.8 + 0.4 * k as f64)));
-    }
-    let m = TriMesh::concat(parts.iter());
+    use rbfskel_shapes::rough::{ladder, LADDER_RUNGS_FROM, LADDER_RUNG_STEP};
+    let m = ladder();
     let out = skeletonize(&m);
     let s = out.skeleton.stats();
     assert_eq!((s.components, s.loops), (1, 4), "{s:?}");
@@ -203,7 +196,7 @@ fn a_low_poly_ladder_gives_a_loop_between_each_pair_of_rungs() {
     assert!(rep.inside.expect("has nodes").fraction > 0.999, "inside");
     // Every rung is crossed by the skeleton near its middle.
     for k in 0..5 {
-        let z = -0.8 + 0.4 * k as f64;
+        let z = LADDER_RUNGS_FROM + LADDER_RUNG_STEP * k as f64;
         let near = out.skeleton.nodes.iter().any(|p| p.x.abs() < 0.1 && (p.z - z).abs() < 0.025 && p.y.abs() < 0.025);
         assert!(near, "no node in rung {k}");
     }

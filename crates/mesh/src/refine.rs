@@ -103,17 +103,36 @@ pub fn split_long_edges_of(mesh: &TriMesh, max_len: f64, part: &[bool]) -> TriMe
 /// At most about `split.max_triangles` result: where the thickness asks for
 /// more, every limit is raised by the same factor, so the thinnest parts
 /// stay the finest.
-pub fn split_to_thickness(mesh: &TriMesh, split: &ThicknessSplit) -> TriMesh {
-    let ThicknessSplit { max_len, min_len, per_radius, min_thickness, max_thickness, checked_above, max_triangles } =
-        *split;
-    let surface = crate::spatial::SurfaceDistance::new(mesh);
+///
+/// `None` where no triangle is split: the mesh as it is.
+pub fn split_to_thickness(mesh: &TriMesh, split: &ThicknessSplit) -> Option<TriMesh> {
+    let ThicknessSplit {
+        max_len,
+        min_len,
+        per_radius,
+        min_thickness,
+        max_thickness,
+        checked_above,
+        sliver_radii,
+        max_triangles,
+    } = *split;
     let pos = mesh.positions();
+    let longest_of = |t: &[u32; 3]| {
+        let [a, b, c] = t.map(|v| pos[v as usize]);
+        a.distance(b).max(b.distance(c)).max(c.distance(a))
+    };
+    // Indexing the surface costs more than this pass: not for a mesh with
+    // nothing to measure (a fine scan).
+    if !mesh.triangles().par_iter().any(|t| longest_of(t) > checked_above.max(min_len)) {
+        return None;
+    }
+    let surface = crate::spatial::SurfaceDistance::new(mesh);
     let mut limits: Vec<f64> = mesh
         .triangles()
         .par_iter()
         .map(|t| {
             let [a, b, c] = t.map(|v| pos[v as usize]);
-            let longest = a.distance(b).max(b.distance(c)).max(c.distance(a));
+            let longest = longest_of(t);
             let n = (b - a).cross(c - a).normalize_or_zero();
             // A strip narrower than `min_thickness` spans a part thinner
             // than that: the rim of a sheet, left to it.
@@ -125,7 +144,7 @@ pub fn split_to_thickness(mesh: &TriMesh, split: &ThicknessSplit) -> TriMesh {
             // one thicker than `max_thickness`.
             let max_r = (longest.min(max_len) / per_radius).min(max_thickness);
             let r = surface.thickness_across((a + b + c) / 3.0, n, max_r, ACROSS);
-            if r < min_thickness || r >= max_r {
+            if r < min_thickness || r >= max_r || longest <= sliver_radii * r {
                 return f64::INFINITY;
             }
             (per_radius * r).clamp(min_len, max_len)
@@ -151,7 +170,7 @@ pub fn split_to_thickness(mesh: &TriMesh, split: &ThicknessSplit) -> TriMesh {
         let k = (pieces / max_triangles as f64).sqrt();
         limits.iter_mut().for_each(|l| *l *= k);
     }
-    split_to_limits(mesh, limits)
+    limits.iter().any(|l| l.is_finite()).then(|| split_to_limits(mesh, limits))
 }
 
 /// The faces that bound a part's thickness are turned back against the
@@ -178,6 +197,9 @@ pub struct ThicknessSplit {
     pub max_thickness: f64,
     /// Triangles whose edges are all at most this long are not measured.
     pub checked_above: f64,
+    /// Nor split unless their longest edge is more than this many times
+    /// the thickness (0: whenever it is longer than the limit).
+    pub sliver_radii: f64,
     /// About the most triangles the result may have.
     pub max_triangles: usize,
 }

@@ -281,8 +281,14 @@ pub const UNSEEN_AREA_SHARE: f64 = 0.25;
 pub const THICKNESS_SPACING: f64 = 1.0;
 
 /// Of a mesh not resampled, the triangles with an edge longer than this
-/// many median edges are measured for the split across thin parts.
+/// many mean edges are measured for the split across thin parts.
 pub const LONG_EDGE_SHARE: f64 = 2.0;
+
+/// Of a mesh not resampled, only triangles longer than this many times
+/// the part's thickness are split across it: slivers along a bar. A tube
+/// tessellated a few edges around, as scans are, is resolved as it is, and
+/// splitting it changed the skeleton (docs/TUNING.md).
+pub const SLIVER_RADII: f64 = 4.0;
 
 /// Most triangles the split across thin parts may make
 /// ([`rbfskel_mesh::refine::split_to_thickness`] coarsens its limits evenly
@@ -334,11 +340,11 @@ fn fit_field_sampled(input: &TriMesh, params: &Params, resample: Resample) -> Re
     // spokes, sampled only along their edges, get no maximum inside. All of
     // a resampled mesh's triangles are measured (they are as long as
     // `max_edge` wherever the input's were longer); of a fine mesh only
-    // those much longer than its median edge, slivers.
+    // those much longer than its mean edge, slivers (the mean: the median
+    // of a 1.66M-vertex scan's 10M edges held 80 MB).
     if params.fit.split_thin_parts && resample != Resample::AtThickness {
-        let checked_above =
-            if refine { 0.0 } else { LONG_EDGE_SHARE * rbfskel_mesh::refine::median_edge(&prepared.cube) };
-        prepared.cube = rbfskel_mesh::refine::split_to_thickness(
+        let checked_above = if refine { 0.0 } else { LONG_EDGE_SHARE * prepared.cube.mean_edge_length() };
+        let split = rbfskel_mesh::refine::split_to_thickness(
             &prepared.cube,
             &rbfskel_mesh::refine::ThicknessSplit {
                 max_len: max_edge,
@@ -348,15 +354,18 @@ fn fit_field_sampled(input: &TriMesh, params: &Params, resample: Resample) -> Re
                 // shared field can resolve, however sampled: the thin retry and
                 // the sheet sampling fit it at its own scale.
                 min_thickness: 2.0 * params.fit.constraints.offset,
-                // Thicker than the kernel, a part is resolved from a sample
-                // `max_edge` apart (the smallest default kernel: a body run
-                // on its own scale, a coarse flat polyhedron, otherwise grew
-                // spurs to every corner of its outline).
+                // Thicker than the kernel (the smallest default one where
+                // the user set none), a part is resolved from a sample
+                // `max_edge` apart, as the low-poly rule has it.
                 max_thickness: params.fit.rbf_radius.unwrap_or(rbfskel_field::fit::default_rbf_radius(0.0)),
                 checked_above,
+                sliver_radii: if refine { 0.0 } else { SLIVER_RADII },
                 max_triangles: THICKNESS_SPLIT_MAX_TRIANGLES,
             },
         );
+        if let Some(split) = split {
+            prepared.cube = split;
+        }
     }
     let components = Components::of(&prepared.cube);
     let edges = rbfskel_mesh::EdgeTopology::of(&prepared.cube);

@@ -608,11 +608,12 @@ pub fn prism(n: usize, radius: f64, half_length: f64) -> TriMesh {
 
 /// Low-poly solids as rough members (an 8-vertex box, an 8-sided
 /// cylinder, a triangular prism, a tetrahedron, a plate thinner than the
-/// field's default resolution), so that the quality table
+/// field's default resolution, a ladder of boxes), so that the quality table
 /// has their rows; `tests/low_poly.rs` checks their skeletons' geometry.
 /// They are not unions of swept spheres, so they carry no truth: a user
-/// expects one component without loops, a segment along the long axis of
-/// the elongated ones and a point for the tetrahedron.
+/// expects one component without loops (the ladder: one loop between each
+/// pair of rungs), a segment along the long axis of the elongated ones and
+/// a point for the tetrahedron.
 pub fn low_poly() -> Vec<Rough> {
     let tetra = TriMesh::new(
         vec![v(1.0, 1.0, 1.0), v(1.0, -1.0, -1.0), v(-1.0, 1.0, -1.0), v(-1.0, -1.0, 1.0)],
@@ -643,8 +644,32 @@ pub fn low_poly() -> Vec<Rough> {
         ),
         member("bar_walled", "two boxes merged along a shared face, the face kept inside", walled_bar(), 2),
         member("plate_8", "a plate of 8 vertices, 2 × 1 × 0.02", TriMesh::cuboid(v(1.0, 0.5, 0.01)), 4),
+        Rough {
+            loops: 4,
+            ..member("ladder", "two rails and five rungs, 8-vertex boxes pushed into each other", ladder(), 4)
+        },
     ]
 }
+
+/// A ladder as a CAD export gives it: two rails 2 long and 0.06 square and
+/// five rungs 0.05 square, each an 8-vertex box pushed into the rails (a
+/// soup of 7 shells whose union has 4 handles). The bars are thinner than
+/// the field's kernel and their faces are single slivers: the low-poly
+/// case of thin parts (`rbfskel_mesh::refine::split_to_thickness`).
+/// Skeleton: 1 component, 4 loops, 4 leaves (the rails' ends).
+pub fn ladder() -> TriMesh {
+    let bar = |half: DVec3, at: DVec3| TriMesh::cuboid(half).map_positions(move |p| p + at);
+    let mut parts = vec![bar(v(0.03, 0.03, 1.0), v(-0.35, 0.0, 0.0)), bar(v(0.03, 0.03, 1.0), v(0.35, 0.0, 0.0))];
+    for k in 0..5 {
+        parts.push(bar(v(0.35, 0.025, 0.025), v(0.0, 0.0, LADDER_RUNGS_FROM + LADDER_RUNG_STEP * k as f64)));
+    }
+    TriMesh::concat(parts.iter())
+}
+
+/// Height of [`ladder`]'s lowest rung.
+pub const LADDER_RUNGS_FROM: f64 = -0.8;
+/// Spacing of [`ladder`]'s rungs.
+pub const LADDER_RUNG_STEP: f64 = 0.4;
 
 /// The rough set at about `vertices` vertices per mesh, in a fixed order.
 pub fn all(vertices: usize) -> Vec<Rough> {

@@ -430,7 +430,9 @@ fn the_low_poly_members_are_closed_solids_without_truth() {
         // three triangles, which no other member has.
         assert!(r.shape.is_none() && topo.boundary_edges == 0, "{}", r.name);
         assert_eq!(topo.closed, r.name != "bar_walled", "{}", r.name);
-        assert_eq!((topo.components, topo.genus), (1, 0), "{}", r.name);
+        // The ladder is a soup: seven closed boxes, one solid.
+        let shells = if r.name == "ladder" { 7 } else { 1 };
+        assert_eq!((topo.components, topo.genus), (shells, 0), "{}", r.name);
     }
 }
 
