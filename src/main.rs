@@ -312,7 +312,9 @@ impl SkeletonArgs {
         p.fit.csrbf.support = self.csrbf_support;
         p.fit.max_edge = self.max_edge;
         p.fit.thin_sample_max_points = self.sheet_points;
-        p.fit.split_thin_parts = !self.no_thin_split;
+        if self.no_thin_split {
+            p.fit.thin_split_max_triangles = 0;
+        }
         p.shrink.step = self.step;
         p.shrink.max_steps = self.max_steps;
         p.shrink.refinements = self.refinements;

@@ -74,6 +74,8 @@ pub fn check_pipeline(data: &[u8]) {
         params.thin_retry_max_vertices = Some(500);
         // And the points sampled on thin sheets.
         params.fit.thin_sample_max_points = 500;
+        // And the split across thin parts.
+        params.fit.thin_split_max_triangles = 200;
         if let Ok(out) = pipeline::run(&mesh, &params, &NoProgress) {
             check_skeleton(&mesh, &out.skeleton);
         }

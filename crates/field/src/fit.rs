@@ -114,12 +114,20 @@ pub struct FitParams {
     /// sheets, and the run took 33 s instead of 2 (docs/TUNING.md).
     /// [`THIN_SAMPLE_MAX_POINTS`] for a mesh with wings or fins.
     pub thin_sample_max_points: usize,
-    /// Whether a mesh's triangles longer than the part they lie on is thick
-    /// are split first, so its thin parts are sampled across their width
-    /// (`rbfskel_mesh::refine::split_to_thickness`; the pipeline does it).
-    /// On by default; a body run again on its own scale is not split.
-    pub split_thin_parts: bool,
+    /// Most triangles a mesh may have after its triangles longer than the
+    /// part they lie on is thick are split, so its thin parts are sampled
+    /// across their width (`rbfskel_mesh::refine::split_to_thickness`; the
+    /// pipeline does it; beyond the bound every part is split less, evenly);
+    /// 0 splits none. [`THIN_SPLIT_MAX_TRIANGLES`] by default; a body run
+    /// again on its own scale is not split, and with the dense solver
+    /// chosen the bound keeps the sample in its range.
+    pub thin_split_max_triangles: usize,
 }
+
+/// The default of [`FitParams::thin_split_max_triangles`]: a chair of
+/// 60 vertices becomes about 20,000, and a million triangles are about a
+/// second of fitting.
+pub const THIN_SPLIT_MAX_TRIANGLES: usize = 1_000_000;
 
 /// A bound for [`FitParams::thin_sample_max_points`] where it is wanted: a
 /// wing or fin the size of the shape, sampled at its thickness, stays
@@ -137,7 +145,7 @@ impl Default for FitParams {
             csrbf: CsrbfParams::default(),
             max_edge: 0.1,
             thin_sample_max_points: 0,
-            split_thin_parts: true,
+            thin_split_max_triangles: THIN_SPLIT_MAX_TRIANGLES,
         }
     }
 }

@@ -290,11 +290,6 @@ pub const LONG_EDGE_SHARE: f64 = 2.0;
 /// splitting it changed the skeleton (docs/TUNING.md).
 pub const SLIVER_RADII: f64 = 4.0;
 
-/// Most triangles the split across thin parts may make
-/// ([`rbfskel_mesh::refine::split_to_thickness`] coarsens its limits evenly
-/// beyond that).
-pub const THICKNESS_SPLIT_MAX_TRIANGLES: usize = 1_000_000;
-
 /// Taubin passes of the smoothed retry ([`run`]): enough to damp noise of
 /// a couple of edge lengths, few enough to keep a finger (measured in
 /// docs/TUNING.md).
@@ -342,7 +337,7 @@ fn fit_field_sampled(input: &TriMesh, params: &Params, resample: Resample) -> Re
     // `max_edge` wherever the input's were longer); of a fine mesh only
     // those much longer than its mean edge, slivers (the mean: the median
     // of a 1.66M-vertex scan's 10M edges held 80 MB).
-    if params.fit.split_thin_parts && resample != Resample::AtThickness {
+    if params.fit.thin_split_max_triangles > 0 && resample != Resample::AtThickness {
         let checked_above = if refine { 0.0 } else { LONG_EDGE_SHARE * prepared.cube.mean_edge_length() };
         let split = rbfskel_mesh::refine::split_to_thickness(
             &prepared.cube,
@@ -360,7 +355,12 @@ fn fit_field_sampled(input: &TriMesh, params: &Params, resample: Resample) -> Re
                 max_thickness: params.fit.rbf_radius.unwrap_or(rbfskel_field::fit::default_rbf_radius(0.0)),
                 checked_above,
                 sliver_radii: if refine { 0.0 } else { SLIVER_RADII },
-                max_triangles: THICKNESS_SPLIT_MAX_TRIANGLES,
+                // The dense solve fits every vertex: kept in its range.
+                max_triangles: if params.fit.solver == Solver::Dense {
+                    params.fit.thin_split_max_triangles.min(rbfskel_field::fit::DENSE_AUTO_MAX_CONSTRAINTS)
+                } else {
+                    params.fit.thin_split_max_triangles
+                },
             },
         );
         if let Some(split) = split {

@@ -145,7 +145,7 @@ pub(crate) fn redo_small_bodies(
                 // polyhedron (a bone of 16 vertices), whose split grew a
                 // spur to every corner of its outline (docs/TUNING.md).
                 let mut own = params.clone();
-                own.fit.split_thin_parts = false;
+                own.fit.thin_split_max_triangles = 0;
                 match run(&sub, &own, &NoProgress) {
                     Ok(out) if !out.skeleton.nodes.is_empty() => (out.skeleton, Kind::OwnRun),
                     _ => (single_node(&sub), Kind::OwnRunFoundNothing),
