@@ -86,9 +86,9 @@ pub fn split_long_edges_of(mesh: &TriMesh, max_len: f64, part: &[bool]) -> TriMe
     split_to_limits(mesh, limits)
 }
 
-/// `mesh` with its edges split, as [`split_long_edges`] does, until none is
-/// longer than `per_radius` times the thickness of the part it lies on, nor
-/// than `max_len`, but never for that below `min_len`: a low-poly chair's
+/// `mesh` with its edges split, as [`split_long_edges`] does, until none on
+/// a measured triangle is longer than `per_radius` times the thickness of
+/// the part it lies on (at most `max_len`, at least `min_len`): a low-poly chair's
 /// legs, a ladder's rungs or a wheel's spokes thinner than `max_len` get
 /// vertices across their width, which the field needs to resolve them (a
 /// bar sampled only at the four corners of its cross-section gets no
@@ -240,9 +240,8 @@ fn split_to_limits(mesh: &TriMesh, mut limits: Vec<f64>) -> TriMesh {
         let mut next = Vec::with_capacity(triangles.len() * 2);
         let mut next_limits = Vec::with_capacity(triangles.len() * 2);
         for (&t, &limit) in triangles.iter().zip(&limits) {
-            let before = next.len();
             split_triangle(t, &positions, &mid, &mut next);
-            next_limits.resize(next.len().max(before), limit);
+            next_limits.resize(next.len(), limit);
         }
         (triangles, limits) = (next, next_limits);
     }
@@ -372,6 +371,52 @@ mod tests {
         assert_eq!(&split.triangles()[..cube.triangles().len()], cube.triangles(), "the cube untouched");
         assert!((split.area() - both.area()).abs() < 1e-9 * both.area());
         assert!(unseen_parts(&cube, &crate::Components::of(&cube), 0.4, 0.25).is_none());
+    }
+
+    #[test]
+    fn only_a_part_thinner_than_the_kernel_is_split_to_its_thickness() {
+        let split = ThicknessSplit {
+            max_len: 0.1,
+            min_len: 0.012,
+            per_radius: 1.0,
+            min_thickness: 0.02,
+            max_thickness: 0.1,
+            checked_above: 0.0,
+            sliver_radii: 0.0,
+            max_triangles: 1_000_000,
+        };
+        // A box thicker than the kernel, already at `max_len`: as it is.
+        let thick = split_long_edges(&TriMesh::cuboid(DVec3::new(1.0, 0.5, 0.25)), 0.1);
+        assert!(split_to_thickness(&thick, &split).is_none());
+        // A bar of half-width 0.03 split to 0.1: its long faces get edges
+        // of about its half-width, across it too; the surface is the same.
+        let bar = split_long_edges(&TriMesh::cuboid(DVec3::new(1.0, 0.03, 0.03)), 0.1);
+        let fine = split_to_thickness(&bar, &split).expect("the bar is thinner than the kernel");
+        // The long faces' triangles; the end caps are thick across (the
+        // bar's length) and keep their diagonal, and so do strips narrower
+        // than `min_thickness` (left as a sheet's rim would be).
+        let p = fine.positions();
+        for t in fine.triangles() {
+            let [a, b, c] = t.map(|v| p[v as usize]);
+            let m = (b - a).cross(c - a);
+            let wide = m.length() >= 0.02 * a.distance(b).max(b.distance(c)).max(c.distance(a));
+            if m.normalize().x.abs() < 0.5 && wide {
+                let longest = a.distance(b).max(b.distance(c)).max(c.distance(a));
+                assert!(longest <= 0.03 * (1.0 + 1e-9), "{longest}");
+            }
+        }
+        assert!(fine.n_vertices() > bar.n_vertices() * 3 / 2, "{} from {}", fine.n_vertices(), bar.n_vertices());
+        assert_eq!(&fine.positions()[..bar.n_vertices()], bar.positions(), "the input's vertices first");
+        assert!((fine.area() - bar.area()).abs() < 1e-9 * bar.area());
+        let t = fine.topology();
+        assert_eq!((t.closed, t.components, t.genus), (true, 1, 0), "conforming: no cracks");
+        // A plate thinner than `min_thickness` is left to the sheet rules.
+        let plate = split_long_edges(&TriMesh::cuboid(DVec3::new(1.0, 0.5, 0.005)), 0.1);
+        assert!(split_to_thickness(&plate, &split).is_none());
+        // The bound: every limit raised, fewer triangles.
+        let bounded = split_to_thickness(&bar, &ThicknessSplit { max_triangles: bar.triangles().len(), ..split })
+            .map_or(bar.triangles().len(), |m| m.triangles().len());
+        assert!(bounded < fine.triangles().len(), "{bounded} of {}", fine.triangles().len());
     }
 
     #[test]
