@@ -124,9 +124,10 @@ pub struct FitParams {
     pub thin_split_max_triangles: usize,
 }
 
-/// The default of [`FitParams::thin_split_max_triangles`]: a chair of
-/// 60 vertices becomes about 20,000, and a million triangles are about a
-/// second of fitting.
+/// The default of [`FitParams::thin_split_max_triangles`]: far above what
+/// CAD-like solids need (a 60-vertex chair is split to 9,434 vertices, a
+/// 54-vertex shelf of boards to 44,481), a bound on a mesh of thin parts
+/// the size of the whole.
 pub const THIN_SPLIT_MAX_TRIANGLES: usize = 1_000_000;
 
 /// A bound for [`FitParams::thin_sample_max_points`] where it is wanted: a

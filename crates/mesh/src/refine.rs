@@ -133,10 +133,11 @@ pub fn split_to_thickness(mesh: &TriMesh, split: &ThicknessSplit) -> Option<TriM
         .map(|t| {
             let [a, b, c] = t.map(|v| pos[v as usize]);
             let longest = longest_of(t);
-            let n = (b - a).cross(c - a).normalize_or_zero();
+            let m = (b - a).cross(c - a);
+            let n = m.normalize_or_zero();
             // A strip narrower than `min_thickness` spans a part thinner
             // than that: the rim of a sheet, left to it.
-            let narrow = (b - a).cross(c - a).length() < longest * min_thickness;
+            let narrow = m.length() < longest * min_thickness;
             if longest <= checked_above.max(min_len) || n == DVec3::ZERO || narrow {
                 return f64::INFINITY;
             }

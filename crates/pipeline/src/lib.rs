@@ -274,7 +274,7 @@ enum Resample {
 /// (docs/TUNING.md).
 pub const UNSEEN_AREA_SHARE: f64 = 0.25;
 
-/// Edges of a resampled mesh at most this many times the local thickness
+/// Edges split across a thin part at most this many times its thickness
 /// (the inscribed-ball radius) long: two or three vertices across each
 /// face of a bar, which the field needs to see its cross-section
 /// (docs/TUNING.md).
