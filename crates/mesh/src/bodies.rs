@@ -4,9 +4,10 @@
 //! shells that pass through each other (a CAD export, a model built from
 //! overlapping primitives) are one solid; so are two that touch. Separate
 //! bones are separate. Here two components are one body when a vertex of
-//! one lies inside the other by its winding number ([`crate::inside`]), and
-//! such a vertex is *buried*: it is inside the solid, not on its boundary,
-//! so it says nothing about where the surface of the solid is.
+//! one lies inside the other by its winding number ([`crate::inside`]) or
+//! on its surface (within [`TOUCH`]), and a vertex inside is *buried*: it
+//! is inside the solid, not on its boundary, so it says nothing about
+//! where the surface of the solid is.
 //!
 //! Only components whose bounding boxes overlap are tested against each
 //! other, each against a winding tree of the other alone, so a mesh of one
@@ -25,6 +26,32 @@ use rayon::prelude::*;
 /// above the tree's error (a few thousandths) and the few hundredths by
 /// which a vertex just outside a coarse neighbour can read.
 pub const INSIDE_OTHER: f64 = 0.4;
+
+/// Parts whose surfaces come within this share of the mesh's diagonal
+/// touch: one body. CAD parts that meet face to face share the plane to
+/// the rounding of their coordinates (written with 6 to 9 digits); parts
+/// that a user counts as separate (bones, the pieces of a scene) stand
+/// far more than this apart.
+pub const TOUCH: f64 = 1e-5;
+
+/// The triangles `tris` of a mesh whose vertices are `pos` as a mesh of
+/// their own, with only the vertices they use.
+fn part_mesh(pos: &[DVec3], tris: &[[u32; 3]]) -> Option<TriMesh> {
+    let mut index: rustc_hash::FxHashMap<u32, u64> = Default::default();
+    let mut own = Vec::new();
+    let tris: Vec<[u64; 3]> = tris
+        .iter()
+        .map(|t| {
+            t.map(|v| {
+                *index.entry(v).or_insert_with(|| {
+                    own.push(pos[v as usize]);
+                    own.len() as u64 - 1
+                })
+            })
+        })
+        .collect();
+    TriMesh::new(own, tris).ok().map(|m| m.0)
+}
 
 /// A triangle whose two sides both have a winding number above this is
 /// part of a wall inside the solid. Across a face the winding number steps
@@ -173,13 +200,20 @@ impl Bodies {
             // summed: a cavity's wall reads 1 from its shell, a vertex
             // inside a cavity reads 1 − 1 = 0.
             let mut others_winding = vec![0.0f64; n];
+            let touch = TOUCH * mesh.diagonal();
             let mut touched: Vec<(u32, u32, f64)> = Vec::new();
+            // Boxes grown by the touch distance: parts meeting face to
+            // face may stand a rounding apart.
+            for b in &mut bbox {
+                *b = (b.0 - DVec3::splat(touch), b.1 + DVec3::splat(touch));
+            }
             for (d, others) in overlapping_boxes(&bbox).into_iter().enumerate() {
                 if others.is_empty() {
                     continue;
                 }
                 let (lo, hi) = bbox[d];
                 let test = InsideTest::of_triangles(pos, &tris_of[d]);
+                let mut own_surface = None;
                 for c in others {
                     let cand: Vec<u32> = verts_of[c]
                         .iter()
@@ -190,10 +224,30 @@ impl Bodies {
                         })
                         .collect();
                     let pts: Vec<DVec3> = cand.iter().map(|&v| pos[v as usize]).collect();
-                    for (&v, w) in cand.iter().zip(test.windings(&pts)) {
+                    let mut on_surface = Vec::new();
+                    for ((&v, w), &p) in cand.iter().zip(test.windings(&pts)).zip(&pts) {
                         others_winding[v as usize] += w;
                         if w.abs() > INSIDE_OTHER {
                             touched.push((v, d as u32, w));
+                        } else {
+                            on_surface.push(p);
+                        }
+                    }
+                    // A vertex exactly on the other's face reads ½ only
+                    // in exact arithmetic: on a face's edge or in its
+                    // plane the solid angle of the face under it is 0 or
+                    // 2π by the rounding, so it can read 0. Parts that
+                    // meet face to face (a leg under a seat) are found by
+                    // distance instead.
+                    if !on_surface.is_empty() && find(&mut parent, c as u32) != find(&mut parent, d as u32) {
+                        let own = own_surface.get_or_insert_with(|| part_mesh(pos, &tris_of[d]));
+                        let near = own.as_ref().is_some_and(|own| {
+                            let dist = crate::spatial::SurfaceDistance::new(own);
+                            on_surface.par_iter().any(|&p| dist.distance(p) <= touch)
+                        });
+                        if near {
+                            let (a, b) = (find(&mut parent, c as u32), find(&mut parent, d as u32));
+                            parent[a.max(b) as usize] = a.min(b);
                         }
                     }
                 }
@@ -440,5 +494,55 @@ mod tests {
         let mesh = boxed(DVec3::ONE, DVec3::ZERO);
         let bodies = Bodies::of(&mesh, &Components::of(&mesh));
         assert_eq!((bodies.count, bodies.n_buried()), (1, 0));
+    }
+
+    #[test]
+    fn parts_that_only_touch_face_to_face_are_one_body() {
+        // A seat on four legs, 8-vertex boxes that meet face to face (no
+        // part enters another) with coordinates as a CAD export writes
+        // them, and a box a hair under the seat, a body of its own. The
+        // seat's triangles run its bottom face's diagonal under two legs'
+        // corners, where the winding number is 0 or ½ by the rounding.
+        let h = 0.449_999_99;
+        let seat: Vec<DVec3> = (0..8)
+            .map(|i| {
+                DVec3::new(
+                    if i & 4 == 0 { -h } else { h },
+                    if i & 2 == 0 { -h } else { h },
+                    if i & 1 == 0 { -0.03 } else { 0.03 },
+                )
+            })
+            .collect();
+        let seat_tris: [[u64; 3]; 12] = [
+            [1, 0, 4],
+            [2, 4, 0],
+            [1, 3, 0],
+            [3, 1, 5],
+            [3, 2, 0],
+            [3, 7, 2],
+            [5, 4, 6],
+            [5, 1, 4],
+            [6, 4, 2],
+            [7, 6, 2],
+            [7, 3, 5],
+            [7, 5, 6],
+        ];
+        let mut parts = vec![TriMesh::new(seat, seat_tris.to_vec()).unwrap().0];
+        // Corners exactly at `lo` and `hi`, as the file has them.
+        let leg = |lo: DVec3, hi: DVec3| {
+            TriMesh::cuboid(DVec3::ONE).map_positions(|p| DVec3::select(p.cmplt(DVec3::ZERO), lo, hi))
+        };
+        let (a, b) = (0.430_000_01, 0.37);
+        for (sx, sy) in [(-1.0, -1.0), (-1.0, 1.0), (1.0, -1.0), (1.0, 1.0)] {
+            let (x0, x1) = if sx < 0.0 { (-a, -b) } else { (b, a) };
+            let (y0, y1) = if sy < 0.0 { (-a, -b) } else { (b, a) };
+            parts.push(leg(DVec3::new(x0, y0, -0.829_999_98), DVec3::new(x1, y1, -0.03)));
+        }
+        parts.push(leg(DVec3::new(-0.1, -0.1, -0.5), DVec3::new(0.1, 0.1, -0.0301)));
+        let mesh = TriMesh::concat(&parts);
+        let comps = Components::of(&mesh);
+        assert_eq!(comps.count, 6);
+        let bodies = Bodies::of(&mesh, &comps);
+        assert_eq!(bodies.of_component, [0, 0, 0, 0, 0, 1]);
     }
 }
