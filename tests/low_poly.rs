@@ -201,3 +201,24 @@ fn a_low_poly_ladder_gives_a_loop_between_each_pair_of_rungs() {
         assert!(near, "no node in rung {k}");
     }
 }
+
+#[test]
+fn a_shelf_of_boxes_meeting_face_to_face_keeps_the_loops_of_its_solid() {
+    // Two sides and three boards, 8-vertex boxes meeting in planes with
+    // their corners welded (edges of four triangles): the surface's Euler
+    // characteristic says nothing of the solid's handles, and without a
+    // bound the boards' cluster graph kept 129 loops. The solid's grid
+    // gives its 2, and the skeleton keeps them.
+    let m = rbfskel_shapes::rough::shelf();
+    let out = skeletonize(&m);
+    let s = out.skeleton.stats();
+    assert_eq!((s.components, s.loops), (1, 2), "{s:?}");
+    assert_eq!(out.report.n_bodies, 1);
+    let rep = rbfskel_eval::evaluate(&m, &out.skeleton, rbfskel_eval::EvalParams { n_samples: 2000, seed: 1 }, None);
+    assert!(rep.inside.expect("has nodes").fraction > 0.999, "inside");
+    // Each board is crossed near its middle.
+    for z in [-0.925, 0.0, 0.925] {
+        let near = out.skeleton.nodes.iter().any(|p| p.x.abs() < 0.2 && (p.z - z).abs() < 0.075 && p.y.abs() < 0.3);
+        assert!(near, "no node in the board at z = {z}");
+    }
+}

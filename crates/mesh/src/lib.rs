@@ -15,6 +15,7 @@ pub mod refine;
 pub mod spatial;
 mod topology;
 pub mod union_find;
+pub mod voxel;
 
 pub use io::{
     check_output, from_arrays, read, read_bytes, read_mapped, write_atomic, write_obj, write_off, write_ply, write_stl,

@@ -127,6 +127,9 @@ pub(crate) fn build(
             et,
         ),
     };
+    let mut max_loops = max_loops;
+    let solid_mesh = if bodies.wall.is_empty() { cube } else { surface };
+    loops_from_grid(&mut max_loops, solid_mesh, &inside, cube, bodies, &radius, &group);
     let (kept, prune_stats) = prune_clusters(&clusters, &radius, &graph, bodies, &max_loops, &dist, params, resolved);
     let prune::Kept { centres: mut kept_centres, radius: mut kept_radius, links, cluster, node_of_cluster } = kept;
     if let Some(field_places) = &field_places {
@@ -256,6 +259,54 @@ fn prune_clusters(
     let (pruned, target, stats) =
         prune::prune_with_reach(&clusters.centres, radius, &reach, &group, max_loops, graph, &prune_params);
     (prune::keep(&clusters.centres, radius, &pruned, &target), stats)
+}
+
+/// A grid cell for [`loops_from_grid`], in skeleton radii: the thinnest
+/// parts' radius ([`GRID_RADIUS_SHARE`] of the body's clusters are
+/// thinner) times this, so such a part is two or more cells thick and keeps
+/// its loops. See docs/TUNING.md, "Loops of a solid its surface does not
+/// tell".
+pub const GRID_CELL_RADII: f64 = 0.7;
+
+/// The share of a body's clusters thinner than the radius that sets its
+/// grid cell: the thin end of its parts, not one stray cluster by the
+/// surface.
+pub const GRID_RADIUS_SHARE: f64 = 0.05;
+
+/// Fills in the loops of the bodies whose surface tells none (non-manifold
+/// where parts were welded, parts meeting in a plane, open shells
+/// touching) from a voxel grid of the solid ([`rbfskel_mesh::voxel`]),
+/// whose Betti numbers are exact for the cells: without a bound, a sheet's
+/// cluster graph keeps every cycle of its mesh. `solid` is the mesh of
+/// `inside`; `radius` and `group` the clusters' radii and bodies.
+fn loops_from_grid(
+    max_loops: &mut [Option<usize>],
+    solid: &TriMesh,
+    inside: &rbfskel_mesh::inside::InsideTest,
+    cube: &TriMesh,
+    bodies: &Bodies,
+    radius: &[f64],
+    group: &[u32],
+) {
+    for (b, loops) in max_loops.iter_mut().enumerate() {
+        if loops.is_some() {
+            continue;
+        }
+        let mut radii: Vec<f64> =
+            radius.iter().zip(group).filter(|&(r, &g)| g as usize == b && *r > 0.0).map(|(r, _)| *r).collect();
+        if radii.is_empty() {
+            continue;
+        }
+        radii.sort_by(f64::total_cmp);
+        let thin = radii[((radii.len() - 1) as f64 * GRID_RADIUS_SHARE) as usize];
+        let probes: Vec<DVec3> = (0..cube.n_vertices())
+            .filter(|&v| bodies.vertex_body[v] as usize == b)
+            .map(|v| cube.positions()[v])
+            .collect();
+        let (lo, hi) = probes.iter().fold((DVec3::INFINITY, DVec3::NEG_INFINITY), |(l, h), &p| (l.min(p), h.max(p)));
+        let grid = rbfskel_mesh::voxel::SolidGrid::new(solid, inside, lo, hi, GRID_CELL_RADII * thin);
+        *loops = Some(grid.pieces(&probes).iter().filter(|p| !p.probes.is_empty()).map(|p| p.loops).sum());
+    }
 }
 
 /// The loops each body's skeleton may keep, from the solid's surface

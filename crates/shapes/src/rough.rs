@@ -648,6 +648,15 @@ pub fn low_poly() -> Vec<Rough> {
             loops: 4,
             ..member("ladder", "two rails and five rungs, 8-vertex boxes pushed into each other", ladder(), 4)
         },
+        Rough {
+            loops: 2,
+            ..member(
+                "shelf",
+                "two sides and three boards, 8-vertex boxes meeting face to face, corners welded",
+                shelf(),
+                0,
+            )
+        },
     ]
 }
 
@@ -664,6 +673,41 @@ pub fn ladder() -> TriMesh {
         parts.push(bar(v(0.35, 0.025, 0.025), v(0.0, 0.0, LADDER_RUNGS_FROM + LADDER_RUNG_STEP * k as f64)));
     }
     TriMesh::concat(parts.iter())
+}
+
+/// A shelf as a CAD export gives it: two sides 2 tall, 0.6 deep and 0.15
+/// thick, and three boards between them (bottom, middle, top) as 8-vertex
+/// boxes that meet the sides face to face, their ends in the sides' inner
+/// faces and the outer boards flush with the sides' ends, the coincident
+/// corners welded into shared vertices (as a reader's weld leaves them:
+/// edges of four triangles there). Its surface tells no genus; its solid has
+/// 2 handles, one between each pair of boards.
+/// Skeleton: 1 component, 2 loops.
+pub fn shelf() -> TriMesh {
+    let (side, depth, board) = (0.15, 0.3, 0.075);
+    let mut boxes =
+        vec![(v(-1.0, -depth, -1.0), v(-1.0 + side, depth, 1.0)), (v(1.0 - side, -depth, -1.0), v(1.0, depth, 1.0))];
+    for z in [-1.0 + board, 0.0, 1.0 - board] {
+        boxes.push((v(-1.0 + side, -depth, z - board), v(1.0 - side, depth, z + board)));
+    }
+    let mut positions: Vec<DVec3> = Vec::new();
+    let mut triangles = Vec::new();
+    let index_of = |p: DVec3, positions: &mut Vec<DVec3>| {
+        positions.iter().position(|&q| q == p).unwrap_or_else(|| {
+            positions.push(p);
+            positions.len() - 1
+        }) as u64
+    };
+    for (lo, hi) in boxes {
+        let cube = TriMesh::cuboid(DVec3::ONE);
+        let ids: Vec<u64> = cube
+            .positions()
+            .iter()
+            .map(|&p| index_of(DVec3::select(p.cmplt(DVec3::ZERO), lo, hi), &mut positions))
+            .collect();
+        triangles.extend(cube.triangles().iter().map(|t| t.map(|k| ids[k as usize])));
+    }
+    TriMesh::new(positions, triangles).expect("a shelf of boxes is valid").0
 }
 
 /// Height of [`ladder`]'s lowest rung.

@@ -427,11 +427,19 @@ fn the_low_poly_members_are_closed_solids_without_truth() {
     for r in shapes::rough::low_poly() {
         let topo = r.mesh.topology();
         // No hole; the walled bar's wall meets its surface along edges of
-        // three triangles, which no other member has.
+        // three triangles, the shelf's welded corners are edges of four:
+        // no other member has such an edge.
         assert!(r.shape.is_none() && topo.boundary_edges == 0, "{}", r.name);
-        assert_eq!(topo.closed, r.name != "bar_walled", "{}", r.name);
+        assert_eq!(topo.closed, !["bar_walled", "shelf"].contains(&r.name.as_str()), "{}", r.name);
         // The ladder is a soup: seven closed boxes, one solid.
         let shells = if r.name == "ladder" { 7 } else { 1 };
+        if r.name == "shelf" {
+            // Welded where boxes meet: its surface is non-manifold, and
+            // its 5 boxes are 2 surface components (the sides joined by the
+            // outer boards' corners, the middle board apart).
+            assert_eq!(topo.components, 2);
+            continue;
+        }
         assert_eq!((topo.components, topo.genus), (shells, 0), "{}", r.name);
     }
 }
