@@ -222,3 +222,17 @@ fn a_shelf_of_boxes_meeting_face_to_face_keeps_the_loops_of_its_solid() {
         assert!(near, "no node in the board at z = {z}");
     }
 }
+
+#[test]
+fn a_wheel_of_shells_pushed_into_each_other_keeps_a_loop_between_each_pair_of_spokes() {
+    // A rim, a hub and five spokes, 7 shells (a CAD export's soup). The
+    // genus of the parts' exposed pieces glued along their cuts said 3
+    // (the spokes' ends buried near the rim tube's outer side): the
+    // solid's grid counts its 5, and a soup's bound is the larger.
+    let m = rbfskel_shapes::rough::wheel();
+    let out = skeletonize(&m);
+    let s = out.skeleton.stats();
+    assert_eq!((s.components, s.loops), (1, 5), "{s:?}");
+    let rep = rbfskel_eval::evaluate(&m, &out.skeleton, rbfskel_eval::EvalParams { n_samples: 2000, seed: 1 }, None);
+    assert!(rep.inside.expect("has nodes").fraction > 0.999, "inside");
+}

@@ -98,9 +98,16 @@ impl SolidGrid {
             self.origin,
             self.origin + self.cell * DVec3::new(self.dims[0] as f64, self.dims[1] as f64, self.dims[2] as f64),
         );
-        // The band: the cells within one of a sample point of a triangle.
+        // The band: the cells the surface passes through, so that it
+        // cannot pass between two cells outside it. Found around a sample
+        // of each triangle at half a cell's spacing (every point of the
+        // triangle within half a cell of one, so its cell is among the
+        // sample's 27), kept where the cell's centre is within half a
+        // cell's diagonal of the triangle: a superset of the cells it
+        // crosses, about two cells thick rather than the three of all 27.
         let h = self.cell;
-        let mut marks: Vec<usize> = surface
+        let reach = 0.5 * 3f64.sqrt() * h;
+        let mut band_cells: Vec<usize> = surface
             .triangles()
             .par_iter()
             .flat_map_iter(|t| {
@@ -110,26 +117,37 @@ impl SolidGrid {
                 if tlo.cmple(hi).all() && thi.cmpge(lo).all() {
                     let longest = (b - a).length().max((c - b).length()).max((a - c).length());
                     let steps = (longest / (0.5 * h)).ceil().max(1.0) as usize;
+                    let mut near = Vec::new();
                     for i in 0..=steps {
                         for j in 0..=steps - i {
                             let p = a + (b - a) * (i as f64 / steps as f64) + (c - a) * (j as f64 / steps as f64);
-                            out.extend(self.cell_of(p).map(|q| self.index(q)));
+                            near.extend(self.cell_of(p));
                         }
                     }
-                    out.sort_unstable();
-                    out.dedup();
+                    near.sort_unstable();
+                    near.dedup();
+                    let mut around: Vec<usize> = near
+                        .iter()
+                        .flat_map(|q| (0..27).map(move |d| [q[0] + d % 3, q[1] + d / 3 % 3, q[2] + d / 9]))
+                        .filter(|r| r.iter().zip(&self.dims).all(|(&r, &n)| r > 0 && r <= n))
+                        .map(|r| self.index([r[0] - 1, r[1] - 1, r[2] - 1]))
+                        .collect();
+                    around.sort_unstable();
+                    around.dedup();
+                    out.extend(around.into_iter().filter(|&cell| {
+                        let centre = self.centre(cell);
+                        (crate::spatial::closest_point_on_triangle(centre, a, b, c) - centre).length() <= reach
+                    }));
                 }
                 out.into_iter()
             })
             .collect();
-        marks.par_sort_unstable();
-        marks.dedup();
+        band_cells.par_sort_unstable();
+        band_cells.dedup();
         let mut band = vec![false; n];
-        for c in marks {
+        for &c in &band_cells {
             band[c] = true;
         }
-        self.dilate(&mut band);
-        let band_cells: Vec<usize> = (0..n).filter(|&c| band[c]).collect();
         let w = inside.windings(&band_cells.iter().map(|&c| self.centre(c)).collect::<Vec<_>>());
         for (&c, w) in band_cells.iter().zip(w) {
             self.filled[c] = w > 0.5;
@@ -158,21 +176,6 @@ impl SolidGrid {
             let [i, j, k] = self.coords(c);
             if i == 0 || j == 0 || k == 0 || i + 1 == self.dims[0] || j + 1 == self.dims[1] || k + 1 == self.dims[2] {
                 self.filled[c] = false;
-            }
-        }
-    }
-
-    /// Grows the marked cells by one in every direction (26 neighbours),
-    /// an axis at a time.
-    fn dilate(&self, marked: &mut [bool]) {
-        let stride = [1, self.dims[0], self.dims[0] * self.dims[1]];
-        for (axis, &s) in stride.iter().enumerate() {
-            let was = marked.to_vec();
-            for c in 0..marked.len() {
-                let q = self.coords(c)[axis];
-                let before = q > 0 && was[c - s];
-                let after = q + 1 < self.dims[axis] && was[c + s];
-                marked[c] |= before || after;
             }
         }
     }

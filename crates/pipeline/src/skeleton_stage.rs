@@ -129,7 +129,8 @@ pub(crate) fn build(
     };
     let mut max_loops = max_loops;
     let solid_mesh = if bodies.wall.is_empty() { cube } else { surface };
-    loops_from_grid(&mut max_loops, solid_mesh, &inside, cube, bodies, &radius, &group);
+    let floor = params.fit.constraints.offset;
+    loops_from_grid(&mut max_loops, solid_mesh, &inside, cube, bodies, &radius, &group, floor);
     let (kept, prune_stats) = prune_clusters(&clusters, &radius, &graph, bodies, &max_loops, &dist, params, resolved);
     let prune::Kept { centres: mut kept_centres, radius: mut kept_radius, links, cluster, node_of_cluster } = kept;
     if let Some(field_places) = &field_places {
@@ -263,10 +264,10 @@ fn prune_clusters(
 
 /// A grid cell for [`loops_from_grid`], in skeleton radii: the thinnest
 /// parts' radius ([`GRID_RADIUS_SHARE`] of the body's clusters are
-/// thinner) times this, so such a part is two or more cells thick and keeps
-/// its loops. See docs/TUNING.md, "Loops of a solid its surface does not
+/// thinner) times this, so such a part is two cells thick and keeps its
+/// loops. See docs/TUNING.md, "Loops of a solid its surface does not
 /// tell".
-pub const GRID_CELL_RADII: f64 = 0.7;
+pub const GRID_CELL_RADII: f64 = 1.0;
 
 /// The share of a body's clusters thinner than the radius that sets its
 /// grid cell: the thin end of its parts, not one stray cluster by the
@@ -277,8 +278,16 @@ pub const GRID_RADIUS_SHARE: f64 = 0.05;
 /// where parts were welded, parts meeting in a plane, open shells
 /// touching) from a voxel grid of the solid ([`rbfskel_mesh::voxel`]),
 /// whose Betti numbers are exact for the cells: without a bound, a sheet's
-/// cluster graph keeps every cycle of its mesh. `solid` is the mesh of
-/// `inside`; `radius` and `group` the clusters' radii and bodies.
+/// cluster graph keeps every cycle of its mesh. A body of several parts
+/// keeps the larger of the two counts: the glued surface's misses handles
+/// where parts end buried near another's far side (a wheel's spokes in its
+/// rim), the grid's a part thinner than a cell; a bound too high only
+/// leaves loops to the other pruning rules. `solid` is the mesh of
+/// `inside`; `radius` and `group` the clusters' radii and bodies; `floor`
+/// the thinnest radius a cell follows (the normal offset: clusters by the
+/// surface at a junction or a bar's end read radii of a thousandth, and
+/// no thinner part is a cross-section the field resolves).
+#[allow(clippy::too_many_arguments)]
 fn loops_from_grid(
     max_loops: &mut [Option<usize>],
     solid: &TriMesh,
@@ -287,9 +296,10 @@ fn loops_from_grid(
     bodies: &Bodies,
     radius: &[f64],
     group: &[u32],
+    floor: f64,
 ) {
     for (b, loops) in max_loops.iter_mut().enumerate() {
-        if loops.is_some() {
+        if loops.is_some() && bodies.n_components[b] < 2 {
             continue;
         }
         let mut radii: Vec<f64> =
@@ -298,14 +308,15 @@ fn loops_from_grid(
             continue;
         }
         radii.sort_by(f64::total_cmp);
-        let thin = radii[((radii.len() - 1) as f64 * GRID_RADIUS_SHARE) as usize];
+        let thin = radii[((radii.len() - 1) as f64 * GRID_RADIUS_SHARE) as usize].max(floor);
         let probes: Vec<DVec3> = (0..cube.n_vertices())
             .filter(|&v| bodies.vertex_body[v] as usize == b)
             .map(|v| cube.positions()[v])
             .collect();
         let (lo, hi) = probes.iter().fold((DVec3::INFINITY, DVec3::NEG_INFINITY), |(l, h), &p| (l.min(p), h.max(p)));
         let grid = rbfskel_mesh::voxel::SolidGrid::new(solid, inside, lo, hi, GRID_CELL_RADII * thin);
-        *loops = Some(grid.pieces(&probes).iter().filter(|p| !p.probes.is_empty()).map(|p| p.loops).sum());
+        let counted: usize = grid.pieces(&probes).iter().filter(|p| !p.probes.is_empty()).map(|p| p.loops).sum();
+        *loops = Some(loops.map_or(counted, |l| l.max(counted)));
     }
 }
 

@@ -648,6 +648,7 @@ pub fn low_poly() -> Vec<Rough> {
             loops: 4,
             ..member("ladder", "two rails and five rungs, 8-vertex boxes pushed into each other", ladder(), 4)
         },
+        Rough { loops: 5, ..member("wheel", "a rim, a hub and five spokes pushed into both, 7 shells", wheel(), 0) },
         Rough {
             loops: 2,
             ..member(
@@ -708,6 +709,26 @@ pub fn shelf() -> TriMesh {
         triangles.extend(cube.triangles().iter().map(|t| t.map(|k| ids[k as usize])));
     }
     TriMesh::new(positions, triangles).expect("a shelf of boxes is valid").0
+}
+
+/// A wheel as a CAD export gives it, 7 shells pushed into each other: a
+/// rim (a torus of radii 0.8 and 0.06 around z, 64 rings of 16), a hub (a
+/// 16-sided prism of radius 0.15 along z, 0.12 thick) and five spokes,
+/// 8-vertex boxes 0.05 square from inside the hub to the rim's outer side. Its
+/// solid has 5 handles, one between each pair of spokes.
+/// Skeleton: 1 component, 5 loops.
+pub fn wheel() -> TriMesh {
+    let mut parts = vec![sliver_torus(0.8, 0.06, 64, 16)];
+    parts.push(prism(16, 0.15, 0.06).map_positions(|p| v(p.z, p.y, p.x)));
+    for k in 0..5 {
+        let a = std::f64::consts::TAU * k as f64 / 5.0 + 0.3;
+        let (c, s) = (a.cos(), a.sin());
+        let spoke = TriMesh::cuboid(v(0.4, 0.025, 0.025))
+            .map_positions(|p| p + v(0.45, 0.0, 0.0))
+            .map_positions(move |p| v(c * p.x - s * p.y, s * p.x + c * p.y, p.z));
+        parts.push(spoke);
+    }
+    TriMesh::concat(parts.iter())
 }
 
 /// Height of [`ladder`]'s lowest rung.

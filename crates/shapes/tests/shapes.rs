@@ -431,8 +431,9 @@ fn the_low_poly_members_are_closed_solids_without_truth() {
         // no other member has such an edge.
         assert!(r.shape.is_none() && topo.boundary_edges == 0, "{}", r.name);
         assert_eq!(topo.closed, !["bar_walled", "shelf"].contains(&r.name.as_str()), "{}", r.name);
-        // The ladder is a soup: seven closed boxes, one solid.
-        let shells = if r.name == "ladder" { 7 } else { 1 };
+        // The ladder and the wheel are soups: seven closed shells, one
+        // solid (the wheel's rim a torus).
+        let shells = if ["ladder", "wheel"].contains(&r.name.as_str()) { 7 } else { 1 };
         if r.name == "shelf" {
             // Welded where boxes meet: its surface is non-manifold, and
             // its 5 boxes are 2 surface components (the sides joined by the
@@ -440,7 +441,8 @@ fn the_low_poly_members_are_closed_solids_without_truth() {
             assert_eq!(topo.components, 2);
             continue;
         }
-        assert_eq!((topo.components, topo.genus), (shells, 0), "{}", r.name);
+        let genus = if r.name == "wheel" { 1 } else { 0 };
+        assert_eq!((topo.components, topo.genus), (shells, genus), "{}", r.name);
     }
 }
 
