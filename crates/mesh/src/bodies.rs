@@ -70,8 +70,9 @@ pub const WALL_SIDE: f64 = 0.4;
 /// [`crate::EdgeTopology::of`] the mesh), so a mesh without one is not
 /// looked at; empty then. Edges of four count: two shells welded where
 /// they touch (a post under a bar, their contact faces on one another)
-/// meet there.
-fn internal_walls(mesh: &TriMesh, edges: &crate::EdgeTopology, buried: &mut [bool]) -> Vec<bool> {
+/// meet there. `solid`: the triangles whose winding numbers are asked,
+/// `mesh`'s or a coarser mesh's of the same surface.
+fn internal_walls(mesh: &TriMesh, edges: &crate::EdgeTopology, solid: &[[u32; 3]], buried: &mut [bool]) -> Vec<bool> {
     if edges.n_nonmanifold() == 0 {
         return Vec::new();
     }
@@ -95,7 +96,7 @@ fn internal_walls(mesh: &TriMesh, edges: &crate::EdgeTopology, buried: &mut [boo
             [centre + off * n, centre - off * n]
         })
         .collect();
-    let w = InsideTest::new(mesh).windings(&probes);
+    let w = InsideTest::of_triangles(pos, solid).windings(&probes);
     let wall: Vec<bool> = w.chunks(2).map(|s| s[0] > WALL_SIDE && s[1] > WALL_SIDE).collect();
     for (t, _) in mesh.triangles().iter().zip(&wall).filter(|(_, &w)| w) {
         for &v in t {
@@ -169,12 +170,21 @@ impl Bodies {
     /// Finds the bodies of `mesh`, whose components are `comps`. Labels
     /// are in order of each body's lowest component, so deterministic.
     pub fn of(mesh: &TriMesh, comps: &Components) -> Self {
-        Self::of_with_edges(mesh, comps, &crate::EdgeTopology::of(mesh))
+        Self::of_with_edges(mesh, comps, &crate::EdgeTopology::of(mesh), None)
     }
 
     /// [`Bodies::of`] with the mesh's edges (`edges` =
-    /// [`crate::EdgeTopology::of`] `mesh`) already at hand.
-    pub fn of_with_edges(mesh: &TriMesh, comps: &Components, edges: &crate::EdgeTopology) -> Self {
+    /// [`crate::EdgeTopology::of`] `mesh`) already at hand, and, where
+    /// `mesh` is a split of a coarser mesh over a prefix of its vertices
+    /// ([`crate::CubeMesh::coarse`]), the coarser triangles: the same
+    /// surface, so the same winding numbers, from fewer triangles.
+    pub fn of_with_edges(
+        mesh: &TriMesh,
+        comps: &Components,
+        edges: &crate::EdgeTopology,
+        coarse: Option<&[[u32; 3]]>,
+    ) -> Self {
+        let solid_triangles = coarse.unwrap_or(mesh.triangles());
         let n = mesh.n_vertices();
         let nc = comps.count;
         let mut buried = vec![false; n];
@@ -184,8 +194,8 @@ impl Bodies {
         if nc > 1 {
             let pos = mesh.positions();
             let mut tris_of: Vec<Vec<[u32; 3]>> = vec![Vec::new(); nc];
-            for (t, &c) in mesh.triangles().iter().zip(&comps.triangle_label) {
-                tris_of[c as usize].push(*t);
+            for t in solid_triangles {
+                tris_of[comps.vertex_label[t[0] as usize] as usize].push(*t);
             }
             let mut verts_of: Vec<Vec<u32>> = vec![Vec::new(); nc];
             let mut bbox = vec![(DVec3::INFINITY, DVec3::NEG_INFINITY); nc];
@@ -291,7 +301,7 @@ impl Bodies {
         } else {
             holder = Vec::new();
         }
-        let wall = internal_walls(mesh, edges, &mut buried);
+        let wall = internal_walls(mesh, edges, solid_triangles, &mut buried);
         let mut label_of_root = vec![u32::MAX; nc];
         let mut of_component = vec![0u32; nc];
         let mut n_components = Vec::new();

@@ -194,6 +194,12 @@ pub struct CubeMesh {
     pub n_reoriented: usize,
     /// Closed components turned to face outward.
     pub n_flipped: usize,
+    /// Where `cube`'s edges were split for the fit: its triangles before,
+    /// over the first of its vertices (a split appends the vertices it
+    /// adds). The same surface in fewer triangles, for winding-number
+    /// trees, whose exact near field costs per triangle: the split of a
+    /// CAD soup's 60 triangles into 120,000 made its bodies take 4 s.
+    pub coarse: Option<Vec<[u32; 3]>>,
 }
 
 impl CubeMesh {
@@ -205,6 +211,6 @@ impl CubeMesh {
         let n_flipped = mesh.orient_outward();
         let normalization = Normalization::of(&mesh);
         let cube = mesh.map_positions(|p| normalization.to_cube(p));
-        Self { mesh, cube, normalization, n_reoriented, n_flipped }
+        Self { mesh, cube, normalization, n_reoriented, n_flipped, coarse: None }
     }
 }

@@ -25,7 +25,6 @@
 
 use crate::inside::InsideTest;
 use crate::union_find::find;
-use crate::TriMesh;
 use glam::DVec3;
 use rayon::prelude::*;
 
@@ -46,10 +45,18 @@ pub struct SolidGrid {
 }
 
 impl SolidGrid {
-    /// The solid of `inside` (whose triangles are `surface`'s) on cells of
-    /// size `cell` (coarsened to at most [`MAX_CELLS`]) over the box `lo`
-    /// to `hi`, grown by two cells so that the border is outside.
-    pub fn new(surface: &TriMesh, inside: &InsideTest, lo: DVec3, hi: DVec3, cell: f64) -> Self {
+    /// The solid of `inside` (whose triangles are `triangles`, over
+    /// `positions`) on cells of size `cell` (coarsened to at most
+    /// [`MAX_CELLS`]) over the box `lo` to `hi`, grown by two cells so that
+    /// the border is outside.
+    pub fn new(
+        positions: &[DVec3],
+        triangles: &[[u32; 3]],
+        inside: &InsideTest,
+        lo: DVec3,
+        hi: DVec3,
+        cell: f64,
+    ) -> Self {
         let extent = (hi - lo).max(DVec3::splat(1e-12));
         let fit = (extent.x * extent.y * extent.z / MAX_CELLS as f64).cbrt();
         let mut cell = cell.max(fit).max(1e-12);
@@ -63,7 +70,7 @@ impl SolidGrid {
         };
         let origin = lo - DVec3::splat(2.0 * cell);
         let mut grid = Self { origin, cell, dims, filled: vec![false; dims[0] * dims[1] * dims[2]] };
-        grid.fill(surface, inside);
+        grid.fill(positions, triangles, inside);
         grid
     }
 
@@ -91,9 +98,8 @@ impl SolidGrid {
         ok.then_some([q.x as usize, q.y as usize, q.z as usize])
     }
 
-    fn fill(&mut self, surface: &TriMesh, inside: &InsideTest) {
+    fn fill(&mut self, pos: &[DVec3], triangles: &[[u32; 3]], inside: &InsideTest) {
         let n = self.filled.len();
-        let pos = surface.positions();
         let (lo, hi) = (
             self.origin,
             self.origin + self.cell * DVec3::new(self.dims[0] as f64, self.dims[1] as f64, self.dims[2] as f64),
@@ -107,8 +113,7 @@ impl SolidGrid {
         // crosses, about two cells thick rather than the three of all 27.
         let h = self.cell;
         let reach = 0.5 * 3f64.sqrt() * h;
-        let mut band_cells: Vec<usize> = surface
-            .triangles()
+        let mut band_cells: Vec<usize> = triangles
             .par_iter()
             .flat_map_iter(|t| {
                 let [a, b, c] = t.map(|v| pos[v as usize]);
@@ -389,11 +394,12 @@ fn euler_table() -> [i64; 256] {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::TriMesh;
 
     fn loops_of(mesh: &TriMesh, cell: f64) -> Vec<usize> {
         let inside = InsideTest::new(mesh);
         let (lo, hi) = mesh.bounds();
-        SolidGrid::new(mesh, &inside, lo, hi, cell).pieces(&[]).iter().map(|p| p.loops).collect()
+        SolidGrid::new(mesh.positions(), mesh.triangles(), &inside, lo, hi, cell).pieces(&[]).iter().map(|p| p.loops).collect()
     }
 
     #[test]
@@ -459,7 +465,7 @@ mod tests {
         let hollow = TriMesh::concat(&[outer, inner]);
         let inside = InsideTest::new(&hollow);
         let (lo, hi) = hollow.bounds();
-        let pieces = SolidGrid::new(&hollow, &inside, lo, hi, 0.1).pieces(&[DVec3::ZERO, DVec3::new(0.75, 0.0, 0.0)]);
+        let pieces = SolidGrid::new(hollow.positions(), hollow.triangles(), &inside, lo, hi, 0.1).pieces(&[DVec3::ZERO, DVec3::new(0.75, 0.0, 0.0)]);
         assert_eq!(pieces.len(), 1);
         assert_eq!((pieces[0].loops, pieces[0].cavities), (0, 1));
         // The centre is in the cavity, beside no filled cell; the wall's

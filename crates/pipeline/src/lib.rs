@@ -295,6 +295,15 @@ pub const SLIVER_RADII: f64 = 4.0;
 /// docs/TUNING.md).
 const SMOOTHING_PASSES: usize = 10;
 
+/// Replaces `prepared.cube` by `split`, a split of it, keeping its first
+/// triangles (the unsplit mesh's) as [`CubeMesh::coarse`].
+fn keep_coarse(prepared: &mut CubeMesh, split: TriMesh) {
+    if prepared.coarse.is_none() {
+        prepared.coarse = Some(prepared.cube.triangles().to_vec());
+    }
+    prepared.cube = split;
+}
+
 fn fit_field_sampled(input: &TriMesh, params: &Params, resample: Resample) -> Result<FittedField, PipelineError> {
     params.validate()?;
     let t = Instant::now();
@@ -322,11 +331,13 @@ fn fit_field_sampled(input: &TriMesh, params: &Params, resample: Resample) -> Re
         && (matches!(resample, Resample::Always | Resample::AtThickness)
             || rbfskel_mesh::refine::median_edge(&prepared.cube) > max_edge);
     if refine {
-        prepared.cube = rbfskel_mesh::refine::split_long_edges(&prepared.cube, params.fit.max_edge);
+        let split = rbfskel_mesh::refine::split_long_edges(&prepared.cube, params.fit.max_edge);
+        keep_coarse(&mut prepared, split);
     } else if longest > reach {
         let comps = Components::of(&prepared.cube);
         if let Some(part) = rbfskel_mesh::refine::unseen_parts(&prepared.cube, &comps, reach, UNSEEN_AREA_SHARE) {
-            prepared.cube = rbfskel_mesh::refine::split_long_edges_of(&prepared.cube, max_edge, &part);
+            let split = rbfskel_mesh::refine::split_long_edges_of(&prepared.cube, max_edge, &part);
+            keep_coarse(&mut prepared, split);
             refine = true;
         }
     }
@@ -364,12 +375,12 @@ fn fit_field_sampled(input: &TriMesh, params: &Params, resample: Resample) -> Re
             },
         );
         if let Some(split) = split {
-            prepared.cube = split;
+            keep_coarse(&mut prepared, split);
         }
     }
     let components = Components::of(&prepared.cube);
     let edges = rbfskel_mesh::EdgeTopology::of(&prepared.cube);
-    let bodies = Bodies::of_with_edges(&prepared.cube, &components, &edges);
+    let bodies = Bodies::of_with_edges(&prepared.cube, &components, &edges, prepared.coarse.as_deref());
     // A wall inside the solid is no part of its boundary: the normals of
     // the vertices where it meets the boundary come from the boundary's
     // faces alone (the solid's surface keeps the vertices' indices).

@@ -79,7 +79,14 @@ pub(crate) fn build(
     // below: it holds for open surfaces and overlapping bodies too.
     // A wall inside the solid would split it: the winding number is ½
     // just beside it on one side.
-    let inside = rbfskel_mesh::inside::InsideTest::new(if bodies.wall.is_empty() { cube } else { surface });
+    // Over the unsplit triangles where the mesh was split: the same
+    // solid, and a tree whose near field holds fewer triangles.
+    let solid_mesh = if bodies.wall.is_empty() { cube } else { surface };
+    let solid_triangles = match &prepared.coarse {
+        Some(coarse) if bodies.wall.is_empty() => coarse.as_slice(),
+        _ => solid_mesh.triangles(),
+    };
+    let inside = rbfskel_mesh::inside::InsideTest::of_triangles(cube.positions(), solid_triangles);
     let n_outside = keep_clusters_inside(&mut clusters, &mut field_places, &inside);
     let min_value = 0.5 * params.fit.constraints.inner_value;
     // Clusters are linked where their vertices are neighbours on the
@@ -128,9 +135,8 @@ pub(crate) fn build(
         ),
     };
     let mut max_loops = max_loops;
-    let solid_mesh = if bodies.wall.is_empty() { cube } else { surface };
     let floor = params.fit.constraints.offset;
-    loops_from_grid(&mut max_loops, solid_mesh, &inside, cube, bodies, &radius, &group, floor);
+    loops_from_grid(&mut max_loops, solid_triangles, &inside, cube, bodies, &radius, &group, floor);
     let (kept, prune_stats) = prune_clusters(&clusters, &radius, &graph, bodies, &max_loops, &dist, params, resolved);
     let prune::Kept { centres: mut kept_centres, radius: mut kept_radius, links, cluster, node_of_cluster } = kept;
     if let Some(field_places) = &field_places {
@@ -282,15 +288,15 @@ pub const GRID_RADIUS_SHARE: f64 = 0.05;
 /// keeps the larger of the two counts: the glued surface's misses handles
 /// where parts end buried near another's far side (a wheel's spokes in its
 /// rim), the grid's a part thinner than a cell; a bound too high only
-/// leaves loops to the other pruning rules. `solid` is the mesh of
-/// `inside`; `radius` and `group` the clusters' radii and bodies; `floor`
+/// leaves loops to the other pruning rules. `solid` are the triangles of
+/// `inside` (over `cube`'s vertices); `radius` and `group` the clusters' radii and bodies; `floor`
 /// the thinnest radius a cell follows (the normal offset: clusters by the
 /// surface at a junction or a bar's end read radii of a thousandth, and
 /// no thinner part is a cross-section the field resolves).
 #[allow(clippy::too_many_arguments)]
 fn loops_from_grid(
     max_loops: &mut [Option<usize>],
-    solid: &TriMesh,
+    solid: &[[u32; 3]],
     inside: &rbfskel_mesh::inside::InsideTest,
     cube: &TriMesh,
     bodies: &Bodies,
@@ -314,7 +320,7 @@ fn loops_from_grid(
             .map(|v| cube.positions()[v])
             .collect();
         let (lo, hi) = probes.iter().fold((DVec3::INFINITY, DVec3::NEG_INFINITY), |(l, h), &p| (l.min(p), h.max(p)));
-        let grid = rbfskel_mesh::voxel::SolidGrid::new(solid, inside, lo, hi, GRID_CELL_RADII * thin);
+        let grid = rbfskel_mesh::voxel::SolidGrid::new(cube.positions(), solid, inside, lo, hi, GRID_CELL_RADII * thin);
         let counted: usize = grid.pieces(&probes).iter().filter(|p| !p.probes.is_empty()).map(|p| p.loops).sum();
         *loops = Some(loops.map_or(counted, |l| l.max(counted)));
     }
