@@ -1,14 +1,17 @@
 """Everyday CAD-like solids (furniture, tools, frames) as downloaded models
 come: boxes and cylinders unioned (NAME.obj) and, for those of several parts,
 the parts only concatenated, a soup (NAME_soup.obj). Prints each union's
-vertex count, bodies and genus, which a skeleton should match.
+vertex count, surface components and genus, which a skeleton should
+match (but for a cavity, whose wall is a component of the same body).
 
     pip install manifold3d trimesh
     python3 xtask/scripts/cad_solids.py OUT_DIR
     for f in OUT_DIR/*.obj; do rbfskel skeleton $f -o ${f%.obj}.json -q; rbfskel eval $f ${f%.obj}.json; done
 
 Not run by the tests (they need no Python): the measurements of
-docs/TUNING.md "Triangles longer than their part is thick" come from it.
+docs/TUNING.md "Triangles longer than their part is thick", "Parts that
+only touch are one body" and "Loops of a solid its surface does not tell"
+come from it.
 """
 import manifold3d as m, trimesh, numpy as np, sys, os
 out = sys.argv[1] if len(sys.argv) > 1 else '.'
@@ -51,6 +54,30 @@ sp = S(0.07,tuple(pts[0]),12)
 for p in pts[::4][1:]:
     sp = sp + S(0.07,tuple(p),12)
 shapes['spring'] = [sp]
+# Parts as downloads have them beyond furniture (one solid each, no soup):
+# a gear with and without its bore, three interlocked chain links (three
+# bodies), a thin-walled pipe, three overlapping rings, a slab with two
+# windows, a hollow box (a cavity), a bracket, a ball among 30 small cubes
+# (31 bodies), two boxes touching along an edge.
+def ring(R, r): return m.Manifold.revolve(m.CrossSection.circle(r, 16).translate([R, 0]), 64)
+gear = C(0.6, 0.15, n=64)
+for k in range(16):
+    gear = gear + B(0.18, 0.1, 0.15).translate([0.66, 0, 0]).rotate([0, 0, 360 * k / 16])
+shapes['gear'] = [gear]
+shapes['gear_holed'] = [gear - C(0.15, 0.3)]
+shapes['chain'] = [ring(0.3, 0.05) + ring(0.3, 0.05).rotate([90, 0, 0]).translate([0.45, 0, 0]) + ring(0.3, 0.05).translate([0.9, 0, 0])]
+shapes['pipe'] = [C(0.3, 1.6, n=48) - C(0.27, 1.8, n=48)]
+shapes['pretzel'] = [ring(0.35, 0.08) + ring(0.35, 0.08).translate([0.6, 0, 0]) + ring(0.35, 0.08).translate([1.2, 0, 0])]
+shapes['letter_b'] = [B(0.8, 1.2, 0.2) - B(0.4, 0.35, 0.4, (0, 0.25, 0)) - B(0.4, 0.35, 0.4, (0, -0.25, 0))]
+shapes['hollow_box'] = [B(1, 1, 1) - B(0.8, 0.8, 0.8)]
+shapes['bracket'] = [B(1.2, 0.6, 0.1) + B(0.1, 0.6, 0.8, (0.55, 0, 0.35)) - C(0.12, 0.3, (-0.3, 0, 0)) - C(0.1, 0.3, (0.55, 0, 0.45))]
+rng = np.random.default_rng(1)
+debris = S(0.5, n=48)
+for i in range(30):
+    c = rng.uniform(-1, 1, 3)
+    debris = debris + B(0.02, 0.02, 0.02, tuple(c / np.linalg.norm(c) * rng.uniform(0.7, 1.0)))
+shapes['debris'] = [debris]
+shapes['edge_touch'] = [B(0.5, 0.5, 0.5, (-0.25, 0, -0.25)) + B(0.5, 0.5, 0.5, (0.25, 0, 0.25))]
 def mesh_of(parts):
     return [trimesh.Trimesh(p.to_mesh().vert_properties[:, :3], p.to_mesh().tri_verts) for p in parts]
 for name, parts in shapes.items():
@@ -60,5 +87,8 @@ for name, parts in shapes.items():
     if len(parts) > 1:
         soup = trimesh.util.concatenate(mesh_of(parts))
         soup.export(os.path.join(out, name + '_soup.obj'))
-    g = (2 - tm.euler_number) // 2
-    print(f"{name}: {len(tm.vertices)} v, bodies {len(tm.split(only_watertight=False))}, genus {g}")
+    # Per surface component (a cavity's wall is one of its own, so the
+    # hollow box shows 2 components for its 1 body).
+    comps = tm.split(only_watertight=False)
+    g = sum((2 - c.euler_number) // 2 for c in comps)
+    print(f"{name}: {len(tm.vertices)} v, surface components {len(comps)}, genus {g}")

@@ -399,7 +399,11 @@ mod tests {
     fn loops_of(mesh: &TriMesh, cell: f64) -> Vec<usize> {
         let inside = InsideTest::new(mesh);
         let (lo, hi) = mesh.bounds();
-        SolidGrid::new(mesh.positions(), mesh.triangles(), &inside, lo, hi, cell).pieces(&[]).iter().map(|p| p.loops).collect()
+        SolidGrid::new(mesh.positions(), mesh.triangles(), &inside, lo, hi, cell)
+            .pieces(&[])
+            .iter()
+            .map(|p| p.loops)
+            .collect()
     }
 
     #[test]
@@ -465,7 +469,8 @@ mod tests {
         let hollow = TriMesh::concat(&[outer, inner]);
         let inside = InsideTest::new(&hollow);
         let (lo, hi) = hollow.bounds();
-        let pieces = SolidGrid::new(hollow.positions(), hollow.triangles(), &inside, lo, hi, 0.1).pieces(&[DVec3::ZERO, DVec3::new(0.75, 0.0, 0.0)]);
+        let pieces = SolidGrid::new(hollow.positions(), hollow.triangles(), &inside, lo, hi, 0.1)
+            .pieces(&[DVec3::ZERO, DVec3::new(0.75, 0.0, 0.0)]);
         assert_eq!(pieces.len(), 1);
         assert_eq!((pieces[0].loops, pieces[0].cavities), (0, 1));
         // The centre is in the cavity, beside no filled cell; the wall's
