@@ -288,3 +288,37 @@ fn a_soups_deviation_is_measured_on_its_solids_surface() {
     let (soup, whole) = (deviation(&rough::soup(&cross, VERTICES)), deviation(&cross.mesh(VERTICES)));
     assert!(soup < 0.2 && (soup - whole).abs() < 0.1, "deviation {soup} as a soup, {whole} as one surface");
 }
+
+/// The scene's tori are a few snake spacings round: drawn by chords at the
+/// global spacing, a ring was an octagon cut inside its axis by up to a
+/// fifth of its tube radius. The skeleton's points on each ring, sampled by
+/// length, stay within a seventh of the tube radius of its axis circle on
+/// average (0.12 at worst; 0.17 with the bends drawn by chords).
+#[test]
+fn the_scenes_small_tori_are_drawn_on_their_axis_circles() {
+    use rbfskel_shapes::Primitive;
+    // The scene's ten tori alone, where they are in it.
+    let mut shape = rbfskel_shapes::rough::scene();
+    shape.primitives.retain(|p| matches!(p, Primitive::Arc { .. }));
+    let mesh = shape.mesh(1500);
+    let out = run(&mesh, &Params::default(), &NoProgress).expect("runs");
+    let points = out.skeleton.sample(0.002 * mesh.diagonal());
+    let mut worst = 0.0f64;
+    for p in &shape.primitives {
+        let Primitive::Arc { center, u, v, arc_radius, radius, .. } = *p else { continue };
+        let normal = u.cross(v).normalize();
+        let off: Vec<f64> = points
+            .iter()
+            .filter(|q| q.distance(center) < arc_radius + 2.0 * radius)
+            .map(|&q| {
+                let d = q - center;
+                let h = d.dot(normal);
+                ((d - h * normal).length() - arc_radius).hypot(h) / radius
+            })
+            .collect();
+        assert!(!off.is_empty(), "no skeleton at the torus at {center}");
+        let mean = off.iter().sum::<f64>() / off.len() as f64;
+        worst = worst.max(mean);
+    }
+    assert!(worst < 0.14, "a torus drawn {worst:.3} tube radii off its axis on average");
+}

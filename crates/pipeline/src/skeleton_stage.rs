@@ -178,6 +178,33 @@ pub(crate) fn build(
                 *node = m;
             }
         }
+        // Bends drawn by chords coarser than they are thick get more
+        // nodes, centred like the rest (the old ones held).
+        let closest = |p| dist.closest(p);
+        let reach = |p| prune::sheet_reach(p, &closest, &params.prune.reach);
+        for _ in 0..BEND_PASSES {
+            let old = skel.nodes.len();
+            let added = centre::split_coarse_bends(
+                &mut skel.nodes,
+                &mut skel.edges,
+                &distance,
+                &reach,
+                BEND_SAGITTA,
+                BEND_TUBE_REACH,
+            );
+            if added.is_empty() {
+                break;
+            }
+            skel.is_maximum.resize(skel.nodes.len(), false);
+            let held: Vec<bool> = (0..skel.nodes.len()).map(|i| i < old).collect();
+            let moved = centre::centre(&skel.nodes, &skel.edges, &held, samples, &distance, &params.centre);
+            let ok = inside.flags(&moved[old..]);
+            for (i, ok) in (old..skel.nodes.len()).zip(ok) {
+                if ok {
+                    skel.nodes[i] = moved[i];
+                }
+            }
+        }
     }
     drop(inside);
     // The normalisation is a similarity: cube distances scale to the
@@ -267,6 +294,19 @@ fn prune_clusters(
         prune::prune_with_reach(&clusters.centres, radius, &reach, &group, max_loops, graph, &prune_params);
     (prune::keep(&clusters.centres, radius, &pruned, &target), stats)
 }
+
+/// How far inside a bend's axis its chords may cut, as a share of the
+/// distance to the surface (`centre::split_coarse_bends`). See
+/// docs/TUNING.md, "Bends drawn finer than the snake spacing".
+pub const BEND_SAGITTA: f64 = 0.1;
+
+/// A bend is split only in a tube: where the solid reaches across the
+/// curve at most this many times the distance to the surface (a sheet
+/// reaches to its rim).
+pub const BEND_TUBE_REACH: f64 = 1.5;
+
+/// Rounds of bend splitting, each halving the chords it splits.
+pub const BEND_PASSES: usize = 3;
 
 /// A grid cell for [`loops_from_grid`], in skeleton radii: the thinnest
 /// parts' radius ([`GRID_RADIUS_SHARE`] of the body's clusters are

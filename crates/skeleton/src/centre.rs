@@ -270,6 +270,65 @@ pub fn centre(
     out
 }
 
+/// Splits the edges of a bend drawn by chords coarser than it is thick,
+/// at their midpoints, and returns the new nodes' indices (appended, in
+/// edge order). A chord of length s turning by θ at a chain node follows
+/// an arc of bend radius s / θ and cuts inside it by about s·θ / 8: an
+/// edge goes where that is over `share` of the distance to the surface at
+/// either end (`distance`), and both ends are in a tube: the solid reaches
+/// across the curve no farther than `tube_reach` times that distance
+/// (`reach`, [`crate::reach::sheet_reach`]: in a tube about its radius,
+/// in a sheet the way to its rim). A ring or a bend as thin as a few snake
+/// spacings (a small torus drawn by 8 chords cut inside its axis by a
+/// fifth of its tube radius) is drawn finer; a straight limb, however
+/// thin, is left as it is, and so is a sheet's zig-zag, which no finer
+/// chord puts on a curve. The new nodes lie on the chords: the caller
+/// centres them.
+pub fn split_coarse_bends(
+    nodes: &mut Vec<DVec3>,
+    edges: &mut Vec<[u32; 2]>,
+    distance: &(dyn Fn(DVec3) -> f64 + Sync),
+    reach: &(dyn Fn(DVec3) -> f64 + Sync),
+    share: f64,
+    tube_reach: f64,
+) -> Vec<u32> {
+    let adj = crate::neighbours(nodes.len(), edges);
+    // The turn at each chain node: the angle between its two edges.
+    let turn: Vec<f64> = (0..nodes.len())
+        .map(|i| match adj[i].as_slice() {
+            [a, b] => {
+                let (u, v) = (nodes[i] - nodes[*a as usize], nodes[*b as usize] - nodes[i]);
+                u.try_normalize().zip(v.try_normalize()).map_or(0.0, |(u, v)| u.dot(v).clamp(-1.0, 1.0).acos())
+            }
+            _ => 0.0,
+        })
+        .collect();
+    let split: Vec<bool> = edges
+        .par_iter()
+        .map(|&[a, b]| {
+            let (pa, pb) = (nodes[a as usize], nodes[b as usize]);
+            let cut = pa.distance(pb) * turn[a as usize].max(turn[b as usize]) / 8.0;
+            let (da, db) = (distance(pa), distance(pb));
+            cut > 0.0 && cut > share * da.min(db) && reach(pa) <= tube_reach * da && reach(pb) <= tube_reach * db
+        })
+        .collect();
+    let mut added = Vec::new();
+    let mut out = Vec::with_capacity(edges.len());
+    for (&[a, b], split) in edges.iter().zip(split) {
+        if split {
+            let m = nodes.len() as u32;
+            nodes.push(nodes[a as usize].lerp(nodes[b as usize], 0.5));
+            added.push(m);
+            out.extend([[a, m], [b, m]]);
+        } else {
+            out.push([a, b]);
+        }
+    }
+    out.sort_unstable();
+    *edges = out;
+    added
+}
+
 /// Puts the points of leaf branches near their junction (see
 /// [`leaf_branch_near_junction`]) back at `field_places`, with their radii.
 ///
