@@ -322,3 +322,49 @@ fn the_scenes_small_tori_are_drawn_on_their_axis_circles() {
     }
     assert!(worst < 0.14, "a torus drawn {worst:.3} tube radii off its axis on average");
 }
+
+/// Compact parts (an 8-vertex cube, a tetrahedron) too small for the
+/// shared field but above the minimum size are a point each, at their
+/// centroid, as a tetrahedron is on its own; an elongated one beside them
+/// (a 4:1 bar) still gets its own run and a segment.
+#[test]
+fn compact_small_parts_are_a_point_each_and_an_elongated_one_a_segment() {
+    use glam::DVec3;
+    use rbfskel_mesh::TriMesh;
+    let ball = rbfskel_shapes::Shape {
+        name: "ball",
+        primitives: vec![rbfskel_shapes::Primitive::sphere(DVec3::ZERO, 0.5)],
+        noise: None,
+    }
+    .mesh(2000);
+    let at = |m: TriMesh, c: DVec3| m.map_positions(|p| p + c);
+    let tetra = TriMesh::new(
+        vec![DVec3::new(1., 1., 1.), DVec3::new(1., -1., -1.), DVec3::new(-1., 1., -1.), DVec3::new(-1., -1., 1.)],
+        vec![[0, 1, 2], [0, 3, 1], [0, 2, 3], [1, 3, 2]],
+    )
+    .unwrap()
+    .0
+    .map_positions(|p| 0.02 * p);
+    let (cube_at, tetra_at) = (DVec3::new(0.8, 0.0, 0.0), DVec3::new(0.0, 0.8, 0.0));
+    let parts = [
+        ball,
+        at(TriMesh::cuboid(DVec3::splat(0.02)), cube_at),
+        at(tetra, tetra_at),
+        at(TriMesh::cuboid(DVec3::new(0.1, 0.025, 0.025)), DVec3::new(0.0, -0.8, 0.0)),
+    ];
+    let mesh = TriMesh::concat(parts.iter());
+    let out = run(&mesh, &Params::default(), &NoProgress).expect("runs");
+    assert_eq!(out.report.n_bodies, 4);
+    assert_eq!(out.report.n_bodies_compact, 2, "{:?}", out.report);
+    let s = out.skeleton.stats();
+    assert_eq!((s.components, s.loops), (4, 0), "{s:?}");
+    for c in [cube_at, tetra_at] {
+        let near: Vec<_> = out.skeleton.nodes.iter().filter(|p| p.distance(c) < 0.1).collect();
+        assert_eq!(near.len(), 1, "one node for the part at {c}: {near:?}");
+        assert!(near[0].distance(c) < 1e-9, "the node {} is not the centroid {c}", near[0]);
+    }
+    // The bar: a segment along its length.
+    let bar: Vec<DVec3> = out.skeleton.nodes.iter().copied().filter(|p| (p.y + 0.8).abs() < 0.1).collect();
+    let (lo, hi) = bar.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), p| (l.min(p.x), h.max(p.x)));
+    assert!(bar.len() >= 2 && hi - lo > 0.08, "the bar's skeleton spans {lo}..{hi}");
+}

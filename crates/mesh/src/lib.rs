@@ -21,7 +21,7 @@ pub use io::{
     check_output, from_arrays, read, read_bytes, read_mapped, write_atomic, write_obj, write_off, write_ply, write_stl,
     MeshError, MeshErrorKind, ReadMesh, Warning, MAX_COORDINATE,
 };
-pub use normalization::{CubeMesh, Normalization};
+pub use normalization::{symmetric_eigen, CubeMesh, Normalization};
 pub use topology::{ComponentEuler, Components, EdgeTopology, TopologyReport};
 
 use glam::DVec3;

@@ -133,7 +133,7 @@ fn axis_sign(e: DVec3, q: &[DVec3], mean: DVec3) -> f64 {
 /// step is a rotation, so the vectors stay orthonormal even when
 /// eigenvalues coincide (a sphere, a flat sheet), where any orthonormal
 /// basis of the eigenspace is a right answer.
-fn symmetric_eigen(m: DMat3) -> ([f64; 3], DMat3) {
+pub fn symmetric_eigen(m: DMat3) -> ([f64; 3], DMat3) {
     // Row-major or column-major is the same for a symmetric matrix; the
     // updates below treat a[i][j] as row i, column j.
     let mut a = m.to_cols_array_2d();

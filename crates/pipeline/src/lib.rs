@@ -75,6 +75,10 @@ pub struct Report {
     /// diagonal under 1% of the mesh's), each given a single node at its
     /// centroid.
     pub n_bodies_below_minimum: usize,
+    /// Bodies that needed a run of their own but are compact (a cube, a
+    /// tetrahedron: isotropic, their centroid deep inside), each given a
+    /// single node at its centroid instead.
+    pub n_bodies_compact: usize,
     /// Faces reversed because their winding disagreed with their
     /// neighbours'.
     pub n_reoriented_faces: usize,
@@ -677,6 +681,7 @@ fn run_sampled(
         n_buried: bodies.n_buried(),
         n_bodies_on_own_scale: redone.own_runs,
         n_bodies_below_minimum: redone.below_minimum,
+        n_bodies_compact: redone.compact,
         n_reoriented_faces: prepared.n_reoriented,
         n_flipped_components: prepared.n_flipped,
         scale: prepared.normalization.scale,

@@ -55,6 +55,9 @@ pub(crate) struct Redone {
     /// Bodies below [`MIN_BODY_SHARE`], given one node at their centroid
     /// without a run of their own.
     pub below_minimum: usize,
+    /// Compact bodies ([`is_compact`]), given one node at their centroid
+    /// without a run of their own.
+    pub compact: usize,
     /// The bodies whose skeleton is now their own run's, ascending: the
     /// shared field's failures there no longer say anything about the
     /// skeleton.
@@ -139,6 +142,8 @@ pub(crate) fn redo_small_bodies(
             let sub = sub?;
             let (own, kind) = if tiny[b] {
                 (single_node(&sub), Kind::BelowMinimum)
+            } else if is_compact(&sub) {
+                (single_node(&sub), Kind::Compact)
             } else {
                 // Not split across thin parts: scaled to fill its own
                 // cube, what is thin in it is the rim of a coarse flat
@@ -167,6 +172,10 @@ pub(crate) fn redo_small_bodies(
             Kind::OwnRunFoundNothing => {
                 done.own_runs += 1;
                 done.single_nodes += 1;
+            }
+            Kind::Compact => {
+                done.compact += 1;
+                done.replaced.push(b);
             }
         }
         gone.extend(components_of(&nodes_of[b], &label).into_iter().flat_map(|l| members[l as usize].iter().copied()));
@@ -223,6 +232,51 @@ enum Kind {
     OwnRun,
     /// One node: its own run found nothing either.
     OwnRunFoundNothing,
+    /// One node: the body is compact ([`is_compact`]).
+    Compact,
+}
+
+/// The largest ratio of a compact body's largest to smallest second
+/// moment of its surface about its centroid (area-weighted): 1 for a
+/// cube, a ball or a regular tetrahedron, 2.5 for a 2:1:1 box.
+const ISOTROPIC: f64 = 1.5;
+
+/// A compact body's centroid is at least this share of its farthest
+/// vertex from its surface: a cube's is 0.58 of it, a regular
+/// tetrahedron's 0.33, a ball's 1; a jack of six thin arms, as isotropic,
+/// far less.
+const COMPACT_SHARE: f64 = 0.25;
+
+/// Whether a body (its own mesh) is compact: its surface's second moments
+/// within [`ISOTROPIC`] of each other and its centroid inside it, at least
+/// [`COMPACT_SHARE`] of its farthest vertex from its surface. Its skeleton
+/// is the point at its centroid, as a tetrahedron's is on its own; run on
+/// its own scale, an 8-vertex cube of a scene's debris got a tree of 5
+/// leaves instead, and thirty such cubes took 11 s (docs/TUNING.md).
+fn is_compact(mesh: &TriMesh) -> bool {
+    let pos = mesh.positions();
+    let (mut area, mut first, mut second) = (0.0f64, DVec3::ZERO, glam::DMat3::ZERO);
+    for t in mesh.triangles() {
+        let [p, q, r] = t.map(|v| pos[v as usize]);
+        let (a, m) = (0.5 * (q - p).cross(r - p).length(), (p + q + r) / 3.0);
+        area += a;
+        first += a * m;
+        second += glam::DMat3::from_cols(m * m.x, m * m.y, m * m.z) * a;
+    }
+    if area <= 0.0 {
+        return false;
+    }
+    let mean = first / area;
+    let cov = second * (1.0 / area) - glam::DMat3::from_cols(mean * mean.x, mean * mean.y, mean * mean.z);
+    let (values, _) = rbfskel_mesh::symmetric_eigen(cov);
+    let lo = values.iter().copied().fold(f64::INFINITY, f64::min);
+    let hi = values.iter().copied().fold(0.0, f64::max);
+    if !(lo > 0.0 && hi <= ISOTROPIC * lo) {
+        return false;
+    }
+    let farthest = pos.iter().map(|p| p.distance(mean)).fold(0.0, f64::max);
+    let inside = rbfskel_mesh::inside::InsideTest::new(mesh).winding(mean) > 0.5;
+    inside && rbfskel_mesh::spatial::SurfaceDistance::new(mesh).distance(mean) >= COMPACT_SHARE * farthest
 }
 
 /// The skeleton components (`label` per node) that the nodes `nodes` lie
