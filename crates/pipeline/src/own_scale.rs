@@ -243,9 +243,10 @@ const ISOTROPIC: f64 = 1.5;
 
 /// A compact body's centroid is at least this share of its farthest
 /// vertex from its surface: a cube's is 0.58 of it, a regular
-/// tetrahedron's 0.33, a ball's 1; a jack of six thin arms, as isotropic,
-/// far less.
-const COMPACT_SHARE: f64 = 0.25;
+/// tetrahedron's 0.33, a ball's 1; a jack of six arms, as isotropic, less
+/// unless its arms are nearly as thick as they are long (arms of radius r
+/// reaching L from the centre read r / (L + r)).
+const COMPACT_SHARE: f64 = 0.3;
 
 /// Whether a body (its own mesh) is compact: its surface's second moments
 /// within [`ISOTROPIC`] of each other and its centroid inside it, at least
