@@ -223,7 +223,9 @@ impl Bodies {
                 }
                 let (lo, hi) = bbox[d];
                 let test = InsideTest::of_triangles(pos, &tris_of[d]);
-                let mut own_surface = None;
+                // The parts' vertices outside this one, for the touch test
+                // below, which indexes this part's surface once.
+                let mut outside: Vec<(usize, Vec<DVec3>)> = Vec::new();
                 for c in others {
                     let cand: Vec<u32> = verts_of[c]
                         .iter()
@@ -243,19 +245,20 @@ impl Bodies {
                             on_surface.push(p);
                         }
                     }
-                    // A vertex exactly on the other's face reads ½ only
-                    // in exact arithmetic: on a face's edge or in its
-                    // plane the solid angle of the face under it is 0 or
-                    // 2π by the rounding, so it can read 0. Parts that
-                    // meet face to face (a leg under a seat) are found by
-                    // distance instead.
-                    if !on_surface.is_empty() && find(&mut parent, c as u32) != find(&mut parent, d as u32) {
-                        let own = own_surface.get_or_insert_with(|| part_mesh(pos, &tris_of[d]));
-                        let near = own.as_ref().is_some_and(|own| {
-                            let dist = crate::spatial::SurfaceDistance::new(own);
-                            on_surface.par_iter().any(|&p| dist.distance(p) <= touch)
-                        });
-                        if near {
+                    if !on_surface.is_empty() {
+                        outside.push((c, on_surface));
+                    }
+                }
+                // A vertex exactly on the other's face reads ½ only in
+                // exact arithmetic: on a face's edge or in its plane the
+                // solid angle of the face under it is 0 or 2π by the
+                // rounding, so it can read 0. Parts that meet face to face
+                // (a leg under a seat) are found by distance instead.
+                outside.retain(|&(c, _)| find(&mut parent, c as u32) != find(&mut parent, d as u32));
+                if let Some(own) = (!outside.is_empty()).then(|| part_mesh(pos, &tris_of[d])).flatten() {
+                    let dist = crate::spatial::SurfaceDistance::new(&own);
+                    for (c, on_surface) in outside {
+                        if on_surface.par_iter().any(|&p| dist.distance(p) <= touch) {
                             let (a, b) = (find(&mut parent, c as u32), find(&mut parent, d as u32));
                             parent[a.max(b) as usize] = a.min(b);
                         }
