@@ -34,25 +34,6 @@ pub const INSIDE_OTHER: f64 = 0.4;
 /// far more than this apart.
 pub const TOUCH: f64 = 1e-5;
 
-/// The triangles `tris` of a mesh whose vertices are `pos` as a mesh of
-/// their own, with only the vertices they use.
-fn part_mesh(pos: &[DVec3], tris: &[[u32; 3]]) -> Option<TriMesh> {
-    let mut index: rustc_hash::FxHashMap<u32, u64> = Default::default();
-    let mut own = Vec::new();
-    let tris: Vec<[u64; 3]> = tris
-        .iter()
-        .map(|t| {
-            t.map(|v| {
-                *index.entry(v).or_insert_with(|| {
-                    own.push(pos[v as usize]);
-                    own.len() as u64 - 1
-                })
-            })
-        })
-        .collect();
-    TriMesh::new(own, tris).ok().map(|m| m.0)
-}
-
 /// A triangle whose two sides both have a winding number above this is
 /// part of a wall inside the solid. Across a face the winding number steps
 /// by one: from 1 to 0 across the solid's boundary, from 1½ to ½ across a
@@ -255,7 +236,7 @@ impl Bodies {
                 // rounding, so it can read 0. Parts that meet face to face
                 // (a leg under a seat) are found by distance instead.
                 outside.retain(|&(c, _)| find(&mut parent, c as u32) != find(&mut parent, d as u32));
-                if let Some(own) = (!outside.is_empty()).then(|| part_mesh(pos, &tris_of[d])).flatten() {
+                if let Some(own) = (!outside.is_empty()).then(|| mesh.part(&tris_of[d]).0).flatten() {
                     let dist = crate::spatial::SurfaceDistance::new(&own);
                     for (c, on_surface) in outside {
                         if on_surface.par_iter().any(|&p| dist.distance(p) <= touch) {

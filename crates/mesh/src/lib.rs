@@ -198,6 +198,28 @@ impl TriMesh {
         Self { positions: self.positions.iter().map(|&p| f(p)).collect(), triangles: self.triangles.clone() }
     }
 
+    /// Some of this mesh's triangles (`tris`, indices into its vertices)
+    /// as a mesh of their own, with only the vertices they use, and each of
+    /// its vertices' index here: one part of a scene, one body. `None`
+    /// when they make no valid mesh (no triangle with area).
+    pub fn part(&self, tris: &[[u32; 3]]) -> (Option<TriMesh>, Vec<u32>) {
+        let mut index: rustc_hash::FxHashMap<u32, u32> = Default::default();
+        let mut vertices = Vec::new();
+        let tris: Vec<[u64; 3]> = tris
+            .iter()
+            .map(|t| {
+                t.map(|v| {
+                    u64::from(*index.entry(v).or_insert_with(|| {
+                        vertices.push(v);
+                        vertices.len() as u32 - 1
+                    }))
+                })
+            })
+            .collect();
+        let pos = vertices.iter().map(|&v| self.positions[v as usize]).collect();
+        (TriMesh::new(pos, tris).ok().map(|m| m.0), vertices)
+    }
+
     /// The meshes side by side in one: their vertices one after another,
     /// each triangle renumbered, nothing welded (shells that pass through
     /// each other, as an exporter writes a model's parts).

@@ -138,7 +138,7 @@ pub(crate) fn redo_small_bodies(
         .into_par_iter()
         .filter(|&b| redo(b))
         .filter_map(|b| {
-            let (sub, vertices) = body_mesh(cube, &tris_of[b]);
+            let (sub, vertices) = cube.part(&tris_of[b]);
             let sub = sub?;
             let (own, kind) = if tiny[b] {
                 (single_node(&sub), Kind::BelowMinimum)
@@ -334,27 +334,6 @@ fn size_shares(cube: &TriMesh, bodies: &Bodies) -> Vec<f64> {
     }
     let whole = (hi - lo).length();
     boxes.iter().map(|&(l, h)| (h - l).length() / whole).collect()
-}
-
-/// A body's triangles `tris` (of `cube`) as a mesh of their own, in the
-/// cube's coordinates, and each of its vertices' index in `cube`. `None`
-/// when the body has no triangle.
-fn body_mesh(cube: &TriMesh, tris: &[[u32; 3]]) -> (Option<TriMesh>, Vec<u32>) {
-    let mut index: std::collections::HashMap<u32, u32> = std::collections::HashMap::new();
-    let mut vertices = Vec::new();
-    let tris: Vec<[u64; 3]> = tris
-        .iter()
-        .map(|t| {
-            t.map(|v| {
-                u64::from(*index.entry(v).or_insert_with(|| {
-                    vertices.push(v);
-                    vertices.len() as u32 - 1
-                }))
-            })
-        })
-        .collect();
-    let pos = vertices.iter().map(|&v| cube.positions()[v as usize]).collect();
-    (TriMesh::new(pos, tris).ok().map(|m| m.0), vertices)
 }
 
 /// One node at the area-weighted centroid of the surface, every vertex

@@ -122,7 +122,7 @@ pub(crate) fn build(
     let radius: Vec<f64> = clusters.centres.par_iter().map(|&c| distance(c)).collect();
     // The genus is the solid's: a shell buried inside another or a wall
     // inside one is no part of its boundary.
-    let max_loops = match boundary.as_ref() {
+    let mut max_loops = match boundary.as_ref() {
         None => loops_of_bodies(cube, bodies, comps, comps, cube.triangles(), et, et),
         Some(solid) => loops_of_bodies(
             cube,
@@ -134,7 +134,6 @@ pub(crate) fn build(
             et,
         ),
     };
-    let mut max_loops = max_loops;
     let floor = params.fit.constraints.offset;
     loops_from_grid(&mut max_loops, solid_triangles, &inside, cube, bodies, &radius, &group, floor);
     let (kept, prune_stats) = prune_clusters(&clusters, &radius, &graph, bodies, &max_loops, &dist, params, resolved);
@@ -192,7 +191,7 @@ pub(crate) fn build(
                 BEND_SAGITTA,
                 BEND_TUBE_REACH,
             );
-            if added.is_empty() {
+            if added == 0 {
                 break;
             }
             skel.is_maximum.resize(skel.nodes.len(), false);
@@ -344,24 +343,34 @@ fn loops_from_grid(
     group: &[u32],
     floor: f64,
 ) {
-    for (b, loops) in max_loops.iter_mut().enumerate() {
-        if loops.is_some() && bodies.n_components[b] < 2 {
-            continue;
+    let needed: Vec<bool> = max_loops.iter().zip(&bodies.n_components).map(|(l, &n)| l.is_none() || n > 1).collect();
+    if !needed.contains(&true) {
+        return;
+    }
+    // The radii and vertices of the bodies that need a grid, in one pass
+    // each: a scene of many such bodies stays linear.
+    let mut radii: Vec<Vec<f64>> = vec![Vec::new(); max_loops.len()];
+    for (&r, &g) in radius.iter().zip(group) {
+        if needed[g as usize] && r > 0.0 {
+            radii[g as usize].push(r);
         }
-        let mut radii: Vec<f64> =
-            radius.iter().zip(group).filter(|&(r, &g)| g as usize == b && *r > 0.0).map(|(r, _)| *r).collect();
-        if radii.is_empty() {
+    }
+    let mut probes: Vec<Vec<DVec3>> = vec![Vec::new(); max_loops.len()];
+    for (&b, &p) in bodies.vertex_body.iter().zip(cube.positions()) {
+        if b != u32::MAX && needed[b as usize] {
+            probes[b as usize].push(p);
+        }
+    }
+    for (b, loops) in max_loops.iter_mut().enumerate() {
+        let (radii, probes) = (&mut radii[b], &probes[b]);
+        if !needed[b] || radii.is_empty() {
             continue;
         }
         radii.sort_by(f64::total_cmp);
         let thin = radii[((radii.len() - 1) as f64 * GRID_RADIUS_SHARE) as usize].max(floor);
-        let probes: Vec<DVec3> = (0..cube.n_vertices())
-            .filter(|&v| bodies.vertex_body[v] as usize == b)
-            .map(|v| cube.positions()[v])
-            .collect();
         let (lo, hi) = probes.iter().fold((DVec3::INFINITY, DVec3::NEG_INFINITY), |(l, h), &p| (l.min(p), h.max(p)));
         let grid = rbfskel_mesh::voxel::SolidGrid::new(cube.positions(), solid, inside, lo, hi, GRID_CELL_RADII * thin);
-        let counted: usize = grid.pieces(&probes).iter().filter(|p| !p.probes.is_empty()).map(|p| p.loops).sum();
+        let counted: usize = grid.pieces(probes).iter().filter(|p| !p.probes.is_empty()).map(|p| p.loops).sum();
         *loops = Some(loops.map_or(counted, |l| l.max(counted)));
     }
 }

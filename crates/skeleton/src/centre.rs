@@ -271,8 +271,8 @@ pub fn centre(
 }
 
 /// Splits the edges of a bend drawn by chords coarser than it is thick,
-/// at their midpoints, and returns the new nodes' indices (appended, in
-/// edge order). A chord of length s turning by θ at a chain node follows
+/// at their midpoints, and returns how many it added (appended, in edge
+/// order). A chord of length s turning by θ at a chain node follows
 /// an arc of bend radius s / θ and cuts inside it by about s·θ / 8: an
 /// edge goes where that is over `share` of the distance to the surface at
 /// either end (`distance`), and both ends are in a tube: the solid reaches
@@ -291,7 +291,7 @@ pub fn split_coarse_bends(
     reach: &(dyn Fn(DVec3) -> f64 + Sync),
     share: f64,
     tube_reach: f64,
-) -> Vec<u32> {
+) -> usize {
     let adj = crate::neighbours(nodes.len(), edges);
     // The turn at each chain node: the angle between its two edges.
     let turn: Vec<f64> = (0..nodes.len())
@@ -303,22 +303,40 @@ pub fn split_coarse_bends(
             _ => 0.0,
         })
         .collect();
-    let split: Vec<bool> = edges
-        .par_iter()
-        .map(|&[a, b]| {
-            let (pa, pb) = (nodes[a as usize], nodes[b as usize]);
-            let cut = pa.distance(pb) * turn[a as usize].max(turn[b as usize]) / 8.0;
-            let (da, db) = (distance(pa), distance(pb));
-            cut > 0.0 && cut > share * da.min(db) && reach(pa) <= tube_reach * da && reach(pb) <= tube_reach * db
-        })
+    // Each node's distance, and then its reach, asked once however many
+    // edges it ends: only where an edge's chord turns, and only where it
+    // cuts in too far.
+    let cut: Vec<f64> = edges
+        .iter()
+        .map(|&[a, b]| nodes[a as usize].distance(nodes[b as usize]) * turn[a as usize].max(turn[b as usize]) / 8.0)
         .collect();
-    let mut added = Vec::new();
+    let at_ends = |keep: &dyn Fn(usize) -> bool| {
+        let mut flag = vec![false; nodes.len()];
+        for (k, &[a, b]) in edges.iter().enumerate() {
+            if keep(k) {
+                flag[a as usize] = true;
+                flag[b as usize] = true;
+            }
+        }
+        flag
+    };
+    let asked = |flag: Vec<bool>, f: &(dyn Fn(DVec3) -> f64 + Sync)| -> Vec<f64> {
+        flag.par_iter().zip(nodes.par_iter()).map(|(&on, &p)| if on { f(p) } else { f64::NAN }).collect()
+    };
+    let d = asked(at_ends(&|k| cut[k] > 0.0), distance);
+    let too_far = |k: usize| {
+        let [a, b] = edges[k].map(|v| v as usize);
+        cut[k] > 0.0 && cut[k] > share * d[a].min(d[b])
+    };
+    let r = asked(at_ends(&too_far), reach);
+    let mut added = 0;
     let mut out = Vec::with_capacity(edges.len());
-    for (&[a, b], split) in edges.iter().zip(split) {
-        if split {
+    for (k, &[a, b]) in edges.iter().enumerate() {
+        let (ia, ib) = (a as usize, b as usize);
+        if too_far(k) && r[ia] <= tube_reach * d[ia] && r[ib] <= tube_reach * d[ib] {
             let m = nodes.len() as u32;
-            nodes.push(nodes[a as usize].lerp(nodes[b as usize], 0.5));
-            added.push(m);
+            nodes.push(nodes[ia].lerp(nodes[ib], 0.5));
+            added += 1;
             out.extend([[a, m], [b, m]]);
         } else {
             out.push([a, b]);
