@@ -236,3 +236,31 @@ fn a_wheel_of_shells_pushed_into_each_other_keeps_a_loop_between_each_pair_of_sp
     let rep = rbfskel_eval::evaluate(&m, &out.skeleton, rbfskel_eval::EvalParams { n_samples: 2000, seed: 1 }, None);
     assert!(rep.inside.expect("has nodes").fraction > 0.999, "inside");
 }
+
+#[test]
+fn a_seat_and_back_modelled_as_single_quads_get_no_skeleton_and_join_no_legs() {
+    // Four box legs stand under a seat and a back that are one-sided quads
+    // (as downloaded models have them): the quads bound no solid, so the
+    // legs are four bodies, each a segment along its own axis, and nothing
+    // is drawn through the empty space under the seat. The legs touch the
+    // seat; joined through it, they were one component with links curving
+    // between their tops, a fifth of the skeleton outside.
+    let m = rbfskel_shapes::rough::sheet_chair();
+    let out = skeletonize(&m);
+    let s = out.skeleton.stats();
+    assert_eq!((s.components, s.loops, s.leaves), (4, 0, 8), "{s:?}");
+    assert!(out.report.warnings.iter().any(|w| w.contains("open sheet")), "{:?}", out.report.warnings);
+    for p in &out.skeleton.nodes {
+        let on_leg = (p.x.abs() - 0.4).abs() < 0.04 && (p.y.abs() - 0.4).abs() < 0.04 && (-0.8..=0.0).contains(&p.z);
+        assert!(on_leg, "{p} is on no leg");
+    }
+    // The sheet's own vertices (the first six) map to nothing; every leg's do.
+    let mapped = |v: usize| out.skeleton.correspondence[v].is_some();
+    assert!((0..6).all(|v| !mapped(v)) && (6..m.n_vertices()).all(mapped));
+    // The sheets alone are refused as enclosing no volume.
+    let sheets = m.part(&m.triangles()[..4]).0.expect("the quads");
+    assert!(matches!(
+        run(&sheets, &Params::default(), &NoProgress),
+        Err(rbfskel_pipeline::PipelineError::NoVolume { .. })
+    ));
+}

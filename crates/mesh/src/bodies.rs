@@ -124,6 +124,11 @@ pub struct Bodies {
     /// it deepest; `u32::MAX` for the others (and for a wall's vertices,
     /// held by their own component). Empty when nothing is held.
     pub holder: Vec<u32>,
+    /// Whether each body is an open sheet that bounds no solid (see
+    /// [`open_parts`]): a mask, a chair's seat modelled as one quad. It has
+    /// no curve skeleton, and its surface is no boundary of any other
+    /// body's solid.
+    pub sheet: Vec<bool>,
 }
 
 impl Bodies {
@@ -168,6 +173,7 @@ impl Bodies {
         let solid_triangles = coarse.unwrap_or(mesh.triangles());
         let n = mesh.n_vertices();
         let nc = comps.count;
+        let open = open_parts(mesh, comps, edges, solid_triangles);
         let mut buried = vec![false; n];
         let mut parent: Vec<u32> = (0..nc as u32).collect();
         let mut holder = vec![u32::MAX; n];
@@ -207,7 +213,11 @@ impl Bodies {
                 // The parts' vertices outside this one, for the touch test
                 // below, which indexes this part's surface once.
                 let mut outside: Vec<(usize, Vec<DVec3>)> = Vec::new();
-                for c in others {
+                // A sheet that bounds nothing holds and touches nothing.
+                if open.as_ref().is_some_and(|o| o.lone[d]) {
+                    continue;
+                }
+                for c in others.into_iter().filter(|&c| !open.as_ref().is_some_and(|o| o.lone[c])) {
                     let cand: Vec<u32> = verts_of[c]
                         .iter()
                         .copied()
@@ -280,6 +290,9 @@ impl Bodies {
                 }
             }
         }
+        if let Some(open) = &open {
+            open.join(&mut parent);
+        }
         if holder.iter().any(|&h| h != u32::MAX) {
             seams = seams_of(mesh, comps, &buried, &holder);
         } else {
@@ -303,13 +316,141 @@ impl Bodies {
             .iter()
             .map(|&c| if c == u32::MAX { u32::MAX } else { of_component[c as usize] })
             .collect();
-        Self { vertex_body, of_component, count: n_components.len(), buried, n_components, wall, seams, holder }
+        let mut sheet = vec![open.is_some(); n_components.len()];
+        for (c, &b) in of_component.iter().enumerate() {
+            sheet[b as usize] &= open.as_ref().is_some_and(|o| o.lone[c]);
+        }
+        Self { vertex_body, of_component, count: n_components.len(), buried, n_components, wall, seams, holder, sheet }
     }
 
     /// Vertices inside the solid rather than on its boundary.
     pub fn n_buried(&self) -> usize {
         self.buried.iter().filter(|&&b| b).count()
     }
+}
+
+/// Cells of the grid that groups open parts, along the mesh's diagonal.
+/// The grid tells which parts bound one piece of solid, not its shape: a
+/// piece thinner than a cell or two may fall apart, which leaves its
+/// panels as separate bodies, as they were without the grid.
+pub const OPEN_GRID_CELLS: f64 = 128.0;
+
+/// An open part's side bounds solid where the winding number a cell and a
+/// half behind its faces exceeds this on at least half of them. Behind a
+/// panel of a closed box the solid reads about 1, less a gap's share;
+/// beside a lone flat sheet at most ½, and in the corner of two sheets
+/// meeting at a right angle (a seat and its back as two quads) ¾ only at
+/// the corner itself.
+pub const PANEL_WINDING: f64 = 0.75;
+
+/// Faces of each part whose sides are probed for the solid behind them.
+const OPEN_PROBES_PER_PART: usize = 48;
+
+/// The open parts of a mesh (components with boundary edges that capping
+/// left open, [`crate::cap::SHEET_SHARE`]), which of them bound solid
+/// (panels) and which bound none (lone sheets), and the pieces of solid the
+/// panels bound.
+///
+/// A model built of open panels (a box of six unwelded faces, a car's body
+/// panels, a CAD export's patches that meet a rounding apart) bounds a
+/// solid by its winding number though no part does alone: no panel holds
+/// another's vertices, and none touches the next. Each panel as a body of
+/// its own would have a box that is its own plane, and every ascent,
+/// climbing off it into the solid, would end outside that box. So the
+/// solid of the whole mesh is put on a grid ([`crate::voxel::SolidGrid`],
+/// [`OPEN_GRID_CELLS`] along the diagonal), each part is probed a cell and
+/// a half off some of its faces (both sides of an open part, behind a
+/// closed one), and a panel joins every part probed in the same piece of
+/// solid ([`OpenParts::join`]). Closed parts are never joined to each
+/// other this way: their contact is decided exactly, and two bones a cell
+/// apart stay two.
+struct OpenParts {
+    /// Per component: open and bounding no solid ([`PANEL_WINDING`]).
+    lone: Vec<bool>,
+    /// Per piece of solid, the components probed in it (at least one a panel).
+    groups: Vec<Vec<u32>>,
+}
+
+impl OpenParts {
+    /// Joins each group's components.
+    fn join(&self, parent: &mut [u32]) {
+        for g in &self.groups {
+            for &c in &g[1..] {
+                let (a, b) = (find(parent, g[0]), find(parent, c));
+                parent[a.max(b) as usize] = a.min(b);
+            }
+        }
+    }
+}
+
+/// [`OpenParts`] of `mesh`; `None` when every part is closed.
+fn open_parts(
+    mesh: &TriMesh,
+    comps: &Components,
+    edges: &crate::EdgeTopology,
+    solid_triangles: &[[u32; 3]],
+) -> Option<OpenParts> {
+    let nc = comps.count;
+    let mut open = vec![false; nc];
+    for (e, &c) in edges.edges.iter().zip(&edges.face_count) {
+        if c == 1 {
+            open[comps.vertex_label[e[0] as usize] as usize] = true;
+        }
+    }
+    if !open.iter().any(|&o| o) {
+        return None;
+    }
+    let pos = mesh.positions();
+    let cell = mesh.diagonal() / OPEN_GRID_CELLS;
+    let test = InsideTest::of_triangles(pos, solid_triangles);
+    let mut faces_of: Vec<Vec<usize>> = vec![Vec::new(); nc];
+    for (t, &c) in comps.triangle_label.iter().enumerate() {
+        faces_of[c as usize].push(t);
+    }
+    // Probes: (component, side), side 0 behind the faces, 1 in front.
+    let (mut probes, mut whose) = (Vec::new(), Vec::new());
+    for (c, faces) in faces_of.iter().enumerate() {
+        let stride = faces.len().div_ceil(OPEN_PROBES_PER_PART).max(1);
+        for &t in faces.iter().step_by(stride) {
+            let [a, b, d] = mesh.triangles()[t].map(|v| pos[v as usize]);
+            let n = (b - a).cross(d - a).normalize_or_zero();
+            let centre = (a + b + d) / 3.0;
+            for side in 0..1 + usize::from(open[c]) {
+                probes.push(centre + if side == 0 { -1.5 } else { 1.5 } * cell * n);
+                whose.push((c, side));
+            }
+        }
+    }
+    let w = test.windings(&probes);
+    let mut count = vec![[(0usize, 0usize); 2]; nc];
+    for (&(c, side), &w) in whose.iter().zip(&w) {
+        let k = &mut count[c][side];
+        (k.0, k.1) = (k.0 + 1, k.1 + usize::from(w > PANEL_WINDING));
+    }
+    let bounds = |c: usize, side: usize| count[c][side].0 > 0 && 2 * count[c][side].1 >= count[c][side].0;
+    let lone: Vec<bool> = (0..nc).map(|c| open[c] && !bounds(c, 0) && !bounds(c, 1)).collect();
+    let mut groups = Vec::new();
+    if (0..nc).any(|c| open[c] && !lone[c]) && nc > 1 {
+        let (lo, hi) = mesh.bounds();
+        let grid = crate::voxel::SolidGrid::new(pos, solid_triangles, &test, lo, hi, cell);
+        // Only probes in solid: a panel's outer side reads 0, a closed
+        // part's inside 1.
+        let solid_probe = |i: usize| {
+            let (c, side) = whose[i];
+            !lone[c] && w[i] > if open[c] { PANEL_WINDING } else { 0.5 } && (!open[c] || bounds(c, side))
+        };
+        let kept: Vec<usize> = (0..probes.len()).filter(|&i| solid_probe(i)).collect();
+        let at: Vec<DVec3> = kept.iter().map(|&i| probes[i]).collect();
+        for piece in grid.pieces(&at) {
+            let mut parts: Vec<u32> = piece.probes.iter().map(|&p| whose[kept[p]].0 as u32).collect();
+            parts.sort_unstable();
+            parts.dedup();
+            if parts.len() > 1 && parts.iter().any(|&c| open[c as usize]) {
+                groups.push(parts);
+            }
+        }
+    }
+    Some(OpenParts { lone, groups })
 }
 
 /// The seams of [`Bodies::seams`]: each unburied vertex on a mesh edge to
@@ -538,5 +679,64 @@ mod tests {
         assert_eq!(comps.count, 6);
         let bodies = Bodies::of(&mesh, &comps);
         assert_eq!(bodies.of_component, [0, 0, 0, 0, 0, 1]);
+    }
+
+    /// A box's six faces as separate open panels, each drawn toward its
+    /// own centre by `gap` of its size.
+    fn box_panels(gap: f64) -> TriMesh {
+        let cube = boxed(DVec3::new(1.0, 0.5, 0.25), DVec3::ZERO);
+        let pos = cube.positions();
+        let mut faces: Vec<Vec<[u32; 3]>> = vec![Vec::new(); 6];
+        for t in cube.triangles() {
+            let [a, b, c] = t.map(|v| pos[v as usize]);
+            let n = (b - a).cross(c - a);
+            let axis = n.abs().max_position();
+            faces[2 * axis + usize::from(n[axis] > 0.0)].push(*t);
+        }
+        let panels: Vec<TriMesh> = faces
+            .iter()
+            .map(|f| {
+                let p = cube.part(f).0.unwrap();
+                let centre = p.positions().iter().sum::<DVec3>() / p.n_vertices() as f64;
+                p.map_positions(|q| centre + (q - centre) * (1.0 - gap))
+            })
+            .collect();
+        TriMesh::concat(&panels)
+    }
+
+    #[test]
+    fn open_panels_that_close_a_box_between_them_are_one_body() {
+        // 0.4% apart: no panel holds or touches another.
+        let mesh = box_panels(0.004);
+        let comps = Components::of(&mesh);
+        assert_eq!(comps.count, 6);
+        let bodies = Bodies::of(&mesh, &comps);
+        assert_eq!(bodies.count, 1, "{:?}", bodies.of_component);
+        assert_eq!(bodies.sheet, [false]);
+        assert_eq!(bodies.n_buried(), 0);
+    }
+
+    #[test]
+    fn a_single_quad_on_a_box_is_a_sheet_and_joins_nothing() {
+        // A seat modelled as one quad, the box's top face in its plane and
+        // under it: touching, but a sheet bounds no solid to share.
+        let quad = TriMesh::new(
+            vec![
+                DVec3::new(-1.0, -1.0, 0.25),
+                DVec3::new(1.0, -1.0, 0.25),
+                DVec3::new(1.0, 1.0, 0.25),
+                DVec3::new(-1.0, 1.0, 0.25),
+            ],
+            vec![[0, 1, 2], [0, 2, 3]],
+        )
+        .unwrap()
+        .0;
+        let mesh = join(&[boxed(DVec3::new(0.25, 0.25, 0.25), DVec3::ZERO), quad.clone()]);
+        let comps = Components::of(&mesh);
+        let bodies = Bodies::of(&mesh, &comps);
+        assert_eq!(bodies.count, 2);
+        assert_eq!(bodies.sheet, [false, true]);
+        // And alone it is a sheet too.
+        assert_eq!(Bodies::of(&quad, &Components::of(&quad)).sheet, [true]);
     }
 }

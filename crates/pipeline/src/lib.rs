@@ -138,9 +138,10 @@ pub enum PipelineError {
     /// sheet (a mask, a one-sided scan) encloses no volume, and a curve
     /// skeleton of it would be lines through empty space.
     #[error(
-        "the surface is open ({boundary_edges} boundary edges) and encloses no volume the field can find: no \
-         vertex climbed to an interior maximum inside the solid it bounds by winding number. An open sheet, \
-         such as a mask or a one-sided scan, has no curve skeleton; close the surface or give the solid"
+        "the surface is open ({boundary_edges} boundary edges) and encloses no volume the field can find: it \
+         bounds no solid by its winding number, or no vertex climbed to an interior maximum inside the solid \
+         it bounds. An open sheet, such as a mask or a one-sided scan, has no curve skeleton; close the \
+         surface or give the solid"
     )]
     NoVolume {
         /// Edges on one triangle.
@@ -390,9 +391,17 @@ fn fit_field_sampled(input: &TriMesh, params: &Params, resample: Resample) -> Re
     // faces alone (the solid's surface keeps the vertices' indices).
     let solid = (!bodies.wall.is_empty()).then(|| bodies.solid_surface(&prepared.cube)).flatten();
     let mut sample = SurfaceSample::of_mesh(solid.as_ref().unwrap_or(&prepared.cube));
-    // Surface buried in another part of the solid is not its boundary.
-    for (v, _) in bodies.buried.iter().enumerate().filter(|(_, &b)| b) {
-        (sample.normals[v], sample.area_vectors[v]) = (DVec3::ZERO, DVec3::ZERO);
+    if !bodies.sheet.is_empty() && bodies.sheet.iter().all(|&s| s) {
+        return Err(PipelineError::NoVolume { boundary_edges: edges.n_boundary(), clusters: 0 });
+    }
+    // Surface buried in another part of the solid is not its boundary, and
+    // a sheet that bounds no solid is no boundary at all: neither is fitted
+    // nor climbs.
+    for (v, &b) in bodies.buried.iter().enumerate() {
+        let sheet = bodies.vertex_body.get(v).is_some_and(|&k| bodies.sheet.get(k as usize) == Some(&true));
+        if b || sheet {
+            (sample.normals[v], sample.area_vectors[v]) = (DVec3::ZERO, DVec3::ZERO);
+        }
     }
     // Sheets thinner than the offset sampled at their thickness, when
     // asked for, and only where the choice (made on the mesh's own
@@ -667,6 +676,17 @@ fn run_sampled(
         warnings.push(format!(
             "{} bodies too small for any field got a single node at their centroid",
             redone.single_nodes
+        ));
+    }
+    let sheets = bodies.sheet.iter().filter(|&&s| s).count();
+    if sheets > 0 {
+        let vertices = bodies.vertex_body[..input.n_vertices()]
+            .iter()
+            .filter(|&&b| bodies.sheet.get(b as usize) == Some(&true))
+            .count();
+        warnings.push(format!(
+            "{sheets} open sheet(s) of {vertices} vertices bound no solid (a one-sided surface such as a mask, or a \
+             seat modelled as a single quad) and have no skeleton"
         ));
     }
     // The vertex map of the input's own vertices: those a split added

@@ -112,10 +112,11 @@ pub(crate) fn redo_small_bodies(
     let missing_loops = fewer_loops_than_genus(skel, &label, n_labels, &nodes_of, max_loops);
     let ball = round_bodies(skel, cube, bodies, &nodes_of, prepared);
     let redo = |b: usize| {
-        tiny[b]
-            || (nodes_of[b].len() < FEW_NODES && !ball[b])
-            || failed(b)
-            || (missing_loops[b] && share[b] < LOOPS_REDO_SHARE)
+        !bodies.sheet[b]
+            && (tiny[b]
+                || (nodes_of[b].len() < FEW_NODES && !ball[b])
+                || failed(b)
+                || (missing_loops[b] && share[b] < LOOPS_REDO_SHARE))
     };
     // Each body's triangles, gathered in one pass: scanning the whole mesh
     // per small body would make a scene of many small parts quadratic.

@@ -609,7 +609,8 @@ pub fn prism(n: usize, radius: f64, half_length: f64) -> TriMesh {
 /// Low-poly solids as rough members (an 8-vertex box, an 8-sided
 /// cylinder, a triangular prism, a tetrahedron, a plate thinner than the
 /// field's default resolution, a ladder of boxes), so that the quality table
-/// has their rows; `tests/low_poly.rs` checks their skeletons' geometry.
+/// has their rows (and a chair whose seat and back are single quads, four
+/// bodies); `tests/low_poly.rs` checks their skeletons' geometry.
 /// They are not unions of swept spheres, so they carry no truth: a user
 /// expects one component without loops (the ladder: one loop between each
 /// pair of rungs), a segment along the long axis of the elongated ones and
@@ -647,6 +648,15 @@ pub fn low_poly() -> Vec<Rough> {
         Rough {
             loops: 4,
             ..member("ladder", "two rails and five rungs, 8-vertex boxes pushed into each other", ladder(), 4)
+        },
+        Rough {
+            components: 4,
+            ..member(
+                "sheet_chair",
+                "four 8-vertex box legs under a seat and a back that are single quads, bounding no solid",
+                sheet_chair(),
+                8,
+            )
         },
         Rough { loops: 5, ..member("wheel", "a rim, a hub and five spokes pushed into both, 7 shells", wheel(), 0) },
         Rough {
@@ -740,6 +750,7 @@ pub const LADDER_RUNG_STEP: f64 = 0.4;
 pub fn all(vertices: usize) -> Vec<Rough> {
     let octopus = crate::octopus();
     let octo = octopus.mesh(vertices);
+    let octopus_clean = octo.clone();
     // Twenty holes, the widest three times the narrowest, spread over the
     // body and the arms.
     let many = with_holes(&octopus, &octo, 20, &HOLE_RADII, 7);
@@ -949,6 +960,26 @@ pub fn all(vertices: usize) -> Vec<Rough> {
             leaves: 2,
         },
         Rough {
+            name: "octopus_panels".into(),
+            what: "eight open panels, one per octant, unwelded and 0.4% apart: a model of patches",
+            mesh: panelled(&octopus_clean, PANEL_GAP),
+            shape: Some(crate::octopus()),
+            same_solid: true,
+            components: 1,
+            loops: 0,
+            leaves: 8,
+        },
+        Rough {
+            name: "genus2_panels".into(),
+            what: "eight open panels, one per octant, unwelded and 0.4% apart",
+            mesh: panelled(&genus2_clean, PANEL_GAP),
+            shape: Some(crate::genus2()),
+            same_solid: true,
+            components: 1,
+            loops: 2,
+            leaves: 0,
+        },
+        Rough {
             name: "capsule_slivers".into(),
             what: "a cylinder of slivers as long as the capsule, as CAD exports give",
             mesh: sliver_capsule(0.75, 0.25, around),
@@ -960,6 +991,64 @@ pub fn all(vertices: usize) -> Vec<Rough> {
         },
     ]
 }
+
+/// A closed mesh as a model of open panels: its triangles grouped by the
+/// octant of their centroids about the mean vertex, each group a shell of
+/// its own (the seams unwelded) shrunk toward its own centre by `gap` of
+/// its size, so that no reader's weld joins the panels again. Car bodies
+/// and CAD patches come this way: no panel bounds anything alone, their
+/// union the solid. The panels that hold a whole limb are cups, which
+/// capping closes; the others stay open.
+pub fn panelled(mesh: &TriMesh, gap: f64) -> TriMesh {
+    let pos = mesh.positions();
+    let mean = pos.iter().sum::<DVec3>() / pos.len().max(1) as f64;
+    let mut groups: Vec<Vec<[u32; 3]>> = vec![Vec::new(); 8];
+    for t in mesh.triangles() {
+        let c = t.iter().map(|&k| pos[k as usize]).sum::<DVec3>() / 3.0 - mean;
+        groups[usize::from(c.x > 0.0) | usize::from(c.y > 0.0) << 1 | usize::from(c.z > 0.0) << 2].push(*t);
+    }
+    let parts: Vec<TriMesh> = groups
+        .iter()
+        .filter_map(|g| mesh.part(g).0)
+        .map(|p| {
+            let centre = p.positions().iter().sum::<DVec3>() / p.n_vertices() as f64;
+            p.map_positions(|q| centre + (q - centre) * (1.0 - gap))
+        })
+        .collect();
+    TriMesh::concat(parts.iter())
+}
+
+/// A chair as a downloaded model often has it: four legs, 8-vertex boxes
+/// 0.08 square and 0.8 long, standing under a seat and a back that are
+/// single quads (one-sided, no thickness) meeting at the seat's back edge,
+/// the legs' tops on the seat. The seat and back bound no solid; the legs
+/// are four bodies. Skeleton: 4 components (a segment along each leg),
+/// nothing on the sheets.
+pub fn sheet_chair() -> TriMesh {
+    let sheet = TriMesh::new(
+        vec![
+            v(-0.5, -0.5, 0.0),
+            v(0.5, -0.5, 0.0),
+            v(0.5, 0.5, 0.0),
+            v(-0.5, 0.5, 0.0),
+            v(0.5, 0.5, 0.8),
+            v(-0.5, 0.5, 0.8),
+        ],
+        vec![[0, 1, 2], [0, 2, 3], [3, 2, 4], [3, 4, 5]],
+    )
+    .expect("two quads are valid")
+    .0;
+    let mut parts = vec![sheet];
+    for (x, y) in [(-0.4, -0.4), (0.4, -0.4), (-0.4, 0.4), (0.4, 0.4)] {
+        parts.push(TriMesh::cuboid(v(0.04, 0.04, 0.4)).map_positions(move |p| p + v(x, y, -0.4)));
+    }
+    TriMesh::concat(parts.iter())
+}
+
+/// How far [`panelled`]'s panels are drawn apart in the rough set, of
+/// each panel's size: well above any reader's weld (1e-7 of the diagonal)
+/// and the bodies' touch (1e-5), below a cell of the grid that joins them.
+pub const PANEL_GAP: f64 = 0.004;
 
 /// Radii of [`with_holes`]'s holes in the rough set, the widest three
 /// times the narrowest: the narrowest is under a mean edge at 4,000
