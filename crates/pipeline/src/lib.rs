@@ -680,8 +680,10 @@ fn run_sampled(
     }
     let sheets = bodies.sheet.iter().filter(|&&s| s).count();
     if sheets > 0 {
-        let vertices = bodies.vertex_body[..input.n_vertices()]
+        let vertices = bodies
+            .vertex_body
             .iter()
+            .take(input.n_vertices())
             .filter(|&&b| bodies.sheet.get(b as usize) == Some(&true))
             .count();
         warnings.push(format!(
