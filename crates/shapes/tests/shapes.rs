@@ -423,9 +423,15 @@ fn a_sliver_capsule_is_closed_on_the_surface_and_made_of_slivers() {
 }
 
 #[test]
-fn the_low_poly_members_are_closed_solids_without_truth() {
+fn the_low_poly_members_are_closed_solids_without_truth_but_the_sheet_chair() {
     for r in shapes::rough::low_poly() {
         let topo = r.mesh.topology();
+        if r.name == "sheet_chair" {
+            // Open by design: a seat and a back of one quad each (6
+            // boundary edges) over four closed box legs.
+            assert!(r.shape.is_none() && topo.boundary_edges == 6 && topo.components == 5, "{topo:?}");
+            continue;
+        }
         // No hole; the walled bar's wall meets its surface along edges of
         // three triangles, the shelf's welded corners are edges of four:
         // no other member has such an edge.
