@@ -74,28 +74,6 @@ fn sphere(r: f64, n: usize) -> TriMesh {
     revolve(&profile, n)
 }
 
-/// A torus about z: core radius `big`, tube radius `small`.
-fn torus(big: f64, small: f64, n: usize, m: usize) -> TriMesh {
-    let mut pos = Vec::new();
-    for i in 0..n {
-        let u = TAU * i as f64 / n as f64;
-        for j in 0..m {
-            let v = TAU * j as f64 / m as f64;
-            let rr = big + small * v.cos();
-            pos.push(DVec3::new(rr * u.cos(), rr * u.sin(), small * v.sin()));
-        }
-    }
-    let id = |i: usize, j: usize| ((i % n) * m + j % m) as u64;
-    let mut tris = Vec::new();
-    for i in 0..n {
-        for j in 0..m {
-            tris.push([id(i, j), id(i + 1, j), id(i + 1, j + 1)]);
-            tris.push([id(i, j), id(i + 1, j + 1), id(i, j + 1)]);
-        }
-    }
-    TriMesh::new(pos, tris).unwrap().0
-}
-
 /// A polyline skeleton through `pts`.
 fn polyline(pts: &[DVec3]) -> Skeleton {
     Skeleton { nodes: pts.to_vec(), edges: (1..pts.len() as u32).map(|i| [i - 1, i]).collect(), ..Default::default() }
@@ -156,7 +134,7 @@ fn cylinder_axis_beats_an_offset_one() {
 
 #[test]
 fn appendix_b_mean_rho_is_the_brute_force_distance() {
-    let mesh = torus(1.0, 0.3, 48, 16);
+    let mesh = TriMesh::torus(1.0, 0.3, 48, 16);
     let samples = sample_surface(&mesh, 3000, 3);
     let skel = ring(1.0, 37);
     let b = appendix_b(&skel, &samples, mesh.diagonal()).unwrap();
@@ -229,7 +207,7 @@ fn inside_a_sphere() {
 
 #[test]
 fn inside_a_torus() {
-    let mesh = torus(1.0, 0.3, 64, 24);
+    let mesh = TriMesh::torus(1.0, 0.3, 64, 24);
     let core: Vec<DVec3> =
         (0..500).map(|i| DVec3::new((TAU * i as f64 / 500.0).cos(), (TAU * i as f64 / 500.0).sin(), 0.0)).collect();
     assert_eq!(inside_fraction(&mesh, &core), 1.0);
@@ -408,7 +386,7 @@ fn surface_samples_are_seeded_area_weighted_and_on_the_surface() {
 
 #[test]
 fn evaluate_bundles_everything() {
-    let mesh = torus(1.0, 0.3, 48, 16);
+    let mesh = TriMesh::torus(1.0, 0.3, 48, 16);
     let skel = ring(1.0, 40);
     let truth = Truth {
         name: "torus".into(),

@@ -204,8 +204,10 @@ impl Bodies {
             for b in &mut bbox {
                 *b = (b.0 - DVec3::splat(touch), b.1 + DVec3::splat(touch));
             }
+            // A sheet that bounds nothing holds and touches nothing.
+            let lone = |c: usize| open.as_ref().is_some_and(|o| o.lone[c]);
             for (d, others) in overlapping_boxes(&bbox).into_iter().enumerate() {
-                if others.is_empty() {
+                if others.is_empty() || lone(d) {
                     continue;
                 }
                 let (lo, hi) = bbox[d];
@@ -213,11 +215,7 @@ impl Bodies {
                 // The parts' vertices outside this one, for the touch test
                 // below, which indexes this part's surface once.
                 let mut outside: Vec<(usize, Vec<DVec3>)> = Vec::new();
-                // A sheet that bounds nothing holds and touches nothing.
-                if open.as_ref().is_some_and(|o| o.lone[d]) {
-                    continue;
-                }
-                for c in others.into_iter().filter(|&c| !open.as_ref().is_some_and(|o| o.lone[c])) {
+                for c in others.into_iter().filter(|&c| !lone(c)) {
                     let cand: Vec<u32> = verts_of[c]
                         .iter()
                         .copied()
@@ -323,6 +321,11 @@ impl Bodies {
         Self { vertex_body, of_component, count: n_components.len(), buried, n_components, wall, seams, holder, sheet }
     }
 
+    /// Whether vertex `v` is on a body that is a lone sheet ([`Bodies::sheet`]).
+    pub fn on_sheet(&self, v: usize) -> bool {
+        self.vertex_body.get(v).is_some_and(|&b| self.sheet.get(b as usize) == Some(&true))
+    }
+
     /// Vertices inside the solid rather than on its boundary.
     pub fn n_buried(&self) -> usize {
         self.buried.iter().filter(|&&b| b).count()
@@ -339,8 +342,8 @@ pub const OPEN_GRID_CELLS: f64 = 128.0;
 /// half behind its faces exceeds this on at least half of them. Behind a
 /// panel of a closed box the solid reads about 1, less a gap's share;
 /// beside a lone flat sheet at most ½, and in the corner of two sheets
-/// meeting at a right angle (a seat and its back as two quads) ¾ only at
-/// the corner itself.
+/// meeting at a right angle (a seat and its back as two quads) at most ¾,
+/// approached only toward the corner.
 pub const PANEL_WINDING: f64 = 0.75;
 
 /// Faces of each part whose sides are probed for the solid behind them.
@@ -664,9 +667,7 @@ mod tests {
         ];
         let mut parts = vec![TriMesh::new(seat, seat_tris.to_vec()).unwrap().0];
         // Corners exactly at `lo` and `hi`, as the file has them.
-        let leg = |lo: DVec3, hi: DVec3| {
-            TriMesh::cuboid(DVec3::ONE).map_positions(|p| DVec3::select(p.cmplt(DVec3::ZERO), lo, hi))
-        };
+        let leg = TriMesh::box_between;
         let (a, b) = (0.430_000_01, 0.37);
         for (sx, sy) in [(-1.0, -1.0), (-1.0, 1.0), (1.0, -1.0), (1.0, 1.0)] {
             let (x0, x1) = if sx < 0.0 { (-a, -b) } else { (b, a) };

@@ -176,6 +176,38 @@ impl TriMesh {
         Self::new(positions, triangles).expect("a box with positive extents is valid").0
     }
 
+    /// The axis-aligned box with corners exactly `lo` and `hi` (as a file
+    /// writes them: no rounding through a centre and half-extents), faced
+    /// like [`TriMesh::cuboid`]: a CAD part, a board of a shelf.
+    pub fn box_between(lo: DVec3, hi: DVec3) -> Self {
+        Self::cuboid(DVec3::ONE).map_positions(|p| DVec3::select(p.cmplt(DVec3::ZERO), lo, hi))
+    }
+
+    /// A torus about z: its tube of radius `minor` round the circle of
+    /// radius `major`, `rings` quads along it and `around` across, split
+    /// into triangles facing outward. For tests: a solid with one loop.
+    pub fn torus(major: f64, minor: f64, rings: usize, around: usize) -> Self {
+        let tau = std::f64::consts::TAU;
+        let mut positions = Vec::with_capacity(rings * around);
+        for i in 0..rings {
+            let u = i as f64 / rings as f64 * tau;
+            for j in 0..around {
+                let w = j as f64 / around as f64 * tau;
+                let r = major + minor * w.cos();
+                positions.push(DVec3::new(r * u.cos(), r * u.sin(), minor * w.sin()));
+            }
+        }
+        let id = |i: usize, j: usize| ((i % rings) * around + j % around) as u64;
+        let mut triangles = Vec::with_capacity(2 * rings * around);
+        for i in 0..rings {
+            for j in 0..around {
+                triangles.push([id(i, j), id(i + 1, j), id(i + 1, j + 1)]);
+                triangles.push([id(i, j), id(i + 1, j + 1), id(i, j + 1)]);
+            }
+        }
+        Self::new(positions, triangles).expect("a torus with 0 < minor < major is valid").0
+    }
+
     /// Number of vertices.
     pub fn n_vertices(&self) -> usize {
         self.positions.len()

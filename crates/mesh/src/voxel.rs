@@ -411,9 +411,7 @@ mod tests {
         assert_eq!(loops_of(&TriMesh::cuboid(DVec3::new(1.0, 0.5, 0.2)), 0.05), [0]);
         // Four bars meeting end to face in one plane, a soup with
         // coplanar faces, whose surface tells no genus.
-        let bar = |lo: DVec3, hi: DVec3| {
-            TriMesh::cuboid(DVec3::ONE).map_positions(|p| DVec3::select(p.cmplt(DVec3::ZERO), lo, hi))
-        };
+        let bar = TriMesh::box_between;
         let frame = TriMesh::concat(&[
             bar(DVec3::new(-1.0, -1.0, -0.1), DVec3::new(1.0, -0.8, 0.1)),
             bar(DVec3::new(-1.0, 0.8, -0.1), DVec3::new(1.0, 1.0, 0.1)),
@@ -429,27 +427,7 @@ mod tests {
     #[test]
     fn a_torus_has_one_loop_at_a_cell_under_its_tube_radius_and_a_genus_two_solid_two() {
         // A torus of radii 1 and 0.2, 64 × 16 quads.
-        let torus = |at: DVec3| {
-            let (n, m) = (64u64, 16u64);
-            let mut pos = Vec::new();
-            for i in 0..n {
-                for j in 0..m {
-                    let (u, w) =
-                        (i as f64 / n as f64 * std::f64::consts::TAU, j as f64 / m as f64 * std::f64::consts::TAU);
-                    let r = 1.0 + 0.2 * w.cos();
-                    pos.push(at + DVec3::new(r * u.cos(), r * u.sin(), 0.2 * w.sin()));
-                }
-            }
-            let id = |i: u64, j: u64| (i % n) * m + j % m;
-            let mut tris = Vec::new();
-            for i in 0..n {
-                for j in 0..m {
-                    tris.push([id(i, j), id(i + 1, j), id(i + 1, j + 1)]);
-                    tris.push([id(i, j), id(i + 1, j + 1), id(i, j + 1)]);
-                }
-            }
-            TriMesh::new(pos, tris).unwrap().0
-        };
+        let torus = |at: DVec3| TriMesh::torus(1.0, 0.2, 64, 16).map_positions(|p| p + at);
         assert_eq!(loops_of(&torus(DVec3::ZERO), 0.14), [1]);
         // Two tori overlapping: one solid of genus 2.
         let two = TriMesh::concat(&[torus(DVec3::ZERO), torus(DVec3::new(1.9, 0.0, 0.0))]);

@@ -398,8 +398,7 @@ fn fit_field_sampled(input: &TriMesh, params: &Params, resample: Resample) -> Re
     // a sheet that bounds no solid is no boundary at all: neither is fitted
     // nor climbs.
     for (v, &b) in bodies.buried.iter().enumerate() {
-        let sheet = bodies.vertex_body.get(v).is_some_and(|&k| bodies.sheet.get(k as usize) == Some(&true));
-        if b || sheet {
+        if b || bodies.on_sheet(v) {
             (sample.normals[v], sample.area_vectors[v]) = (DVec3::ZERO, DVec3::ZERO);
         }
     }
@@ -680,12 +679,7 @@ fn run_sampled(
     }
     let sheets = bodies.sheet.iter().filter(|&&s| s).count();
     if sheets > 0 {
-        let vertices = bodies
-            .vertex_body
-            .iter()
-            .take(input.n_vertices())
-            .filter(|&&b| bodies.sheet.get(b as usize) == Some(&true))
-            .count();
+        let vertices = (0..input.n_vertices()).filter(|&v| bodies.on_sheet(v)).count();
         warnings.push(format!(
             "{sheets} open sheet(s) of {vertices} vertices bound no solid (a one-sided surface such as a mask, or a \
              seat modelled as a single quad) and have no skeleton"

@@ -710,13 +710,9 @@ pub fn shelf() -> TriMesh {
         }) as u64
     };
     for (lo, hi) in boxes {
-        let cube = TriMesh::cuboid(DVec3::ONE);
-        let ids: Vec<u64> = cube
-            .positions()
-            .iter()
-            .map(|&p| index_of(DVec3::select(p.cmplt(DVec3::ZERO), lo, hi), &mut positions))
-            .collect();
-        triangles.extend(cube.triangles().iter().map(|t| t.map(|k| ids[k as usize])));
+        let board = TriMesh::box_between(lo, hi);
+        let ids: Vec<u64> = board.positions().iter().map(|&p| index_of(p, &mut positions)).collect();
+        triangles.extend(board.triangles().iter().map(|t| t.map(|k| ids[k as usize])));
     }
     TriMesh::new(positions, triangles).expect("a shelf of boxes is valid").0
 }

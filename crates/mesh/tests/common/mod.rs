@@ -140,24 +140,7 @@ pub fn cube() -> TriMesh {
 
 /// Torus with major radius 1 and minor radius 0.3 around the z axis.
 pub fn torus(nu: u32, nv: u32) -> TriMesh {
-    let mut p = Vec::new();
-    for i in 0..nu {
-        let u = i as f64 / nu as f64 * std::f64::consts::TAU;
-        for j in 0..nv {
-            let v = j as f64 / nv as f64 * std::f64::consts::TAU;
-            let r = 1.0 + 0.3 * v.cos();
-            p.push(DVec3::new(r * u.cos(), r * u.sin(), 0.3 * v.sin()));
-        }
-    }
-    let id = |i: u32, j: u32| (i % nu) * nv + (j % nv);
-    let mut f = Vec::new();
-    for i in 0..nu {
-        for j in 0..nv {
-            f.push([id(i, j), id(i + 1, j), id(i + 1, j + 1)]);
-            f.push([id(i, j), id(i + 1, j + 1), id(i, j + 1)]);
-        }
-    }
-    mesh(p, &f)
+    TriMesh::torus(1.0, 0.3, nu as usize, nv as usize)
 }
 
 /// Signed volume of the whole mesh.
