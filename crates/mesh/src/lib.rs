@@ -190,9 +190,9 @@ impl TriMesh {
         let tau = std::f64::consts::TAU;
         let mut positions = Vec::with_capacity(rings * around);
         for i in 0..rings {
-            let u = i as f64 / rings as f64 * tau;
+            let u = tau * i as f64 / rings as f64;
             for j in 0..around {
-                let w = j as f64 / around as f64 * tau;
+                let w = tau * j as f64 / around as f64;
                 let r = major + minor * w.cos();
                 positions.push(DVec3::new(r * u.cos(), r * u.sin(), minor * w.sin()));
             }

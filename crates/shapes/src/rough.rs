@@ -554,27 +554,7 @@ pub fn skewer(vertices: usize) -> TriMesh {
 /// If `rings` or `around` is below 3.
 pub fn sliver_torus(big: f64, small: f64, rings: usize, around: usize) -> TriMesh {
     assert!(rings >= 3 && around >= 3, "rings of three vertices, three rings at least");
-    let tau = std::f64::consts::TAU;
-    let mut pos = Vec::with_capacity(rings * around);
-    for i in 0..rings {
-        let a = tau * i as f64 / rings as f64;
-        let radial = v(a.cos(), a.sin(), 0.0);
-        for k in 0..around {
-            let b = tau * k as f64 / around as f64;
-            pos.push(radial * (big + small * b.cos()) + DVec3::Z * small * b.sin());
-        }
-    }
-    let id = |i: usize, k: usize| ((i % rings) * around + k % around) as u64;
-    let mut tris = Vec::with_capacity(2 * rings * around);
-    for i in 0..rings {
-        for k in 0..around {
-            // Outward: the ring's direction (up the outside) crossed with the
-            // way round the big circle.
-            tris.push([id(i, k), id(i + 1, k), id(i + 1, k + 1)]);
-            tris.push([id(i, k), id(i + 1, k + 1), id(i, k + 1)]);
-        }
-    }
-    TriMesh::new(pos, tris).expect("a sliver torus is valid").0
+    TriMesh::torus(big, small, rings, around)
 }
 
 /// An `n`-sided prism along x from `−half_length` to `half_length` with
