@@ -368,3 +368,26 @@ fn compact_small_parts_are_a_point_each_and_an_elongated_one_a_segment() {
     let (lo, hi) = bar.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), p| (l.min(p.x), h.max(p.x)));
     assert!(bar.len() >= 2 && hi - lo > 0.08, "the bar's skeleton spans {lo}..{hi}");
 }
+
+/// A vessel tree as a boolean union gives it (`data/hard/vessel_tree.ply`,
+/// manifold3d: 32 tips, tubes from radius 0.05 down to 0.016, each
+/// cylinder's sides single triangles from fork to fork): a leaf per tip,
+/// every tube covered. The surface distance read from the triangles round
+/// the nearest vertices was twice the true one in the middle of those
+/// tubes; a reach traced with it stepped out through the wall and read
+/// 2 cube units, and the strand rule's ball of that size ate the tree down
+/// to one path (2 leaves, 21% coverage).
+#[test]
+fn a_vessel_tree_of_long_triangles_keeps_a_branch_per_tip() {
+    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("data/hard");
+    let (mesh, _) = rbfskel_mesh::read(&root.join("vessel_tree.ply")).expect("the shipped vessel tree reads");
+    let out = run(&mesh, &Params::default(), &NoProgress).expect("runs");
+    let s = out.skeleton.stats();
+    assert_eq!((s.components, s.loops), (1, 0), "{s:?}");
+    assert!((31..=34).contains(&s.leaves), "{} leaves for 33", s.leaves);
+    let json = std::fs::read_to_string(root.join("vessel_tree.truth.json")).expect("its truth reads");
+    let truth = rbfskel_eval::Truth::from_json(&json).expect("its truth parses");
+    let t = compare_truth(&out.skeleton, &truth);
+    assert!(t.coverage >= 0.93, "coverage {:.3}", t.coverage);
+    assert!(t.mean_dist_r <= 0.1, "mean distance {:.3} r", t.mean_dist_r);
+}

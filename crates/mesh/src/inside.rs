@@ -103,12 +103,13 @@ impl<'a> InsideTest<'a> {
             })
             .collect();
         let mut order: Vec<u32> = (0..tris.len() as u32).collect();
-        partition(&mut order, &info);
-        let mut nodes = Vec::with_capacity(2 * tris.len() / LEAF + 2);
-        if !tris.is_empty() {
-            nodes.push(placeholder());
-            layout(&mut nodes, 0, tris.len(), 0);
-        }
+        let centroids: Vec<DVec3> = info.iter().map(|i| i.0).collect();
+        crate::tri_tree::partition(&mut order, &centroids, LEAF);
+        drop(centroids);
+        let nodes = crate::tri_tree::layout(tris.len(), LEAF)
+            .into_iter()
+            .map(|(first, count)| Node { first, count, ..placeholder() })
+            .collect();
         let mut test = Self { positions, tris: order.iter().map(|&t| tris[t as usize]).collect(), nodes };
         if !test.nodes.is_empty() {
             let info: Vec<(DVec3, DVec3)> = order.iter().map(|&t| info[t as usize]).collect();
@@ -221,63 +222,6 @@ impl<'a> InsideTest<'a> {
 
 fn placeholder() -> Node {
     Node { centre: DVec3::ZERO, radius: 0.0, normal: DVec3::ZERO, second: [[0.0; 3]; 3], first: 0, count: 0 }
-}
-
-/// Below this many triangles a subtree is split on one thread: spawning
-/// costs more than the split.
-const PARALLEL_SPLIT: usize = 1 << 14;
-
-/// Orders `ids` for the tree: split at the median centroid along the
-/// longest side of their centroids' box, recursively, the halves in
-/// parallel. Ties are broken by triangle index, so the order, and with it
-/// every sum, depends only on the mesh. The split is always at the middle,
-/// so the tree's shape depends only on the count ([`layout`]).
-fn partition(ids: &mut [u32], info: &[(DVec3, DVec3)]) {
-    if ids.len() <= LEAF {
-        return;
-    }
-    let (lo, hi) = ids.iter().fold((DVec3::INFINITY, DVec3::NEG_INFINITY), |(lo, hi), &t| {
-        let c = info[t as usize].0;
-        (lo.min(c), hi.max(c))
-    });
-    let ext = hi - lo;
-    let axis = if ext.x >= ext.y && ext.x >= ext.z {
-        0
-    } else if ext.y >= ext.z {
-        1
-    } else {
-        2
-    };
-    let mid = ids.len() / 2;
-    ids.select_nth_unstable_by(mid, |&a, &b| {
-        info[a as usize].0[axis].total_cmp(&info[b as usize].0[axis]).then(a.cmp(&b))
-    });
-    let (l, r) = ids.split_at_mut(mid);
-    if l.len() >= PARALLEL_SPLIT {
-        rayon::join(|| partition(l, info), || partition(r, info));
-    } else {
-        partition(l, info);
-        partition(r, info);
-    }
-}
-
-/// The nodes of the tree over `count` triangles at `offset` in the order
-/// [`partition`] made, node `i` and its subtree: a leaf holds at most
-/// [`LEAF`]; an inner node's two children are pushed together, the left
-/// one's subtree laid out before the right one's.
-fn layout(nodes: &mut Vec<Node>, i: usize, count: usize, offset: usize) {
-    if count <= LEAF {
-        nodes[i].first = offset as u32;
-        nodes[i].count = count as u32;
-        return;
-    }
-    let mid = count / 2;
-    let left = nodes.len();
-    nodes.push(placeholder());
-    nodes.push(placeholder());
-    nodes[i].first = left as u32;
-    layout(nodes, left, mid, offset);
-    layout(nodes, left + 1, count - mid, offset + mid);
 }
 
 /// The signed solid angle of the triangle `(a, b, c)`, given relative to

@@ -14,6 +14,7 @@ mod normalization;
 pub mod refine;
 pub mod spatial;
 mod topology;
+mod tri_tree;
 pub mod union_find;
 pub mod voxel;
 

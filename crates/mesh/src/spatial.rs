@@ -81,10 +81,15 @@ impl PointIndex {
 
 /// Distance from points to a mesh's surface.
 ///
-/// Exact distance to the triangles around the nearest vertices: the closest
-/// surface point lies on a triangle incident to one of the few nearest
-/// vertices on any reasonably sampled mesh, so checking the triangles around
-/// the `K` nearest vertices gives the exact answer there without a BVH.
+/// Two queries. [`SurfaceDistance::closest`] checks the triangles round
+/// the `K` nearest vertices: the closest surface point lies on one of them
+/// on any reasonably sampled mesh, and every stage's rules were measured
+/// with it. [`SurfaceDistance::closest_exact`] walks a tree of boxes over
+/// the triangles ([`crate::tri_tree`]): among long triangles (a boolean
+/// union's cylinders, a CAD export's faces) a point in a tube's middle is
+/// far from every vertex of the wall beside it, and the first query reads
+/// up to twice the true distance there, which lets a sphere-traced ray
+/// step through the wall.
 pub struct SurfaceDistance<'a> {
     mesh: &'a crate::TriMesh,
     /// Only the vertices on some triangle: isolated ones lead to no surface,
@@ -96,6 +101,118 @@ pub struct SurfaceDistance<'a> {
     /// flat array: a vector per vertex was millions of allocations).
     at: Vec<u32>,
     tris_at: Vec<u32>,
+    /// The exact query's tree, built on its first use.
+    tree: std::sync::OnceLock<BoxTree>,
+}
+
+/// The tree of [`SurfaceDistance::closest_exact`]: triangle indices in
+/// tree order (a leaf's are a range) and each node's box.
+struct BoxTree {
+    order: Vec<u32>,
+    nodes: Vec<BoxNode>,
+}
+
+/// A node of [`BoxTree`]: the box of its triangles, and `(first, count)`
+/// as [`crate::tri_tree::layout`] gives them.
+struct BoxNode {
+    lo: DVec3,
+    hi: DVec3,
+    first: u32,
+    count: u32,
+}
+
+impl BoxTree {
+    /// Triangles per leaf.
+    const LEAF: usize = 8;
+
+    fn new(mesh: &crate::TriMesh) -> Self {
+        use rayon::prelude::*;
+        let pos = mesh.positions();
+        let tris = mesh.triangles();
+        let centroids: Vec<DVec3> =
+            tris.par_iter().map(|t| t.iter().map(|&v| pos[v as usize]).sum::<DVec3>() / 3.0).collect();
+        let mut order: Vec<u32> = (0..tris.len() as u32).collect();
+        crate::tri_tree::partition(&mut order, &centroids, Self::LEAF);
+        drop(centroids);
+        let shape = crate::tri_tree::layout(tris.len(), Self::LEAF);
+        let mut nodes: Vec<BoxNode> = shape
+            .par_iter()
+            .map(|&(first, count)| {
+                let (mut lo, mut hi) = (DVec3::INFINITY, DVec3::NEG_INFINITY);
+                for &t in &order[first as usize..(first + count) as usize] {
+                    for &v in &tris[t as usize] {
+                        lo = lo.min(pos[v as usize]);
+                        hi = hi.max(pos[v as usize]);
+                    }
+                }
+                BoxNode { lo, hi, first, count }
+            })
+            .collect();
+        // Inner nodes from their children, from the last back (children
+        // come after their parent).
+        for i in (0..nodes.len()).rev() {
+            if nodes[i].count == 0 {
+                let l = nodes[i].first as usize;
+                let (lo, hi) = (nodes[l].lo.min(nodes[l + 1].lo), nodes[l].hi.max(nodes[l + 1].hi));
+                (nodes[i].lo, nodes[i].hi) = (lo, hi);
+            }
+        }
+        Self { order, nodes }
+    }
+
+    /// The closest point of `mesh`'s triangles to `p`, its distance and
+    /// triangle: depth first, nearer child first, skipping every box
+    /// farther than the best so far. Ties go to the triangle met first in
+    /// the tree's fixed order.
+    fn closest(&self, mesh: &crate::TriMesh, p: DVec3) -> Option<(DVec3, f64, u32)> {
+        if self.nodes.is_empty() || !p.is_finite() {
+            return None;
+        }
+        let (pos, tris) = (mesh.positions(), mesh.triangles());
+        // Squared gaps to the boxes: only compared, and `distance` below
+        // keeps the answer safe from overflow. A gap that overflows is
+        // infinite and its box is still visited while nothing is found.
+        let gap = |n: &BoxNode| p.distance_squared(p.clamp(n.lo, n.hi));
+        let mut best: Option<(DVec3, f64, u32)> = None;
+        let mut best2 = f64::INFINITY;
+        // Depth-first, so at most two entries per level: the tree over
+        // 2³² triangles is 30 levels deep.
+        let mut stack = [(0u32, 0.0f64); 64];
+        let mut top = 1;
+        while top > 0 {
+            top -= 1;
+            let (i, bound) = stack[top];
+            if bound > best2 {
+                continue;
+            }
+            let node = &self.nodes[i as usize];
+            if node.count > 0 {
+                for &t in &self.order[node.first as usize..(node.first + node.count) as usize] {
+                    let [a, b, c] = tris[t as usize].map(|v| pos[v as usize]);
+                    // The triangle's box first: most of a leaf's
+                    // triangles are farther than the best so far.
+                    if p.distance_squared(p.clamp(a.min(b).min(c), a.max(b).max(c))) > best2 {
+                        continue;
+                    }
+                    let q = closest_point_on_triangle(p, a, b, c);
+                    let d = distance(q, p);
+                    if !d.is_nan() && best.is_none_or(|(_, bd, _)| d < bd) {
+                        best = Some((q, d, t));
+                        best2 = q.distance_squared(p);
+                    }
+                }
+            } else {
+                let (l, r) = (node.first, node.first + 1);
+                let (gl, gr) = (gap(&self.nodes[l as usize]), gap(&self.nodes[r as usize]));
+                // The nearer child is popped first.
+                let (near, far) = if gl <= gr { ((l, gl), (r, gr)) } else { ((r, gr), (l, gl)) };
+                stack[top] = far;
+                stack[top + 1] = near;
+                top += 2;
+            }
+        }
+        best
+    }
 }
 
 impl<'a> SurfaceDistance<'a> {
@@ -123,7 +240,7 @@ impl<'a> SurfaceDistance<'a> {
         }
         let vertex_of: Vec<u32> = (0..n as u32).filter(|&v| at[v as usize + 1] > at[v as usize]).collect();
         let on_surface: Vec<DVec3> = vertex_of.iter().map(|&v| mesh.positions()[v as usize]).collect();
-        Self { mesh, vertices: PointIndex::new(&on_surface), vertex_of, at, tris_at }
+        Self { mesh, vertices: PointIndex::new(&on_surface), vertex_of, at, tris_at, tree: std::sync::OnceLock::new() }
     }
 
     /// Distance from `p` to the surface.
@@ -135,6 +252,13 @@ impl<'a> SurfaceDistance<'a> {
     /// without triangles.
     pub fn closest(&self, p: DVec3) -> Option<(DVec3, f64)> {
         self.closest_among(p, |_, _, _| true)
+    }
+
+    /// [`SurfaceDistance::closest`] over every triangle, exactly (see the
+    /// type's doc): what sphere tracing needs, whose every step must stay
+    /// short of the surface.
+    pub fn closest_exact(&self, p: DVec3) -> Option<(DVec3, f64)> {
+        self.tree.get_or_init(|| BoxTree::new(self.mesh)).closest(self.mesh, p).map(|(q, d, _)| (q, d))
     }
 
     /// [`SurfaceDistance::closest`] among the triangles `abc` that `keep`.
@@ -371,6 +495,55 @@ mod tests {
         let r = SurfaceDistance::new(&cube).inscribed_radius(DVec3::ONE, DVec3::ONE.normalize(), 4.0);
         let expected = 2.0 / (1.0 + 1.0 / 3f64.sqrt());
         assert!((r - expected).abs() < 1e-6, "{r} for {expected}");
+    }
+
+    #[test]
+    fn the_distance_inside_a_tube_of_long_triangles_is_to_its_wall() {
+        // A 16-sided tube of radius 0.05 and length 2 whose walls are single
+        // triangles from end to end, with finely meshed end caps: from the
+        // middle of the tube the nearest vertices are all at the ends, and
+        // the triangles round them are not the wall beside the point.
+        let (n, r) = (16, 0.05);
+        let mut p = Vec::new();
+        for &x in &[-1.0, 1.0] {
+            for k in 0..n {
+                let a = std::f64::consts::TAU * k as f64 / n as f64;
+                p.push(DVec3::new(x, r * a.cos(), r * a.sin()));
+            }
+        }
+        p.push(DVec3::new(-1.0, 0.0, 0.0));
+        p.push(DVec3::new(1.0, 0.0, 0.0));
+        let mut tris = Vec::new();
+        let n64 = n as u64;
+        for k in 0..n64 {
+            let k1 = (k + 1) % n64;
+            tris.push([k, k1, n64 + k1]);
+            tris.push([k, n64 + k1, n64 + k]);
+            tris.push([2 * n64, k1, k]);
+            tris.push([2 * n64 + 1, n64 + k, n64 + k1]);
+        }
+        let m = crate::TriMesh::new(p, tris).expect("a tube").0;
+        let sd = SurfaceDistance::new(&m);
+        let brute = |q: DVec3| {
+            m.triangles()
+                .iter()
+                .map(|t| {
+                    let [a, b, c] = t.map(|v| m.positions()[v as usize]);
+                    closest_point_on_triangle(q, a, b, c).distance(q)
+                })
+                .fold(f64::INFINITY, f64::min)
+        };
+        for i in 0..200 {
+            let t = i as f64 / 200.0;
+            let q = DVec3::new(1.9 * t - 0.95, 0.03 * (7.0 * t).sin(), 0.03 * (5.0 * t).cos() - 0.01);
+            let d = sd.closest_exact(q).expect("a tube").1;
+            assert!((d - brute(q)).abs() < 1e-12, "at {q}: {d} for {}", brute(q));
+            assert!(d < r, "inside the tube the wall is nearer than its radius: {d}");
+        }
+        // Far outside too, and beyond a cap.
+        for q in [DVec3::new(0.0, 3.0, -2.0), DVec3::new(2.5, 0.01, 0.0)] {
+            assert!((sd.closest_exact(q).expect("a tube").1 - brute(q)).abs() < 1e-12);
+        }
     }
 
     #[test]

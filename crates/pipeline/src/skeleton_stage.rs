@@ -179,7 +179,8 @@ pub(crate) fn build(
         }
         // Bends drawn by chords coarser than they are thick get more
         // nodes, centred like the rest (the old ones held).
-        let closest = |p| dist.closest(p);
+        // Rays are sphere-traced: exact distances, or a step can cross the wall.
+        let closest = |p| dist.closest_exact(p);
         let reach = |p| prune::sheet_reach(p, &closest, &params.prune.reach);
         for _ in 0..BEND_PASSES {
             let old = skel.nodes.len();
@@ -283,7 +284,10 @@ fn prune_clusters(
         }
     }
     let reach: Vec<f64> = if params.prune.enabled {
-        let closest = |p| dist.closest(p);
+        // Sphere-traced: with the distance read round the nearest vertices,
+        // a ray among long triangles stepped through the wall and the reach
+        // ran to its cap (data/hard/vessel_tree.ply).
+        let closest = |p| dist.closest_exact(p);
         clusters.centres.par_iter().map(|&c| prune::sheet_reach(c, &closest, &params.prune.reach)).collect()
     } else {
         radius.to_vec()

@@ -483,6 +483,31 @@ pub fn sliver_capsule(half_length: f64, radius: f64, around: usize) -> TriMesh {
     TriMesh::new(pos, tris).expect("a sliver capsule is valid").0
 }
 
+/// A vessel tree: a trunk of radius 0.06 forking `depth` times, each
+/// child 0.794 as thick (Murray's law, 2^(−1/3)) and 0.8 as long as its
+/// parent, 35° either side of it, each fork's plane turned 90° from its
+/// parent's (as arteries branch), so no branch meets another. Capsules,
+/// so its truth is the segments: 2^depth tips and the trunk's end.
+pub fn vessel_tree(depth: u32) -> Shape {
+    fn grow(p: &mut Vec<Primitive>, a: DVec3, d: DVec3, side: DVec3, r: f64, len: f64, depth: u32) {
+        let b = a + d * len;
+        p.push(Primitive::capsule(a, b, r));
+        if depth == 0 {
+            return;
+        }
+        let (cos, sin) = (35f64.to_radians().cos(), 35f64.to_radians().sin());
+        for s in [1.0, -1.0] {
+            let nd = (cos * d + s * sin * side).normalize();
+            // The next fork's plane holds the child and the normal of this one.
+            let next = d.cross(side).normalize();
+            grow(p, b, nd, next, r * 0.794, len * 0.8, depth - 1);
+        }
+    }
+    let mut primitives = Vec::new();
+    grow(&mut primitives, v(0.0, 0.0, -1.0), DVec3::Z, DVec3::X, 0.06, 0.6, depth);
+    Shape { name: "vessel_tree", primitives, noise: None }
+}
+
 /// `shape`, a union of capsules, as a model built from primitives is
 /// exported: each capsule a [`sliver_capsule`] of its own (`around`
 /// vertices round), placed on its axis, all of them passing through each
@@ -724,6 +749,7 @@ pub const LADDER_RUNG_STEP: f64 = 0.4;
 
 /// The rough set at about `vertices` vertices per mesh, in a fixed order.
 pub fn all(vertices: usize) -> Vec<Rough> {
+    let vessel = vessel_tree(4);
     let octopus = crate::octopus();
     let octo = octopus.mesh(vertices);
     let octopus_clean = octo.clone();
@@ -924,6 +950,17 @@ pub fn all(vertices: usize) -> Vec<Rough> {
             components: 1,
             loops: 0,
             leaves: 3,
+        },
+        Rough {
+            name: "vessel_sliver_soup".into(),
+            what:
+                "a vessel tree of 16 tips, each segment a shell of slivers between fine caps, overlapping at the forks",
+            mesh: sliver_soup(&vessel, (((vertices / 31) as f64) * 2.0).sqrt().round().max(8.0) as usize),
+            shape: Some(vessel.clone()),
+            same_solid: true,
+            components: 1,
+            loops: 0,
+            leaves: 17,
         },
         Rough {
             name: "skewer".into(),
