@@ -391,3 +391,31 @@ fn a_vessel_tree_of_long_triangles_keeps_a_branch_per_tip() {
     assert!(t.coverage >= 0.93, "coverage {:.3}", t.coverage);
     assert!(t.mean_dist_r <= 0.1, "mean distance {:.3} r", t.mean_dist_r);
 }
+
+/// A tail a fifth of the normal offset thick (radius 0.003 on a ball of
+/// 0.3; 0.004 cube units, the offset 0.01): its patches follow its
+/// thickness, its sample is kept at it, and the ascents there step at a
+/// fifth of its kernel, so it keeps its branch to the end. With the
+/// patches' radii floored at twice the offset, the tail's field had no
+/// maximum inside and the skeleton was the ball's centre alone.
+#[test]
+fn a_tail_thinner_than_the_normal_offset_keeps_its_branch() {
+    use glam::DVec3;
+    let ball = rbfskel_shapes::Shape {
+        name: "ball",
+        primitives: vec![rbfskel_shapes::Primitive::sphere(DVec3::ZERO, 0.3)],
+        noise: None,
+    };
+    let tail = rbfskel_mesh::refine::split_long_edges(&rough::prism(16, 0.003, 0.5), 0.01)
+        .map_positions(|p| p + DVec3::new(0.7, 0.0, 0.0));
+    let mesh = rbfskel_mesh::TriMesh::concat([&ball.mesh(3000), &tail]);
+    let out = run(&mesh, &Params::default(), &NoProgress).expect("runs");
+    let s = out.skeleton.stats();
+    assert_eq!((s.components, s.loops, s.leaves), (1, 0, 2), "{s:?}");
+    let nodes = &out.skeleton.nodes;
+    assert!(nodes.iter().any(|p| p.x > 1.1), "the branch stops short of the tail's end");
+    for x in [0.4, 0.6, 0.8, 1.0] {
+        let near = nodes.iter().any(|p| (p.x - x).abs() < 0.03 && p.y.hypot(p.z) < 0.006);
+        assert!(near, "no node on the tail's axis at x = {x}");
+    }
+}

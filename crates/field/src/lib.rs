@@ -39,6 +39,15 @@ pub trait Field: Sync {
         self.value_gradient(p).1
     }
 
+    /// The finest kernel width the field has near `p`, cube units: where a
+    /// part is fitted at its own thickness (a thin tube's patch of the
+    /// partition of unity), what an ascent's step must stay under to see
+    /// its cross-section's maximum. Infinite for a field of one kernel,
+    /// whose step the caller already chose against it.
+    fn resolution(&self, _p: DVec3) -> f64 {
+        f64::INFINITY
+    }
+
     /// Values at many points, in parallel.
     fn values(&self, points: &[DVec3]) -> Vec<f64> {
         use rayon::prelude::*;

@@ -105,6 +105,10 @@ struct Patch {
     radius: f64,
     fit: DenseField,
     thin: bool,
+    /// The kernel width of its fit.
+    kernel: f64,
+    /// On a tube thinner than the floor, fitted at its own scale.
+    fine: bool,
 }
 
 /// A fitted partition-of-unity field.
@@ -176,12 +180,21 @@ impl PouField {
         let vindex = PointIndex::new(points);
         let floor = constraint_params.offset * 2.0;
         let radii = floored_radii(points, normals, &vindex, constraint_params, params);
+        // A tube thinner than the offset (half the floor; its inner
+        // constraints would reach its axis) is fitted at its own scale: its
+        // patches are as small as its thickness, and as close, so none
+        // holds the empty space beside the tube, where a local fit's linear
+        // part rises past the inner value and the ascents leave the tube.
+        let fine: Vec<bool> = (0..points.len())
+            .into_par_iter()
+            .map(|i| radii[i] < 0.5 * floor && is_tube(points, &vindex, points[i] - radii[i] * normals[i], radii[i]))
+            .collect();
         // Patch centres: medial points from the largest ball down (ties by
         // index), each kept unless an existing centre is within `spacing`
         // of its radius. Sorted order makes the choice deterministic.
         let mut order: Vec<usize> = (0..points.len()).filter(|&i| normals[i] != DVec3::ZERO).collect();
         order.sort_by(|&a, &b| radii[b].total_cmp(&radii[a]).then(a.cmp(&b)));
-        let mut centres: Vec<(DVec3, f64)> = Vec::new();
+        let mut centres: Vec<(DVec3, f64, bool)> = Vec::new();
         let cell = params.min_radius.max(1e-3);
         let key = |p: DVec3| ((p.x / cell).floor() as i64, (p.y / cell).floor() as i64, (p.z / cell).floor() as i64);
         let mut grid: FxHashMap<(i64, i64, i64), Vec<u32>> = FxHashMap::default();
@@ -190,7 +203,7 @@ impl PouField {
             let r = radii[i];
             // A sheet's patches are as wide as the floor's (`radius_of`),
             // so they are spaced like them, not by its thinner radius.
-            let sep = params.spacing * r.max(floor);
+            let sep = params.spacing * if fine[i] { r } else { r.max(floor) };
             let reach = (sep / cell).ceil() as i64;
             let (kx, ky, kz) = key(m);
             let mut near = false;
@@ -199,9 +212,11 @@ impl PouField {
                     for dz in -reach..=reach {
                         if let Some(list) = grid.get(&(kx + dx, ky + dy, kz + dz)) {
                             for &j in list {
-                                let (cj, rj) = centres[j as usize];
+                                let (cj, rj, fj) = centres[j as usize];
                                 // Close to a centre of similar or larger size.
-                                if cj.distance(m) < sep.max(params.spacing * rj.min(r).max(floor)) && rj >= r * 0.999 {
+                                let floor_j = if fj || fine[i] { 0.0 } else { floor };
+                                if cj.distance(m) < sep.max(params.spacing * rj.min(r).max(floor_j)) && rj >= r * 0.999
+                                {
                                     near = true;
                                     break 'scan;
                                 }
@@ -212,26 +227,28 @@ impl PouField {
             }
             if !near {
                 grid.entry((kx, ky, kz)).or_default().push(centres.len() as u32);
-                centres.push((m, r));
+                centres.push((m, r, fine[i]));
             }
         }
-        let radius_of = |r: f64| (params.reach * r).max(params.min_radius);
+        let radius_of =
+            |r: f64, fine: bool| if fine { params.reach * r } else { (params.reach * r).max(params.min_radius) };
         // Drop a patch whose domain lies well inside a larger patch: noise on
         // a scan makes many small medial balls near the surface of a thick
         // part, whose patches would multiply the evaluation cost without
         // adding anything the larger fit does not already see.
         {
             let cidx = PointIndex::new(&centres.iter().map(|c| c.0).collect::<Vec<_>>());
-            let rmax = centres.iter().map(|c| radius_of(c.1)).fold(0.0, f64::max);
+            let rmax = centres.iter().map(|c| radius_of(c.1, c.2)).fold(0.0, f64::max);
             let mut keep = vec![true; centres.len()];
             // From the largest down, so a kept large patch can absorb smaller ones.
-            for (i, &(ci, ri)) in centres.iter().enumerate() {
+            for (i, &(ci, ri, fi)) in centres.iter().enumerate() {
                 if !keep[i] {
                     continue;
                 }
-                let big = radius_of(ri);
+                let big = radius_of(ri, fi);
                 for (j, d2) in cidx.within(ci, rmax.min(big)) {
-                    if j != i && keep[j] && centres[j].1 < ri && d2.sqrt() + radius_of(centres[j].1) < 0.9 * big {
+                    let (_, rj, fj) = centres[j];
+                    if j != i && keep[j] && rj < ri && d2.sqrt() + radius_of(rj, fj) < 0.9 * big {
                         keep[j] = false;
                     }
                 }
@@ -245,9 +262,9 @@ impl PouField {
         // Make sure every vertex is covered well inside some patch; a vertex
         // that is not gets a patch of its own.
         let mut cindex = PointIndex::new(&centres.iter().map(|c| c.0).collect::<Vec<_>>());
-        let mut max_r = centres.iter().map(|c| radius_of(c.1)).fold(0.0, f64::max);
-        let covered = |p: DVec3, cs: &[(DVec3, f64)], ix: &PointIndex, max_r: f64| {
-            ix.within(p, max_r).iter().any(|&(j, d2)| d2.sqrt() < 0.8 * radius_of(cs[j].1))
+        let mut max_r = centres.iter().map(|c| radius_of(c.1, c.2)).fold(0.0, f64::max);
+        let covered = |p: DVec3, cs: &[(DVec3, f64, bool)], ix: &PointIndex, max_r: f64| {
+            ix.within(p, max_r).iter().any(|&(j, d2)| d2.sqrt() < 0.8 * radius_of(cs[j].1, cs[j].2))
         };
         let missing: Vec<usize> =
             order.iter().copied().filter(|&i| !covered(points[i], &centres, &cindex, max_r)).collect();
@@ -257,8 +274,8 @@ impl PouField {
                 if added > 0 && covered(points[i], &centres, &cindex, max_r) {
                     continue;
                 }
-                centres.push((points[i] - radii[i] * normals[i], radii[i]));
-                max_r = max_r.max(radius_of(radii[i]));
+                centres.push((points[i] - radii[i] * normals[i], radii[i], fine[i]));
+                max_r = max_r.max(radius_of(radii[i], fine[i]));
                 cindex = PointIndex::new(&centres.iter().map(|c| c.0).collect::<Vec<_>>());
                 added += 1;
             }
@@ -268,8 +285,8 @@ impl PouField {
         let dense = DenseParams { rbf_radius: params.rbf_radius, lambda: params.lambda, max_matrix_bytes: u64::MAX };
         let fits: Vec<Result<(Patch, usize), FieldError>> = centres
             .par_iter()
-            .map(|&(c, r)| {
-                let mut radius = radius_of(r);
+            .map(|&(c, r, fine)| {
+                let mut radius = radius_of(r, fine);
                 let within = |radius: f64| -> Vec<usize> {
                     vindex.within(c, radius).into_iter().map(|e| e.0).filter(|&i| normals[i] != DVec3::ZERO).collect()
                 };
@@ -295,17 +312,20 @@ impl PouField {
                 // inner constraints cross it: a thicker one (an ear) keeps
                 // the shared kernel, since a finer one splits it into forks
                 // that differ from one resolution to the next (docs/TUNING.md).
-                let sheet = narrow && r < floor;
-                let thin = narrow && (sheet || is_tube(points, &vindex, c, r));
-                // The inner constraints stay on their own side of a sheet.
+                let below = narrow && r < floor;
+                let tube = narrow && is_tube(points, &vindex, c, r);
+                let sheet = below && !tube;
+                let thin = narrow && (sheet || tube);
+                // The inner constraints stay on their own side of a sheet,
+                // and short of a thin tube's axis.
                 let own = ConstraintParams { offset: constraint_params.offset.min(0.5 * r), ..*constraint_params };
-                let cons = Constraints::from_vertices(&pts, &ns, if sheet { &own } else { constraint_params });
+                let cons = Constraints::from_vertices(&pts, &ns, if below { &own } else { constraint_params });
                 let c_thin = if thin { params.thin_share * r } else { dense.rbf_radius };
                 // The kernel must span the thinned sample, not the input's spacing:
                 // a narrow kernel over sparse samples makes a bumpy field.
                 let local = DenseParams { rbf_radius: c_thin.max(1.5 * cell), ..dense };
                 let fit = DenseField::fit(&cons, &local)?;
-                Ok((Patch { centre: c, radius, fit, thin }, cons.len()))
+                Ok((Patch { centre: c, radius, fit, thin, kernel: local.rbf_radius, fine }, cons.len()))
             })
             .collect();
         let mut patches = Vec::with_capacity(fits.len());
@@ -383,7 +403,7 @@ pub fn count_thin_points(
 /// ring round a tube, a ball's sphere) rather than share a side (a sharp
 /// edge's two faces, the bumps of a noisy scan seen from a tiny ball under
 /// them).
-fn surrounded(normals: &[DVec3], near: &[(usize, f64)]) -> bool {
+pub(crate) fn surrounded(normals: &[DVec3], near: &[(usize, f64)]) -> bool {
     let sum: DVec3 = near.iter().map(|&(i, _)| normals[i]).sum();
     let v = sum.length() / near.len().max(1) as f64;
     v < SURROUND_MAX
@@ -403,7 +423,7 @@ const TUBE_SPREAD: f64 = 1.2;
 
 /// Whether the medial ball at `centre` of radius `r` sits in a part thin
 /// in both directions across it (a tube or a small blob), and not in a
-/// sheet ([`is_sheet`]): from the covariance of the sample points within
+/// sheet: from the covariance of the sample points within
 /// [`TUBE_BALL`] radii.
 fn is_tube(points: &[DVec3], index: &PointIndex, centre: DVec3, r: f64) -> bool {
     spread_like_a_tube(points, &index.within(centre, TUBE_BALL * r), r)
@@ -411,9 +431,9 @@ fn is_tube(points: &[DVec3], index: &PointIndex, centre: DVec3, r: f64) -> bool 
 
 /// Each point's medial radius ([`medial_radii`]) as the patches use it:
 /// at least twice the normal offset, since noise below that scale would
-/// otherwise make pin-prick patches, except in a sheet thinner than that,
-/// whose two faces, not noise, closed the ball, and whose patches need the
-/// kernel and offset of its real thickness.
+/// otherwise make pin-prick patches, except in a sheet or tube thinner
+/// than that, whose faces or ring, not noise, closed the ball, and whose
+/// patches need the kernel and offset of its real thickness.
 fn floored_radii(
     points: &[DVec3],
     normals: &[DVec3],
@@ -426,7 +446,10 @@ fn floored_radii(
         .into_par_iter()
         .enumerate()
         .map(|(i, r)| {
-            if r < floor && params.thin_share > 0.0 && is_sheet(points, normals, index, points[i] - r * normals[i], r) {
+            if r < floor
+                && params.thin_share > 0.0
+                && is_thin_below_floor(points, normals, index, points[i] - r * normals[i], r, floor)
+            {
                 r.max(MIN_SHEET_RADIUS)
             } else {
                 r.max(floor)
@@ -435,20 +458,32 @@ fn floored_radii(
         .collect()
 }
 
-/// Whether the medial ball at `centre` of radius `r` lies between two
-/// facing sides of a sheet: the surface round it surrounds it (its
-/// normals cancel, unlike a sharp edge's two faces or a noisy scan's bumps
-/// over a tiny ball) yet spreads in a plane, not round a tube.
-fn is_sheet(points: &[DVec3], normals: &[DVec3], index: &PointIndex, centre: DVec3, r: f64) -> bool {
+/// Whether the medial ball at `centre` of radius `r`, under the floor, is
+/// closed by the part round it rather than by noise: the surface round it
+/// surrounds it (its normals cancel, unlike a sharp edge's two faces or a
+/// noisy scan's bumps over a tiny ball), as a sheet's two faces do
+/// ([`two_faced`]) or, under half the floor (the normal offset, where a
+/// tube's inner constraints reach its axis), a tube's ring
+/// ([`spread_like_a_tube`]).
+fn is_thin_below_floor(
+    points: &[DVec3],
+    normals: &[DVec3],
+    index: &PointIndex,
+    centre: DVec3,
+    r: f64,
+    floor: f64,
+) -> bool {
     let near = index.within(centre, TUBE_BALL * r);
-    near.len() >= 4 && surrounded(normals, &near) && two_faced(normals, &near) && !spread_like_a_tube(points, &near, r)
+    near.len() >= 4
+        && surrounded(normals, &near)
+        && (two_faced(normals, &near) || (r < 0.5 * floor && spread_like_a_tube(points, &near, r)))
 }
 
 /// Whether the normals of the points `near` a ball lie along one axis,
 /// either way (the largest eigenvalue of their mean outer product over
 /// [`SHEET_ALIGNMENT`]): a sheet's two faces. A tube's ring of normals
 /// reads 0.5, a noisy scan's scattered ones about a third.
-fn two_faced(normals: &[DVec3], near: &[(usize, f64)]) -> bool {
+pub(crate) fn two_faced(normals: &[DVec3], near: &[(usize, f64)]) -> bool {
     let mut m = [[0.0f64; 3]; 3];
     for &(i, _) in near {
         let n = normals[i].to_array();
@@ -472,7 +507,7 @@ const SHEET_ALIGNMENT: f64 = 0.8;
 pub(crate) const MIN_SHEET_RADIUS: f64 = 0.002;
 
 /// [`is_tube`] for the sample points `near` the ball, already found.
-fn spread_like_a_tube(points: &[DVec3], near: &[(usize, f64)], r: f64) -> bool {
+pub(crate) fn spread_like_a_tube(points: &[DVec3], near: &[(usize, f64)], r: f64) -> bool {
     if near.len() < 4 {
         return false;
     }
@@ -579,6 +614,19 @@ impl Field for PouField {
         }
         let f = swf / sw;
         (f, (swgf + sgwf - sgw * f) / sw)
+    }
+
+    fn resolution(&self, p: DVec3) -> f64 {
+        let mut finest = f64::INFINITY;
+        for level in &self.levels {
+            for (k, d2) in level.index.within(p, level.max_radius) {
+                let patch = &self.patches[level.ids[k]];
+                if patch.fine && d2 < patch.radius * patch.radius {
+                    finest = finest.min(patch.kernel);
+                }
+            }
+        }
+        finest
     }
 }
 

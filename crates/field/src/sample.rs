@@ -34,6 +34,36 @@ pub struct SurfaceSample {
     pub finest_cell: Vec<f64>,
 }
 
+/// Cells of the region round a probe that may be thin whose faces
+/// [`SurfaceSample::with_thin`] indexes, in probe cells: the ball it reads
+/// is at most twice the floor, well within one.
+const NEAR_THIN_CELLS: f64 = 4.0;
+
+/// A triangle on a thin tube gets lattice points only when its longest
+/// edge is over this many of the wanted spacings (see `with_thin`): on a
+/// coarsely meshed tail a lattice on every triangle changed its sample
+/// enough to cost it coverage (`tests/rough_meshes.rs`'s thin tail at
+/// 2,500 vertices, 99.0% → 98.6%).
+const TUBE_LATTICE_EDGE: f64 = 4.0;
+
+/// Fewest thin probes within [`SHEET_PROBE_REACH`] probe cells of a thin
+/// tube's probe, itself among them: a tube is a row of them, a scan's
+/// fold a lone one.
+const TUBE_PROBES: usize = 2;
+
+/// Which thin parts [`SurfaceSample::with_thin`] samples at their
+/// thickness.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum ThinKinds {
+    /// Sheets thinner than the floor (wings, fins).
+    Sheets,
+    /// Tubes thinner than the floor (a vessel tree's or a neuron's
+    /// finest branches).
+    Tubes,
+    /// Both.
+    Both,
+}
+
 /// What [`SurfaceSample::with_thin_parts`] found and added.
 #[derive(Clone, Copy, Debug, Default, PartialEq, serde::Serialize)]
 pub struct ThinSampling {
@@ -66,7 +96,7 @@ impl SurfaceSample {
     }
 
     /// The sample of `cube` (this one, its first points the vertices) with
-    /// points added on the parts thinner than the kernel `rbf_radius`
+    /// points added on the sheets thinner than the kernel `rbf_radius`
     /// resolves and than `below` (the partition of unity's floor on medial
     /// radii, twice the normal offset), at most `max_points` of them.
     ///
@@ -84,11 +114,26 @@ impl SurfaceSample {
     /// normal (buried inside another part) get none. Past `max_points` the
     /// spacing is widened until the points fit.
     pub fn with_thin_parts(
+        self,
+        cube: &TriMesh,
+        rbf_radius: f64,
+        below: f64,
+        max_points: usize,
+    ) -> (Self, ThinSampling) {
+        self.with_thin(cube, rbf_radius, below, max_points, ThinKinds::Sheets)
+    }
+
+    /// [`SurfaceSample::with_thin_parts`] for the parts of `kinds`: a tube
+    /// under the floor gets its own kernel as a sheet does, and the same
+    /// sample at its thickness, where the shared sample has two or three
+    /// points round it and no maximum inside.
+    pub fn with_thin(
         mut self,
         cube: &TriMesh,
         rbf_radius: f64,
         below: f64,
         max_points: usize,
+        kinds: ThinKinds,
     ) -> (Self, ThinSampling) {
         use rayon::prelude::*;
         let thin_share = crate::PouParams::default().thin_share;
@@ -100,8 +145,39 @@ impl SurfaceSample {
         let probe_cell = rbf_radius / 3.0;
         // Thinned uniformly: the probes are of the mesh as it came.
         let (probes, coherence) = self.thinned_with_coherence(probe_cell);
-        let surface = rbfskel_mesh::spatial::SurfaceDistance::new(cube);
         let probe_index = rbfskel_mesh::spatial::PointIndex::new(&probes.points);
+        // The faces are indexed only near probes that may be thin, with a
+        // probe facing back within the floor's reach across (the two sides
+        // of a part thinner than a probe cell are probes of one cell): a
+        // scan of millions of vertices has few or none, and indexing all
+        // of its faces cost a third of a second at 1.66M.
+        let near_thin: Vec<DVec3> = (0..probes.len())
+            .into_par_iter()
+            .filter(|&i| {
+                let (p, n) = (probes.points[i], probes.normals[i]);
+                probe_index
+                    .within(p - r_max * n, probe_cell + r_max)
+                    .iter()
+                    .any(|&(j, _)| probes.normals[j].dot(n) < -FACING_BACK)
+            })
+            .map(|i| probes.points[i])
+            .collect();
+        if near_thin.is_empty() {
+            return (self, info);
+        }
+        let region = NEAR_THIN_CELLS * probe_cell;
+        let cell = |p: DVec3| (p / region).floor().as_i64vec3();
+        let cells: rustc_hash::FxHashSet<glam::I64Vec3> = near_thin
+            .iter()
+            .flat_map(|&p| {
+                let c = cell(p);
+                (0..27).map(move |k| c + glam::I64Vec3::new(k % 3 - 1, k / 3 % 3 - 1, k / 9 - 1))
+            })
+            .collect();
+        let pos = cube.positions();
+        let near: Vec<bool> =
+            cube.triangles().par_iter().map(|t| t.iter().any(|&v| cells.contains(&cell(pos[v as usize])))).collect();
+        let surface = rbfskel_mesh::spatial::SurfaceDistance::of_part(cube, |t| near[t]);
         // The far face of a sheet is a probe of its own, as large, facing
         // the other way, across the ball (the thinning keeps a cell's two
         // sides apart); on a noisy scan the few triangles turned over in a
@@ -113,7 +189,7 @@ impl SurfaceSample {
                 probes.normals[j].dot(n) < -FACING_BACK && probes.area_vectors[j].length() > OPPOSITE_AREA * area
             })
         };
-        let thin: Vec<(DVec3, f64)> = (0..probes.len())
+        let thin: Vec<(DVec3, f64, DVec3)> = (0..probes.len())
             .into_par_iter()
             .map(|i| (i, probes.points[i], probes.normals[i]))
             .filter_map(|(i, p, n)| {
@@ -126,12 +202,14 @@ impl SurfaceSample {
                 let (r, touched) = surface.inscribed_ball(p, n, r_max);
                 let across = touched
                     .is_some_and(|(q, m)| q.distance(p) > std::f64::consts::SQRT_2 * r && m.dot(n) < -FACING_BACK);
-                (across && r < r_max * (1.0 - 1e-9) && coherence[i] > SMOOTH_FACE && faced(i, r))
-                    .then_some((p, r.max(crate::pou::MIN_SHEET_RADIUS)))
+                (across && r < r_max * (1.0 - 1e-9) && coherence[i] > SMOOTH_FACE && faced(i, r)).then_some((
+                    p,
+                    r.max(crate::pou::MIN_SHEET_RADIUS),
+                    n,
+                ))
             })
             .collect();
-        // Sheets only: a tube this thin is fitted with its floored radius,
-        // which its vertices already sample. The thin probes of a sheet
+        // Sheets, tubes or both (`kinds`). The thin probes of a sheet
         // spread in its plane, those of a tube along a line (round it
         // there is room for two or three): told apart by the middle
         // spread of the thin probes within a few probe cells.
@@ -153,8 +231,32 @@ impl SurfaceSample {
             }
             crate::pou::symmetric_eigenvalues(m)[1].max(0.0).sqrt()
         };
-        let on_sheet: Vec<bool> = thin.par_iter().map(|t| spread(t.0) > SHEET_PROBE_SPREAD * probe_cell).collect();
-        let thin: Vec<(DVec3, f64)> = thin.into_iter().zip(on_sheet).filter(|t| t.1).map(|t| t.0).collect();
+        // A tube's thin probes lie in a row, and the mesh's vertices round
+        // its ball surround it as a ring: a scan's fold is a lone probe,
+        // whose ball the vertices round it, on one side, do not surround.
+        let ring = |p: DVec3, r: f64, n: DVec3| -> bool {
+            let near = surface.vertices_within(p - r * n, 4.0 * r);
+            near.len() >= 4
+                && crate::pou::surrounded(&self.normals, &near)
+                && crate::pou::spread_like_a_tube(&self.points, &near, r)
+        };
+        let in_row = |(p, r, n): (DVec3, f64, DVec3)| {
+            index.within(p, SHEET_PROBE_REACH * probe_cell).len() >= TUBE_PROBES && ring(p, r, n)
+        };
+        let keep: Vec<Option<bool>> = thin
+            .par_iter()
+            .map(|t| {
+                let sheet = spread(t.0) > SHEET_PROBE_SPREAD * probe_cell;
+                match kinds {
+                    ThinKinds::Sheets => sheet,
+                    ThinKinds::Tubes => !sheet && in_row(*t),
+                    ThinKinds::Both => sheet || in_row(*t),
+                }
+                .then_some(sheet)
+            })
+            .collect();
+        let thin: Vec<(DVec3, f64, bool)> =
+            thin.into_iter().zip(keep).filter_map(|(t, k)| k.map(|sheet| (t.0, t.1, sheet))).collect();
         info.thin_probes = thin.len();
         if thin.is_empty() {
             return (self, info);
@@ -164,7 +266,20 @@ impl SurfaceSample {
         // Each triangle's wanted spacing: from the thinnest probe within a
         // probe cell of its nearest point to one, so a triangle larger
         // than the cell is reached from its corners and centroid alike.
-        let wanted: Vec<Option<f64>> = cube
+        // A triangle smaller than a cell of 1.5 probe cells with no corner
+        // in a cell beside a thin probe's has none within that reach: the
+        // queries are made only for the others (a scan's millions of
+        // triangles cost seconds of queries otherwise).
+        let reach = 1.5 * probe_cell;
+        let cell = |p: DVec3| (p / reach).floor().as_i64vec3();
+        let cells: rustc_hash::FxHashSet<glam::I64Vec3> = thin
+            .iter()
+            .flat_map(|&(p, _, _)| {
+                let c = cell(p);
+                (0..27).map(move |k| c + glam::I64Vec3::new(k % 3 - 1, k / 3 % 3 - 1, k / 9 - 1))
+            })
+            .collect();
+        let wanted: Vec<Option<(f64, bool)>> = cube
             .triangles()
             .par_iter()
             .map(|t| {
@@ -172,19 +287,29 @@ impl SurfaceSample {
                     return None;
                 }
                 let [a, b, c] = t.map(|v| pos[v as usize]);
-                let r = [a, b, c, (a + b + c) / 3.0]
+                let small = a.distance(b).max(b.distance(c)).max(c.distance(a)) < reach;
+                if small && ![a, b, c].iter().any(|&q| cells.contains(&cell(q))) {
+                    return None;
+                }
+                let (r, sheet) = [a, b, c, (a + b + c) / 3.0]
                     .iter()
                     .flat_map(|&q| index.within(q, 1.5 * probe_cell))
-                    .map(|(j, _)| thin[j].1)
-                    .fold(f64::INFINITY, f64::min);
-                r.is_finite().then_some(THIN_SAMPLE_SPACING * r)
+                    .map(|(j, _)| (thin[j].1, thin[j].2))
+                    .fold((f64::INFINITY, false), |m, t| if t.0 < m.0 { t } else { m });
+                r.is_finite().then_some((THIN_SAMPLE_SPACING * r, sheet))
             })
             .collect();
         // Lattice points of a triangle with longest edge l at spacing s:
         // m = ⌈l / s⌉ divisions, (m + 1)(m + 2)/2 points less the corners.
-        let divisions = |t: &[u32; 3], s: f64| -> usize {
+        // On a tube, only a triangle far longer than the spacing (a
+        // cylinder's side from joint to joint) gets a lattice; its
+        // vertices sample a triangle not much longer, kept at their cell.
+        let divisions = |t: &[u32; 3], (s, sheet): (f64, bool)| -> usize {
             let [a, b, c] = t.map(|v| pos[v as usize]);
             let l = a.distance(b).max(b.distance(c)).max(c.distance(a));
+            if !sheet && l <= TUBE_LATTICE_EDGE * s {
+                return 1;
+            }
             ((l / s).ceil() as usize).max(1)
         };
         let count = |m: usize| (m + 1) * (m + 2) / 2 - 3;
@@ -194,8 +319,8 @@ impl SurfaceSample {
         let mut finest = vec![f64::INFINITY; self.points.len()];
         let mut finest_spacing = f64::INFINITY;
         for (t, w) in cube.triangles().iter().zip(&wanted) {
-            let Some(s) = w.map(|s| s * widen) else { continue };
-            let mut m = divisions(t, s);
+            let Some((s, sheet)) = w.map(|(s, sheet)| (s * widen, sheet)) else { continue };
+            let mut m = divisions(t, (s, sheet));
             // A widened spacing can still overshoot on a sliver: the cap
             // is the budget's, not a lattice's.
             while info.added_points + count(m) > max_points && m > 1 {

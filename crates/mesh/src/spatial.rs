@@ -220,11 +220,21 @@ impl<'a> SurfaceDistance<'a> {
 
     /// Indexes the mesh.
     pub fn new(mesh: &'a crate::TriMesh) -> Self {
+        Self::of_part(mesh, |_| true)
+    }
+
+    /// Indexes the triangles of `mesh` that `keep` (by index) for
+    /// [`SurfaceDistance::closest`] and the queries built on it: the
+    /// surface near a few places of a large mesh, without indexing the
+    /// rest. [`SurfaceDistance::closest_exact`] still sees every triangle.
+    pub fn of_part(mesh: &'a crate::TriMesh, keep: impl Fn(usize) -> bool) -> Self {
         let n = mesh.n_vertices();
         let mut at = vec![0u32; n + 1];
-        for tri in mesh.triangles() {
-            for &v in tri {
-                at[v as usize + 1] += 1;
+        for (t, tri) in mesh.triangles().iter().enumerate() {
+            if keep(t) {
+                for &v in tri {
+                    at[v as usize + 1] += 1;
+                }
             }
         }
         for v in 0..n {
@@ -233,14 +243,25 @@ impl<'a> SurfaceDistance<'a> {
         let mut fill = at.clone();
         let mut tris_at = vec![0u32; at[n] as usize];
         for (t, tri) in mesh.triangles().iter().enumerate() {
-            for &v in tri {
-                tris_at[fill[v as usize] as usize] = t as u32;
-                fill[v as usize] += 1;
+            if keep(t) {
+                for &v in tri {
+                    tris_at[fill[v as usize] as usize] = t as u32;
+                    fill[v as usize] += 1;
+                }
             }
         }
         let vertex_of: Vec<u32> = (0..n as u32).filter(|&v| at[v as usize + 1] > at[v as usize]).collect();
         let on_surface: Vec<DVec3> = vertex_of.iter().map(|&v| mesh.positions()[v as usize]).collect();
         Self { mesh, vertices: PointIndex::new(&on_surface), vertex_of, at, tris_at, tree: std::sync::OnceLock::new() }
+    }
+
+    /// The mesh vertices on some triangle within `r` of `p`, as
+    /// `(vertex, squared distance)` sorted by vertex.
+    pub fn vertices_within(&self, p: DVec3, r: f64) -> Vec<(usize, f64)> {
+        let mut v: Vec<(usize, f64)> =
+            self.vertices.within(p, r).into_iter().map(|(k, d2)| (self.vertex_of[k] as usize, d2)).collect();
+        v.sort_unstable_by_key(|e| e.0);
+        v
     }
 
     /// Distance from `p` to the surface.

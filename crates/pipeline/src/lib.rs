@@ -402,10 +402,11 @@ fn fit_field_sampled(input: &TriMesh, params: &Params, resample: Resample) -> Re
             (sample.normals[v], sample.area_vectors[v]) = (DVec3::ZERO, DVec3::ZERO);
         }
     }
-    // Sheets thinner than the offset sampled at their thickness, when
-    // asked for, and only where the choice (made on the mesh's own
-    // sample) is the partition of unity: the global fields have one kernel
-    // and fit every vertex in the dense range.
+    // Tubes thinner than the offset sampled at their thickness, and sheets
+    // too when asked for (a noisy scan's folds cost them tens of seconds),
+    // only where the choice (made on the mesh's own sample) is the
+    // partition of unity: the global fields have one kernel and fit every
+    // vertex in the dense range.
     let mut thin_sampling = ThinSampling::default();
     let resolved = resolve(params, &sample);
     let budget = MemoryBudget {
@@ -413,13 +414,15 @@ fn fit_field_sampled(input: &TriMesh, params: &Params, resample: Resample) -> Re
         other: other_stages_memory_bytes(prepared.cube.n_vertices()),
         threads: resolved.threads,
     };
-    if params.fit.thin_sample_max_points > 0
-        && rbfskel_field::fit::choose_solver(&sample, &params.fit, &budget) == Solver::Pou
-    {
+    if rbfskel_field::fit::choose_solver(&sample, &params.fit, &budget) == Solver::Pou {
         let surface = solid.as_ref().unwrap_or(&prepared.cube);
         let floor = 2.0 * params.fit.constraints.offset;
-        (sample, thin_sampling) =
-            sample.with_thin_parts(surface, resolved.rbf_radius, floor, params.fit.thin_sample_max_points);
+        let (kinds, budget) = if params.fit.thin_sample_max_points > 0 {
+            (rbfskel_field::sample::ThinKinds::Both, params.fit.thin_sample_max_points)
+        } else {
+            (rbfskel_field::sample::ThinKinds::Tubes, rbfskel_field::fit::THIN_SAMPLE_MAX_POINTS)
+        };
+        (sample, thin_sampling) = sample.with_thin(surface, resolved.rbf_radius, floor, budget, kinds);
     }
     let prepare_seconds = t.elapsed().as_secs_f64();
     let t = Instant::now();

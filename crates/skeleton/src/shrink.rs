@@ -113,11 +113,20 @@ impl Shrunk {
     }
 }
 
+/// The ascent's step over the finest kernel near its start
+/// ([`Field::resolution`]), at most: the default step is a fifth of the
+/// smallest default kernel (0.02 of 0.1).
+pub const STEP_PER_KERNEL: f64 = 0.2;
+
 /// Climbs from one start point.
 pub fn ascend(field: &dyn Field, start: DVec3, params: &ShrinkParams) -> (DVec3, f64, Outcome) {
     let mut x = start;
     let (mut fx, mut g) = field.value_gradient(x);
-    let mut h = params.step;
+    // Where the field resolves a part finer than the step (a tube fitted
+    // at its own thickness), the step follows it: a step across the whole
+    // cross-section lands beyond its maximum.
+    let step = params.step.min(STEP_PER_KERNEL * field.resolution(start));
+    let mut h = step;
     let mut halvings = 0;
     let max_turn_cos = params.max_turn.to_radians().cos();
     let judge = |fx: f64| if fx >= params.min_value { Outcome::Converged } else { Outcome::Escaped };
@@ -134,7 +143,7 @@ pub fn ascend(field: &dyn Field, start: DVec3, params: &ShrinkParams) -> (DVec3,
         // into the shape. Judged only after `turn_after` full steps, when
         // the path has a direction.
         let travelled = x - start;
-        if travelled.length_squared() > params.turn_after * params.turn_after * params.step * params.step
+        if travelled.length_squared() > params.turn_after * params.turn_after * step * step
             && g.dot(travelled) < max_turn_cos * gl * travelled.length()
         {
             return (x, fx, judge(fx));
