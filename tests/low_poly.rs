@@ -124,12 +124,7 @@ fn a_thin_plate_beside_a_ball_gets_its_own_skeleton_and_no_failure_warning() {
     // thickness; the shared run's failures on it then say nothing about
     // the skeleton.
     let plate = TriMesh::cuboid(DVec3::new(1.0, 0.5, 0.01));
-    let ball = rbfskel_shapes::Shape {
-        name: "ball",
-        primitives: vec![rbfskel_shapes::Primitive::sphere(DVec3::new(2.2, 0.0, 0.0), 0.5)],
-        noise: None,
-    }
-    .mesh(1500);
+    let ball = rbfskel_shapes::rough::ball(DVec3::new(2.2, 0.0, 0.0), 0.5).mesh(1500);
     let m = TriMesh::concat([&plate, &ball]);
     let out = skeletonize(&m);
     let s = out.skeleton.stats();

@@ -98,9 +98,7 @@ fn a_thin_ring_beside_a_large_body_keeps_its_loop() {
 #[test]
 fn a_hollow_ball_keeps_its_cavity() {
     use glam::DVec3;
-    use rbfskel_shapes::{Primitive, Shape};
-    let ball = |r: f64| Shape { name: "ball", primitives: vec![Primitive::sphere(DVec3::ZERO, r)], noise: None };
-    let (outer, inner) = (ball(1.0).mesh(2500), ball(0.7).mesh(1500));
+    let (outer, inner) = (rough::ball(DVec3::ZERO, 1.0).mesh(2500), rough::ball(DVec3::ZERO, 0.7).mesh(1500));
     let hollow = rough::nested(&outer, &inner, true);
     let mut inside_out = hollow.clone();
     inside_out.flip_triangles(|_| true);
@@ -174,11 +172,7 @@ fn referenced(mesh: &rbfskel_mesh::TriMesh) -> usize {
 #[test]
 fn an_open_sheet_is_refused_as_enclosing_no_volume() {
     use glam::DVec3;
-    let ball = rbfskel_shapes::Shape {
-        name: "ball",
-        primitives: vec![rbfskel_shapes::Primitive::sphere(DVec3::ZERO, 1.0)],
-        noise: None,
-    };
+    let ball = rough::ball(DVec3::ZERO, 1.0);
     for vertices in [3000, 12000] {
         let cap = rough::cut_open(&ball.mesh(vertices), DVec3::new(0.0, 0.6, 0.0), -DVec3::Y);
         assert!(!cap.topology().closed);
@@ -331,12 +325,7 @@ fn the_scenes_small_tori_are_drawn_on_their_axis_circles() {
 fn compact_small_parts_are_a_point_each_and_an_elongated_one_a_segment() {
     use glam::DVec3;
     use rbfskel_mesh::TriMesh;
-    let ball = rbfskel_shapes::Shape {
-        name: "ball",
-        primitives: vec![rbfskel_shapes::Primitive::sphere(DVec3::ZERO, 0.5)],
-        noise: None,
-    }
-    .mesh(2000);
+    let ball = rough::ball(DVec3::ZERO, 0.5).mesh(2000);
     let at = |m: TriMesh, c: DVec3| m.map_positions(|p| p + c);
     let tetra = TriMesh::new(
         vec![DVec3::new(1., 1., 1.), DVec3::new(1., -1., -1.), DVec3::new(-1., 1., -1.), DVec3::new(-1., -1., 1.)],
@@ -401,11 +390,7 @@ fn a_vessel_tree_of_long_triangles_keeps_a_branch_per_tip() {
 #[test]
 fn a_tail_thinner_than_the_normal_offset_keeps_its_branch() {
     use glam::DVec3;
-    let ball = rbfskel_shapes::Shape {
-        name: "ball",
-        primitives: vec![rbfskel_shapes::Primitive::sphere(DVec3::ZERO, 0.3)],
-        noise: None,
-    };
+    let ball = rough::ball(DVec3::ZERO, 0.3);
     let tail = rbfskel_mesh::refine::split_long_edges(&rough::prism(16, 0.003, 0.5), 0.01)
         .map_positions(|p| p + DVec3::new(0.7, 0.0, 0.0));
     let mesh = rbfskel_mesh::TriMesh::concat([&ball.mesh(3000), &tail]);

@@ -51,6 +51,34 @@ const TUBE_LATTICE_EDGE: f64 = 4.0;
 /// fold a lone one.
 const TUBE_PROBES: usize = 2;
 
+/// The grid cells of size `size` that hold some of a few points or touch
+/// one that does: a point in none of them is farther than `size` from
+/// all those points, which an O(1) lookup tells where a query of the
+/// points' kd-tree per point of a large mesh would cost seconds.
+struct CellsAround {
+    size: f64,
+    cells: rustc_hash::FxHashSet<glam::I64Vec3>,
+}
+
+impl CellsAround {
+    fn new(points: &[DVec3], size: f64) -> Self {
+        let cell = |p: DVec3| (p / size).floor().as_i64vec3();
+        let cells = points
+            .iter()
+            .flat_map(|&p| {
+                let c = cell(p);
+                (0..27).map(move |k| c + glam::I64Vec3::new(k % 3 - 1, k / 3 % 3 - 1, k / 9 - 1))
+            })
+            .collect();
+        Self { size, cells }
+    }
+
+    /// Whether `p`'s cell is one of them.
+    fn holds(&self, p: DVec3) -> bool {
+        self.cells.contains(&(p / self.size).floor().as_i64vec3())
+    }
+}
+
 /// Which thin parts [`SurfaceSample::with_thin`] samples at their
 /// thickness.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -165,18 +193,10 @@ impl SurfaceSample {
         if near_thin.is_empty() {
             return (self, info);
         }
-        let region = NEAR_THIN_CELLS * probe_cell;
-        let cell = |p: DVec3| (p / region).floor().as_i64vec3();
-        let cells: rustc_hash::FxHashSet<glam::I64Vec3> = near_thin
-            .iter()
-            .flat_map(|&p| {
-                let c = cell(p);
-                (0..27).map(move |k| c + glam::I64Vec3::new(k % 3 - 1, k / 3 % 3 - 1, k / 9 - 1))
-            })
-            .collect();
+        let region = CellsAround::new(&near_thin, NEAR_THIN_CELLS * probe_cell);
         let pos = cube.positions();
         let near: Vec<bool> =
-            cube.triangles().par_iter().map(|t| t.iter().any(|&v| cells.contains(&cell(pos[v as usize])))).collect();
+            cube.triangles().par_iter().map(|t| t.iter().any(|&v| region.holds(pos[v as usize]))).collect();
         let surface = rbfskel_mesh::spatial::SurfaceDistance::of_part(cube, |t| near[t]);
         // The far face of a sheet is a probe of its own, as large, facing
         // the other way, across the ball (the thinning keeps a cell's two
@@ -271,14 +291,7 @@ impl SurfaceSample {
         // queries are made only for the others (a scan's millions of
         // triangles cost seconds of queries otherwise).
         let reach = 1.5 * probe_cell;
-        let cell = |p: DVec3| (p / reach).floor().as_i64vec3();
-        let cells: rustc_hash::FxHashSet<glam::I64Vec3> = thin
-            .iter()
-            .flat_map(|&(p, _, _)| {
-                let c = cell(p);
-                (0..27).map(move |k| c + glam::I64Vec3::new(k % 3 - 1, k / 3 % 3 - 1, k / 9 - 1))
-            })
-            .collect();
+        let around = CellsAround::new(&thin.iter().map(|t| t.0).collect::<Vec<_>>(), reach);
         let wanted: Vec<Option<(f64, bool)>> = cube
             .triangles()
             .par_iter()
@@ -288,7 +301,7 @@ impl SurfaceSample {
                 }
                 let [a, b, c] = t.map(|v| pos[v as usize]);
                 let small = a.distance(b).max(b.distance(c)).max(c.distance(a)) < reach;
-                if small && ![a, b, c].iter().any(|&q| cells.contains(&cell(q))) {
+                if small && ![a, b, c].iter().any(|&q| around.holds(q)) {
                     return None;
                 }
                 let (r, sheet) = [a, b, c, (a + b + c) / 3.0]

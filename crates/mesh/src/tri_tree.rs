@@ -6,9 +6,8 @@
 //! threads.
 //!
 //! Why not a crate: kiddo indexes points only, and the triangle trees that
-//! crates offer (parry's, rstar's bulk load) either pull in nalgebra or
-//! build on one thread, which at the 3.3M triangles of a 1.66M-vertex scan
-//! costs seconds.
+//! crates offer either pull in nalgebra (parry) or build on one thread
+//! (rstar's bulk load), where this tree's splits run in parallel.
 
 use glam::DVec3;
 

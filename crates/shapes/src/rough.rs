@@ -558,13 +558,17 @@ pub fn post_under_bar() -> TriMesh {
     rbfskel_mesh::from_arrays(both.positions().to_vec(), &faces).expect("two boxes are a valid mesh").mesh
 }
 
+/// A ball: a swept sphere of zero length, meshed by [`Shape::mesh`].
+pub fn ball(centre: DVec3, radius: f64) -> Shape {
+    Shape { name: "ball", primitives: vec![Primitive::sphere(centre, radius)], noise: None }
+}
+
 /// A ball of radius 1 (meshed with about `vertices` vertices) with a
 /// 24-sided [`prism`] of radius 0.15 and length 4 through its centre:
 /// two shells, the prism's sides slivers as long as it is, whose union's
 /// skeleton is the prism's axis.
 pub fn skewer(vertices: usize) -> TriMesh {
-    let ball = Shape { name: "ball", primitives: vec![Primitive::sphere(DVec3::ZERO, 1.0)], noise: None };
-    nested(&ball.mesh(vertices), &prism(24, 0.15, 2.0), false)
+    nested(&ball(DVec3::ZERO, 1.0).mesh(vertices), &prism(24, 0.15, 2.0), false)
 }
 
 /// A torus around the z axis (radii `big` and `small`) as CAD exports
