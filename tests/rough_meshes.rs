@@ -368,17 +368,40 @@ fn compact_small_parts_are_a_point_each_and_an_elongated_one_a_segment() {
 /// to one path (2 leaves, 21% coverage).
 #[test]
 fn a_vessel_tree_of_long_triangles_keeps_a_branch_per_tip() {
-    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("data/hard");
-    let (mesh, _) = rbfskel_mesh::read(&root.join("vessel_tree.ply")).expect("the shipped vessel tree reads");
-    let out = run(&mesh, &Params::default(), &NoProgress).expect("runs");
+    let (out, t) = run_hard("vessel_tree");
     let s = out.skeleton.stats();
     assert_eq!((s.components, s.loops), (1, 0), "{s:?}");
     assert!((31..=34).contains(&s.leaves), "{} leaves for 33", s.leaves);
-    let json = std::fs::read_to_string(root.join("vessel_tree.truth.json")).expect("its truth reads");
+    assert!(t.coverage >= 0.95, "coverage {:.3}", t.coverage);
+    assert!(t.mean_dist_r <= 0.1, "mean distance {:.3} r", t.mean_dist_r);
+}
+
+/// A neuron as a boolean union gives it (`data/hard/neuron.ply`: a soma
+/// and five dendrites of three forks, tips of radius 0.0084, each
+/// cylinder's sides single triangles): one body, so one skeleton, with a
+/// leaf per tip. The field has no maximum over stretches of the finest
+/// dendrites, and the clusters on either side of such a gap were joined
+/// only by straight segments, none of which stays inside round a fork:
+/// the skeleton came in 3 pieces (92.6% coverage).
+#[test]
+fn a_neuron_whose_finest_dendrites_the_field_misses_is_one_skeleton() {
+    let (out, t) = run_hard("neuron");
+    let s = out.skeleton.stats();
+    assert_eq!((s.components, s.loops), (1, 0), "{s:?}");
+    assert!((37..=43).contains(&s.leaves), "{} leaves for 40", s.leaves);
+    assert!(t.coverage >= 0.95, "coverage {:.3}", t.coverage);
+}
+
+/// The run on `data/hard/NAME.ply` with the defaults, and its skeleton
+/// against `NAME.truth.json`.
+fn run_hard(name: &str) -> (rbfskel_pipeline::Output, rbfskel_eval::TruthReport) {
+    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("data/hard");
+    let (mesh, _) = rbfskel_mesh::read(&root.join(format!("{name}.ply"))).expect("the shipped mesh reads");
+    let out = run(&mesh, &Params::default(), &NoProgress).expect("runs");
+    let json = std::fs::read_to_string(root.join(format!("{name}.truth.json"))).expect("its truth reads");
     let truth = rbfskel_eval::Truth::from_json(&json).expect("its truth parses");
     let t = compare_truth(&out.skeleton, &truth);
-    assert!(t.coverage >= 0.93, "coverage {:.3}", t.coverage);
-    assert!(t.mean_dist_r <= 0.1, "mean distance {:.3} r", t.mean_dist_r);
+    (out, t)
 }
 
 /// A tail a fifth of the normal offset thick (radius 0.003 on a ball of

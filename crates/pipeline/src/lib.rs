@@ -651,6 +651,7 @@ fn run_sampled(
         &edges,
         &bodies,
         &shrunk,
+        &normals,
         params,
         &resolved,
     );

@@ -13,7 +13,7 @@ use rbfskel_skeleton::centre::{self, SurfaceSamples};
 use rbfskel_skeleton::cluster;
 use rbfskel_skeleton::prune::{PruneParams, PruneStats};
 use rbfskel_skeleton::snake::SnakeParams;
-use rbfskel_skeleton::{connect, prune, shrink, Skeleton};
+use rbfskel_skeleton::{bridge, connect, prune, shrink, Skeleton};
 
 /// What the skeleton stage made.
 pub(crate) struct Built {
@@ -48,6 +48,7 @@ pub(crate) fn build(
     et: &EdgeTopology,
     bodies: &Bodies,
     shrunk: &shrink::Shrunk,
+    normals: &[DVec3],
     params: &Params,
     resolved: &Resolved,
 ) -> Built {
@@ -119,6 +120,39 @@ pub(crate) fn build(
         }
     }
     let (graph, _) = connect::join_body_pieces(&clusters.centres, &graph, &group, &inside, params.shrink.step);
+    // What straight segments could not join is bridged along the surface,
+    // through the medial points of the vertices between the pieces.
+    let surface_edges: std::borrow::Cow<[[u32; 2]]> = if bodies.seams.is_empty() {
+        (&et.edges[..]).into()
+    } else {
+        et.edges.iter().chain(&bodies.seams).copied().collect::<Vec<_>>().into()
+    };
+    let lift = |v: u32| {
+        let (p, n) = (cube.positions()[v as usize], normals[v as usize]);
+        let c = p - dist.inscribed_radius(p, n, 1.0) * n;
+        (n.is_finite() && n != DVec3::ZERO && inside.winding(c) > 0.5).then_some(c)
+    };
+    let on = bridge::Surface { positions: cube.positions(), edges: &surface_edges, vertex_body: &bodies.vertex_body };
+    let (graph, n_bridges) = bridge::bridge_body_pieces(
+        &mut clusters,
+        &graph,
+        &on,
+        &lift,
+        &|pts| inside.flags(pts),
+        params.shrink.step,
+        resolved.cluster_range,
+    );
+    if let Some(places) = field_places.as_mut() {
+        places.extend_from_slice(&clusters.centres[places.len()..]);
+    }
+    if n_bridges > 0 {
+        group = vec![0u32; clusters.centres.len()];
+        for (v, c) in clusters.of_point.iter().enumerate() {
+            if let Some(c) = c {
+                group[*c as usize] = bodies.vertex_body[v];
+            }
+        }
+    }
     let radius: Vec<f64> = clusters.centres.par_iter().map(|&c| distance(c)).collect();
     // The genus is the solid's: a shell buried inside another or a wall
     // inside one is no part of its boundary.

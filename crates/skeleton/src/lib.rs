@@ -5,6 +5,7 @@
 //! Every stage is a plain function of the previous stage's output; the order
 //! of the stages is known only to the `rbfskel` facade's pipeline.
 
+pub mod bridge;
 pub mod centre;
 pub mod cluster;
 pub mod connect;

@@ -1,0 +1,315 @@
+//! Joining a body's pieces along its surface, through the parts the field
+//! left without a maximum.
+//!
+//! A body is one solid, so its skeleton is one graph; but where a part is
+//! thinner than the field resolves (a dendrite's tip, a vessel's finest
+//! branches), its vertices' ascents fail over a stretch, no cluster lies
+//! there and no mesh edge links the clusters on either side.
+//! [`crate::connect::join_body_pieces`] joins such pieces by straight
+//! segments inside the solid; along a curved or forked part none stays
+//! inside, and the piece stayed apart (a neuron of one body gave three
+//! components). Here the gap is crossed where the surface crosses it: the
+//! shortest path over mesh edges from the piece to another piece of the
+//! same body, each vertex on it lifted to the centre of its inscribed
+//! ball (the medial point the failed ascent was climbing to), the lifted
+//! chain thinned to the cluster spacing and taken only if it stays inside.
+//! Nothing else moves: a body whose graph is one piece is left as it is.
+
+use crate::cluster::Clusters;
+use crate::connect::ClusterGraph;
+use crate::graph::paths::{dijkstra, union, Adjacency, Search};
+use glam::DVec3;
+use rbfskel_mesh::union_find::find;
+
+/// The mesh a body's pieces are bridged over.
+pub struct Surface<'a> {
+    /// Vertex positions.
+    pub positions: &'a [DVec3],
+    /// Vertex pairs a path may step along: the mesh's edges and the seams
+    /// where one part enters another.
+    pub edges: &'a [[u32; 2]],
+    /// The body of each vertex (`u32::MAX`: none, never stepped on).
+    pub vertex_body: &'a [u32],
+}
+
+/// Bridges the pieces of each body's cluster graph `g` over `surface`
+/// (see the module doc). `clusters.of_point` maps the surface's vertices
+/// to clusters; `lift(v)` is vertex `v`'s medial point, `None` where that
+/// is not inside; `inside(points)` flags the points in the solid, and a
+/// bridge's segments are sampled every `step`; `spacing` is the distance
+/// between the clusters a bridge adds (the cluster range). A bridge's
+/// vertices join its new clusters, each the one at or before it along the
+/// path. Pieces are taken smallest first cluster index first, each bridged
+/// to the nearest other piece along the surface; deterministic. Returns
+/// the graph with the bridges' links and the number of bridges.
+pub fn bridge_body_pieces(
+    clusters: &mut Clusters,
+    g: &ClusterGraph,
+    surface: &Surface,
+    lift: &(dyn Fn(u32) -> Option<DVec3> + Sync),
+    inside: &dyn Fn(&[DVec3]) -> Vec<bool>,
+    step: f64,
+    spacing: f64,
+) -> (ClusterGraph, usize) {
+    let n_clusters = clusters.centres.len();
+    let mut body_of = cluster_bodies(clusters, surface.vertex_body);
+    let mut parent: Vec<u32> = (0..n_clusters as u32).collect();
+    for l in &g.links {
+        union(&mut parent, l[0], l[1]);
+    }
+    let mut out = g.clone();
+    if !has_split_body(&mut parent, &body_of) {
+        return (out, 0);
+    }
+    let n = surface.positions.len();
+    let root = n as u32;
+    let n_edges = surface.edges.len() as u32;
+    let mut adj = Adjacency::new(n + 1, surface.edges, None);
+    let mut tried = vec![false; n_clusters];
+    let mut bridges = 0;
+    // The first piece (by its lowest cluster) of a body still split that
+    // has not been tried.
+    while let Some(piece) = next_piece(&mut parent, &body_of, &tried) {
+        tried[piece as usize] = true;
+        let body = body_of[piece as usize];
+        let sources: Vec<u32> = (0..n as u32)
+            .filter(|&v| clusters.of_point[v as usize].is_some_and(|c| find(&mut parent, c) == piece))
+            .collect();
+        adj.nodes[n] = sources.clone();
+        adj.links[n] = (0..sources.len() as u32).map(|k| n_edges + k).collect();
+        let search = Search { adj: &adj, limit: f64::INFINITY, prefer_lower_link: true };
+        let mut target = None;
+        let reached = dijkstra(
+            &search,
+            root,
+            |k, from, to| {
+                if k >= n_edges {
+                    return Some(0.0);
+                }
+                (surface.vertex_body[to as usize] == body)
+                    .then(|| surface.positions[from as usize].distance(surface.positions[to as usize]))
+            },
+            |s| {
+                if s.node == root {
+                    return true;
+                }
+                let other = clusters.of_point[s.node as usize]
+                    .filter(|&c| body_of[c as usize] == body && find(&mut parent, c) != piece);
+                if other.is_some() {
+                    target = Some(s.node);
+                    return false;
+                }
+                true
+            },
+        );
+        let Some(target) = target else { continue };
+        // The path, target back to its source, then turned round.
+        let mut path = vec![target];
+        let mut v = target;
+        while let Some((_, Some(k))) = reached.get(&v).copied() {
+            if k >= n_edges {
+                break;
+            }
+            let [a, b] = surface.edges[k as usize];
+            v = if a == v { b } else { a };
+            path.push(v);
+        }
+        path.reverse();
+        let (from, to) = (clusters.of_point[path[0] as usize].unwrap(), clusters.of_point[target as usize].unwrap());
+        let inner = &path[1..path.len() - 1];
+        let ends = (clusters.centres[from as usize], clusters.centres[to as usize]);
+        let Some((points, member)) = thinned_chain(inner, lift, inside, ends, step, spacing) else {
+            continue;
+        };
+        let first_new = clusters.centres.len() as u32;
+        for (k, &p) in points.iter().enumerate() {
+            clusters.centres.push(p);
+            clusters.peak_value.push(f64::NEG_INFINITY);
+            clusters.size.push(member.iter().filter(|&&m| m == k).count() as u32);
+            parent.push(first_new + k as u32);
+            body_of.push(body);
+        }
+        for (&v, &m) in inner.iter().zip(&member) {
+            if m != usize::MAX {
+                clusters.of_point[v as usize] = Some(first_new + m as u32);
+            }
+        }
+        let ids: Vec<u32> =
+            std::iter::once(from).chain((0..points.len() as u32).map(|k| first_new + k)).chain([to]).collect();
+        for w in ids.windows(2) {
+            out.links.push([w[0].min(w[1]), w[0].max(w[1])]);
+            out.support.push(0);
+            union(&mut parent, w[0], w[1]);
+        }
+        tried.resize(parent.len(), true);
+        bridges += 1;
+    }
+    let mut both: Vec<([u32; 2], u32)> = out.links.into_iter().zip(out.support).collect();
+    both.sort_unstable();
+    both.dedup_by_key(|x| x.0);
+    (ClusterGraph { links: both.iter().map(|x| x.0).collect(), support: both.iter().map(|x| x.1).collect() }, bridges)
+}
+
+/// The body of each cluster, from its members' (`u32::MAX` for none).
+fn cluster_bodies(clusters: &Clusters, vertex_body: &[u32]) -> Vec<u32> {
+    let mut body = vec![u32::MAX; clusters.centres.len()];
+    for (v, c) in clusters.of_point.iter().enumerate() {
+        if let (Some(c), Some(&b)) = (c, vertex_body.get(v)) {
+            body[*c as usize] = b;
+        }
+    }
+    body
+}
+
+/// Whether some body's clusters lie in more than one piece.
+fn has_split_body(parent: &mut [u32], body_of: &[u32]) -> bool {
+    let mut first: std::collections::BTreeMap<u32, u32> = std::collections::BTreeMap::new();
+    for c in 0..body_of.len() as u32 {
+        let r = find(parent, c);
+        if body_of[c as usize] != u32::MAX && *first.entry(body_of[c as usize]).or_insert(r) != r {
+            return true;
+        }
+    }
+    false
+}
+
+/// The root of the first untried piece of a body still in several pieces.
+fn next_piece(parent: &mut [u32], body_of: &[u32], tried: &[bool]) -> Option<u32> {
+    let mut roots: std::collections::BTreeMap<u32, std::collections::BTreeSet<u32>> = Default::default();
+    for c in 0..body_of.len() as u32 {
+        if body_of[c as usize] != u32::MAX {
+            let r = find(parent, c);
+            roots.entry(body_of[c as usize]).or_default().insert(r);
+        }
+    }
+    roots.values().filter(|r| r.len() > 1).flat_map(|r| r.iter().copied()).filter(|&r| !tried[r as usize]).min()
+}
+
+/// The lifted points of the path's inner vertices, thinned: from `start`,
+/// the chain runs to the farthest next lifted point that keeps the
+/// segment inside the solid (sampled every `step`) and no longer than
+/// `spacing`, and last to `end`. Thinned by the solid itself rather than by
+/// one spacing: round a fork of tubes thinner than the cluster range the
+/// chain keeps every vertex's point it needs. With which point each vertex
+/// joins (`usize::MAX`: none, its lift is not inside or comes before the
+/// first point). `None` when no chain stays inside.
+fn thinned_chain(
+    inner: &[u32],
+    lift: &(dyn Fn(u32) -> Option<DVec3> + Sync),
+    inside: &dyn Fn(&[DVec3]) -> Vec<bool>,
+    (start, end): (DVec3, DVec3),
+    step: f64,
+    spacing: f64,
+) -> Option<(Vec<DVec3>, Vec<usize>)> {
+    let lifted: Vec<(usize, DVec3)> = inner.iter().enumerate().filter_map(|(i, &v)| lift(v).map(|p| (i, p))).collect();
+    let clear = |a: DVec3, b: DVec3| {
+        let n = (a.distance(b) / step).ceil().max(1.0) as usize;
+        let pts: Vec<DVec3> = (1..n).map(|k| a.lerp(b, k as f64 / n as f64)).collect();
+        inside(&pts).iter().all(|&f| f)
+    };
+    let mut kept: Vec<usize> = Vec::new();
+    let mut cur = start;
+    let mut j = 0;
+    while j < lifted.len() {
+        if cur.distance(end) <= spacing && clear(cur, end) {
+            break;
+        }
+        let mut far = None;
+        for (k, &(_, p)) in lifted.iter().enumerate().skip(j) {
+            if cur.distance(p) > spacing && far.is_some() || !clear(cur, p) {
+                break;
+            }
+            far = Some(k);
+        }
+        let k = far?;
+        kept.push(k);
+        cur = lifted[k].1;
+        j = k + 1;
+    }
+    if !clear(cur, end) {
+        return None;
+    }
+    let points: Vec<DVec3> = kept.iter().map(|&k| lifted[k].1).collect();
+    let mut member = vec![usize::MAX; inner.len()];
+    for (m, &k) in kept.iter().enumerate() {
+        let to = kept.get(m + 1).map_or(inner.len(), |&n| lifted[n].0);
+        for slot in &mut member[lifted[k].0..to] {
+            *slot = m;
+        }
+    }
+    Some((points, member))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Bridges a strip of 11 surface vertices along x, 1 above an axis
+    /// at y = 0 that every vertex lifts to: the first two and last two
+    /// climbed to a cluster each, the rest failed. `body` gives each
+    /// vertex's body, `inside` the solid. Returns the strip's positions,
+    /// the clusters after and the bridged graph and count.
+    fn bridged(body: &[u32], inside: &dyn Fn(&[DVec3]) -> Vec<bool>) -> (Vec<DVec3>, Clusters, ClusterGraph, usize) {
+        let n = 11u32;
+        let positions: Vec<DVec3> = (0..n).map(|i| DVec3::new(i as f64 / (n - 1) as f64, 1.0, 0.0)).collect();
+        let edges: Vec<[u32; 2]> = (0..n - 1).map(|i| [i, i + 1]).collect();
+        let mut of_point = vec![None; n as usize];
+        for v in [0, 1] {
+            of_point[v] = Some(0);
+        }
+        for v in [n - 2, n - 1] {
+            of_point[v as usize] = Some(1);
+        }
+        let mut clusters = Clusters {
+            centres: vec![DVec3::new(0.05, 0.0, 0.0), DVec3::new(0.95, 0.0, 0.0)],
+            peak_value: vec![1.0, 1.0],
+            of_point,
+            size: vec![2, 2],
+        };
+        let surface = Surface { positions: &positions, edges: &edges, vertex_body: body };
+        let axis = |v: u32| Some(DVec3::new(positions[v as usize].x, 0.0, 0.0));
+        let (g, bridges) =
+            bridge_body_pieces(&mut clusters, &ClusterGraph::default(), &surface, &axis, inside, 0.01, 0.3);
+        (positions, clusters, g, bridges)
+    }
+
+    #[test]
+    fn pieces_of_one_body_are_bridged_along_the_axis_under_the_failed_vertices() {
+        let inside = |pts: &[DVec3]| pts.iter().map(|p| p.y.abs() < 0.5).collect();
+        let (positions, clusters, g, n) = bridged(&[0; 11], &inside);
+        assert_eq!(n, 1);
+        // A chain from cluster 0 to cluster 1 through the new ones.
+        let mut parent: Vec<u32> = (0..clusters.centres.len() as u32).collect();
+        for l in &g.links {
+            union(&mut parent, l[0], l[1]);
+        }
+        assert_eq!(find(&mut parent, 1), find(&mut parent, 0));
+        assert_eq!(g.links.len(), clusters.centres.len() - 1);
+        assert!(clusters.centres.len() >= 4, "{} clusters", clusters.centres.len());
+        for c in &clusters.centres[2..] {
+            assert!(c.y.abs() < 1e-12 && c.x > 0.05 && c.x < 0.95, "{c}");
+        }
+        // The failed vertices now map to the bridge's clusters, each near its own.
+        for (p, c) in positions.iter().zip(&clusters.of_point).take(8).skip(3) {
+            let c = c.expect("mapped");
+            assert!(c >= 2 && (clusters.centres[c as usize].x - p.x).abs() <= 0.3);
+        }
+    }
+
+    #[test]
+    fn a_bridge_that_would_leave_the_solid_is_not_built() {
+        // A gap in the solid across the middle.
+        let inside = |pts: &[DVec3]| pts.iter().map(|p| !(0.45..0.55).contains(&p.x)).collect();
+        let (_, clusters, g, n) = bridged(&[0; 11], &inside);
+        assert_eq!((n, g.links.len(), clusters.centres.len()), (0, 0, 2));
+        assert!(clusters.of_point[2..9].iter().all(|c| c.is_none()));
+    }
+
+    #[test]
+    fn no_path_is_taken_over_another_body() {
+        let mut body = vec![0; 11];
+        body[5] = 1;
+        let (_, clusters, g, n) = bridged(&body, &|pts: &[DVec3]| vec![true; pts.len()]);
+        assert_eq!((n, g.links.len(), clusters.centres.len()), (0, 0, 2));
+    }
+}
