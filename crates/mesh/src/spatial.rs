@@ -160,11 +160,16 @@ impl BoxTree {
         Self { order, nodes }
     }
 
-    /// The closest point of `mesh`'s triangles to `p`, its distance and
-    /// triangle: depth first, nearer child first, skipping every box
-    /// farther than the best so far. Ties go to the triangle met first in
-    /// the tree's fixed order.
-    fn closest(&self, mesh: &crate::TriMesh, p: DVec3) -> Option<(DVec3, f64, u32)> {
+    /// The closest point to `p` of `mesh`'s triangles `abc` that `keep`,
+    /// its distance and triangle: depth first, nearer child first,
+    /// skipping every box farther than the best so far. Ties go to the
+    /// triangle met first in the tree's fixed order.
+    fn closest(
+        &self,
+        mesh: &crate::TriMesh,
+        p: DVec3,
+        keep: impl Fn(DVec3, DVec3, DVec3) -> bool,
+    ) -> Option<(DVec3, f64, u32)> {
         if self.nodes.is_empty() || !p.is_finite() {
             return None;
         }
@@ -191,7 +196,7 @@ impl BoxTree {
                     let [a, b, c] = tris[t as usize].map(|v| pos[v as usize]);
                     // The triangle's box first: most of a leaf's
                     // triangles are farther than the best so far.
-                    if p.distance_squared(p.clamp(a.min(b).min(c), a.max(b).max(c))) > best2 {
+                    if p.distance_squared(p.clamp(a.min(b).min(c), a.max(b).max(c))) > best2 || !keep(a, b, c) {
                         continue;
                     }
                     let q = closest_point_on_triangle(p, a, b, c);
@@ -279,7 +284,11 @@ impl<'a> SurfaceDistance<'a> {
     /// type's doc): what sphere tracing needs, whose every step must stay
     /// short of the surface.
     pub fn closest_exact(&self, p: DVec3) -> Option<(DVec3, f64)> {
-        self.tree.get_or_init(|| BoxTree::new(self.mesh)).closest(self.mesh, p).map(|(q, d, _)| (q, d))
+        self.exact_tree().closest(self.mesh, p, |_, _, _| true).map(|(q, d, _)| (q, d))
+    }
+
+    fn exact_tree(&self) -> &BoxTree {
+        self.tree.get_or_init(|| BoxTree::new(self.mesh))
     }
 
     /// [`SurfaceDistance::closest`] among the triangles `abc` that `keep`.
@@ -318,11 +327,17 @@ impl SurfaceDistance<'_> {
     /// whose outward normal is `n`. This leaves out the triangles at a
     /// sharp edge or corner, which cut into any ball tangent there and
     /// would shrink it to nothing.
-    fn closest_facing(&self, p: DVec3, n: DVec3, opposition: f64) -> Option<(DVec3, f64, u32)> {
-        self.closest_triangle_among(p, |a, b, c| {
+    /// Exactly (over the tree of every triangle) where `exact`.
+    fn closest_facing(&self, p: DVec3, n: DVec3, opposition: f64, exact: bool) -> Option<(DVec3, f64, u32)> {
+        let facing = |a: DVec3, b: DVec3, c: DVec3| {
             let m = (b - a).cross(c - a);
             m.dot(n) < -opposition * m.length()
-        })
+        };
+        if exact {
+            self.exact_tree().closest(self.mesh, p, facing)
+        } else {
+            self.closest_triangle_among(p, facing)
+        }
     }
 
     /// Radius of the largest ball inside the surface tangent at `p` with
@@ -343,7 +358,7 @@ impl SurfaceDistance<'_> {
     /// nearby face at a crease, a sliver or a scan's bump touches it beside
     /// `p`, or on a face turned aside.
     pub fn inscribed_ball(&self, p: DVec3, n: DVec3, max_r: f64) -> (f64, Option<(DVec3, DVec3)>) {
-        self.inscribed_ball_across(p, n, max_r, 0.0)
+        self.inscribed_ball_across(p, n, max_r, 0.0, false)
     }
 
     /// [`SurfaceDistance::inscribed_radius`] against only the triangles
@@ -352,10 +367,26 @@ impl SurfaceDistance<'_> {
     /// edge beside it (on a box, within d of an edge the ball against every
     /// face turned back is d; the faces there are turned aside by 90°).
     pub fn thickness_across(&self, p: DVec3, n: DVec3, max_r: f64, opposition: f64) -> f64 {
-        self.inscribed_ball_across(p, n, max_r, opposition).0
+        self.inscribed_ball_across(p, n, max_r, opposition, false).0
     }
 
-    fn inscribed_ball_across(&self, p: DVec3, n: DVec3, max_r: f64, opposition: f64) -> (f64, Option<(DVec3, DVec3)>) {
+    /// [`SurfaceDistance::inscribed_radius`] against every triangle facing
+    /// back, exactly ([`SurfaceDistance::closest_exact`]'s tree): among
+    /// triangles far longer than the part is thick, those round the
+    /// nearest vertices miss the wall across and the ball passes through
+    /// it. Used where a point is placed on the ball's centre.
+    pub fn inscribed_radius_exact(&self, p: DVec3, n: DVec3, max_r: f64) -> f64 {
+        self.inscribed_ball_across(p, n, max_r, 0.0, true).0
+    }
+
+    fn inscribed_ball_across(
+        &self,
+        p: DVec3,
+        n: DVec3,
+        max_r: f64,
+        opposition: f64,
+        exact: bool,
+    ) -> (f64, Option<(DVec3, DVec3)>) {
         let mut r = max_r;
         let mut touched = None;
         for _ in 0..40 {
@@ -364,7 +395,7 @@ impl SurfaceDistance<'_> {
             if !c.is_finite() {
                 return (r, touched);
             }
-            let Some((q, d, t)) = self.closest_facing(c, n, opposition) else { return (r, touched) };
+            let Some((q, d, t)) = self.closest_facing(c, n, opposition, exact) else { return (r, touched) };
             if d >= r * (1.0 - 1e-9) {
                 break;
             }
@@ -497,6 +528,21 @@ mod tests {
         let quads = [[0, 2, 3, 1], [4, 5, 7, 6], [0, 1, 5, 4], [2, 6, 7, 3], [0, 4, 6, 2], [1, 3, 7, 5]];
         let tris = quads.iter().flat_map(|q| [[q[0], q[1], q[2]], [q[0], q[2], q[3]]]).collect();
         crate::TriMesh::new(p, tris).expect("a box").0
+    }
+
+    /// A thin tube of long triangles (a torus of 8 rings): from the middle
+    /// of a side, the wall across is on triangles of no nearby vertex (the
+    /// ball against those round the nearest vertices reads its cap, 1).
+    #[test]
+    fn the_exact_inscribed_ball_of_a_tube_of_long_triangles_is_its_radius() {
+        let m = crate::TriMesh::torus(0.5, 0.01, 8, 16);
+        let sd = SurfaceDistance::new(&m);
+        let (a, b) = (m.positions()[0], m.positions()[16]);
+        let p = (a + b) / 2.0;
+        let n = DVec3::new(p.x, p.y, 0.0).normalize();
+        let r = sd.inscribed_radius_exact(p, n, 1.0);
+        // The sides there are chords, cos(π/8) of the tube's 0.02 apart.
+        assert!((0.0088..=0.0093).contains(&r), "{r}");
     }
 
     #[test]

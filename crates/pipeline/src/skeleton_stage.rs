@@ -129,7 +129,7 @@ pub(crate) fn build(
     };
     let lift = |v: u32| {
         let (p, n) = (cube.positions()[v as usize], normals[v as usize]);
-        let c = p - dist.inscribed_radius(p, n, 1.0) * n;
+        let c = p - dist.inscribed_radius_exact(p, n, 1.0) * n;
         (n.is_finite() && n != DVec3::ZERO && inside.winding(c) > 0.5).then_some(c)
     };
     let on = bridge::Surface { positions: cube.positions(), edges: &surface_edges, vertex_body: &bodies.vertex_body };

@@ -32,6 +32,10 @@ pub struct Surface<'a> {
     pub vertex_body: &'a [u32],
 }
 
+/// Vertices of other pieces, each of a different cluster, a piece's search
+/// along the surface collects before its bridges are tried, nearest first.
+pub const BRIDGE_TARGETS: usize = 8;
+
 /// Bridges the pieces of each body's cluster graph `g` over `surface`
 /// (see the module doc). `clusters.of_point` maps the surface's vertices
 /// to clusters; `lift(v)` is vertex `v`'s medial point, `None` where that
@@ -40,7 +44,8 @@ pub struct Surface<'a> {
 /// between the clusters a bridge adds (the cluster range). A bridge's
 /// vertices join its new clusters, each the one at or before it along the
 /// path. Pieces are taken smallest first cluster index first, each bridged
-/// to the nearest other piece along the surface; deterministic. Returns
+/// to the nearest other piece along the surface whose chain stays inside
+/// (of the [`BRIDGE_TARGETS`] nearest); deterministic. Returns
 /// the graph with the bridges' links and the number of bridges.
 pub fn bridge_body_pieces(
     clusters: &mut Clusters,
@@ -72,13 +77,22 @@ pub fn bridge_body_pieces(
     while let Some(piece) = next_piece(&mut parent, &body_of, &tried) {
         tried[piece as usize] = true;
         let body = body_of[piece as usize];
-        let sources: Vec<u32> = (0..n as u32)
-            .filter(|&v| clusters.of_point[v as usize].is_some_and(|c| find(&mut parent, c) == piece))
-            .collect();
+        // Each vertex's piece (its cluster's root), for the search.
+        let piece_of: Vec<u32> =
+            clusters.of_point.iter().map(|c| c.map_or(u32::MAX, |c| find(&mut parent, c))).collect();
+        let sources: Vec<u32> = (0..n as u32).filter(|&v| piece_of[v as usize] == piece).collect();
         adj.nodes[n] = sources.clone();
         adj.links[n] = (0..sources.len() as u32).map(|k| n_edges + k).collect();
         let search = Search { adj: &adj, limit: f64::INFINITY, prefer_lower_link: true };
-        let mut target = None;
+        let other = |v: u32| {
+            let r = piece_of[v as usize];
+            r != u32::MAX && r != piece && body_of[r as usize] == body
+        };
+        // The nearest vertices of other pieces, one per cluster: the
+        // nearest one's path can cut a fork's crotch outside where a
+        // farther one's runs along the tube.
+        let mut targets: Vec<u32> = Vec::new();
+        let mut seen = std::collections::BTreeSet::new();
         let reached = dijkstra(
             &search,
             root,
@@ -86,41 +100,37 @@ pub fn bridge_body_pieces(
                 if k >= n_edges {
                     return Some(0.0);
                 }
-                (surface.vertex_body[to as usize] == body)
+                // Paths end at another piece, never pass through one.
+                (surface.vertex_body[to as usize] == body && !other(from))
                     .then(|| surface.positions[from as usize].distance(surface.positions[to as usize]))
             },
             |s| {
-                if s.node == root {
-                    return true;
+                if s.node != root && other(s.node) && seen.insert(clusters.of_point[s.node as usize]) {
+                    targets.push(s.node);
                 }
-                let other = clusters.of_point[s.node as usize]
-                    .filter(|&c| body_of[c as usize] == body && find(&mut parent, c) != piece);
-                if other.is_some() {
-                    target = Some(s.node);
-                    return false;
-                }
-                true
+                targets.len() < BRIDGE_TARGETS
             },
         );
-        let Some(target) = target else { continue };
-        // The path, target back to its source, then turned round.
-        let mut path = vec![target];
-        let mut v = target;
-        while let Some((_, Some(k))) = reached.get(&v).copied() {
-            if k >= n_edges {
-                break;
+        let found = targets.iter().find_map(|&target| {
+            // The path, target back to its source, then turned round.
+            let mut path = vec![target];
+            let mut v = target;
+            while let Some((_, Some(k))) = reached.get(&v).copied() {
+                if k >= n_edges {
+                    break;
+                }
+                let [a, b] = surface.edges[k as usize];
+                v = if a == v { b } else { a };
+                path.push(v);
             }
-            let [a, b] = surface.edges[k as usize];
-            v = if a == v { b } else { a };
-            path.push(v);
-        }
-        path.reverse();
-        let (from, to) = (clusters.of_point[path[0] as usize].unwrap(), clusters.of_point[target as usize].unwrap());
-        let inner = &path[1..path.len() - 1];
-        let ends = (clusters.centres[from as usize], clusters.centres[to as usize]);
-        let Some((points, member)) = thinned_chain(inner, lift, inside, ends, step, spacing) else {
-            continue;
-        };
+            path.reverse();
+            let (from, to) = (clusters.of_point[path[0] as usize]?, clusters.of_point[target as usize]?);
+            let inner = path[1..path.len() - 1].to_vec();
+            let ends = (clusters.centres[from as usize], clusters.centres[to as usize]);
+            let (points, member) = thinned_chain(&inner, lift, inside, ends, step, spacing)?;
+            Some((from, to, inner, points, member))
+        });
+        let Some((from, to, inner, points, member)) = found else { continue };
         let first_new = clusters.centres.len() as u32;
         for (k, &p) in points.iter().enumerate() {
             clusters.centres.push(p);
@@ -142,6 +152,10 @@ pub fn bridge_body_pieces(
             union(&mut parent, w[0], w[1]);
         }
         tried.resize(parent.len(), true);
+        // The joined piece looks again: its other side may reach a piece
+        // its first search did not.
+        let joined = find(&mut parent, from);
+        tried[joined as usize] = false;
         bridges += 1;
     }
     let mut both: Vec<([u32; 2], u32)> = out.links.into_iter().zip(out.support).collect();
