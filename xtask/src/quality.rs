@@ -350,7 +350,7 @@ fn real_meshes(root: &std::path::Path, solver: Solver, levels: usize) -> anyhow:
             out.report.fit.solver,
             100.0 * inside,
             s.components,
-            topo.mesh_components,
+            topo.mesh_bodies,
             s.loops,
             topo.mesh_genus,
             s.leaves,

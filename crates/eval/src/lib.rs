@@ -77,21 +77,27 @@ pub struct InsideReport {
 
 /// The skeleton's graph topology beside the mesh's surface topology.
 ///
-/// A curve skeleton should have one component per mesh component and, for
-/// a closed surface, one independent loop per handle (genus).
+/// A curve skeleton should have one component per body of the solid (the
+/// surface's components, less those that touch or pass through another,
+/// and less the open sheets that bound nothing) and, for a closed
+/// surface, one independent loop per handle (genus).
 #[derive(Clone, Debug, PartialEq, serde::Serialize)]
 pub struct TopologyComparison {
     /// The skeleton's counts.
     pub skeleton: GraphStats,
     /// Mesh connected components.
     pub mesh_components: usize,
+    /// Bodies of the solid the surface bounds ([`rbfskel_mesh::bodies::Bodies`]):
+    /// components that touch or pass through each other are one, and an
+    /// open sheet that bounds nothing (a mask) is none.
+    pub mesh_bodies: usize,
     /// Whether every mesh edge is on exactly two triangles.
     pub mesh_closed: bool,
     /// Mesh genus (sum over components; meaningful for closed meshes).
     pub mesh_genus: i64,
     /// Mesh boundary edges.
     pub mesh_boundary_edges: usize,
-    /// Whether skeleton and mesh have as many components.
+    /// Whether the skeleton has a component per body.
     pub components_match: bool,
     /// Whether the skeleton has as many loops as the mesh has handles.
     pub loops_match: bool,
@@ -101,15 +107,44 @@ pub struct TopologyComparison {
 pub fn topology(mesh: &TriMesh, skel: &Skeleton) -> TopologyComparison {
     let t = mesh.topology();
     let s = skel.stats();
+    let mesh_bodies = count_bodies(mesh);
     TopologyComparison {
         skeleton: s,
         mesh_components: t.components,
+        mesh_bodies,
         mesh_closed: t.closed,
         mesh_genus: t.genus,
         mesh_boundary_edges: t.boundary_edges,
-        components_match: s.components == t.components,
+        components_match: s.components == mesh_bodies,
         loops_match: s.loops as i64 == t.genus,
     }
+}
+
+/// Longest edge, as a share of the largest extent, beyond which
+/// [`count_bodies`] splits a mesh's edges: the pipeline's
+/// `FitParams::max_edge` (0.1 cube units, the largest extent being 2).
+pub const BODY_EDGE_SHARE: f64 = 0.05;
+
+/// The bodies a skeleton should have a component each for: the solid's
+/// ([`rbfskel_mesh::bodies::Bodies`]) but the open sheets that bound
+/// nothing. Parts are joined where a vertex of one lies in another, so,
+/// as the pipeline does, a mesh of several components with edges longer
+/// than [`BODY_EDGE_SHARE`] of its largest extent has them split first:
+/// two CAD boxes crossing between their corners have no vertex in each
+/// other.
+pub fn count_bodies(mesh: &TriMesh) -> usize {
+    let comps = rbfskel_mesh::Components::of(mesh);
+    let (lo, hi) = mesh.bounds();
+    let max_len = BODY_EDGE_SHARE * (hi - lo).max_element();
+    let split;
+    let (mesh, comps) = if comps.count > 1 && rbfskel_mesh::refine::longest_edge(mesh) > max_len {
+        split = rbfskel_mesh::refine::split_long_edges(mesh, max_len);
+        (&split, rbfskel_mesh::Components::of(&split))
+    } else {
+        (mesh, comps)
+    };
+    let bodies = rbfskel_mesh::bodies::Bodies::of(mesh, &comps);
+    bodies.count - bodies.sheet.iter().filter(|&&sheet| sheet).count()
 }
 
 /// Every measure of one skeleton.
@@ -212,8 +247,10 @@ impl EvalReport {
         );
         let _ = writeln!(
             s,
-            "  topology: {} component(s), {}, genus {}",
+            "  topology: {} component(s), {} bod{}, {}, genus {}",
             t.mesh_components,
+            t.mesh_bodies,
+            if t.mesh_bodies == 1 { "y" } else { "ies" },
             if t.mesh_closed {
                 "closed".to_string()
             } else {
@@ -228,7 +265,7 @@ impl EvalReport {
         );
         let _ = writeln!(
             s,
-            "  components match mesh: {}; loops match genus: {}",
+            "  components match bodies: {}; loops match genus: {}",
             yes_no(t.components_match),
             yes_no(t.loops_match)
         );

@@ -489,3 +489,37 @@ fn a_flipped_mesh_bounds_the_same_solid() {
         assert!(r.topology.mesh_closed);
     }
 }
+
+/// Components are judged against the solid's bodies: two boxes passing
+/// through each other (a CAD soup) are one body and want one skeleton
+/// component; set apart they are two.
+#[test]
+fn a_soup_of_crossing_parts_is_one_body_and_wants_one_component() {
+    let bar = |lo: DVec3, hi: DVec3| TriMesh::box_between(lo, hi);
+    let crossing = TriMesh::concat([
+        &bar(DVec3::new(-1.0, -0.1, -0.1), DVec3::new(1.0, 0.1, 0.1)),
+        &bar(DVec3::new(-0.1, -1.0, -0.1), DVec3::new(0.1, 1.0, 0.1)),
+    ]);
+    let cross = Skeleton {
+        nodes: vec![
+            DVec3::new(-0.9, 0.0, 0.0),
+            DVec3::ZERO,
+            DVec3::new(0.9, 0.0, 0.0),
+            DVec3::new(0.0, -0.9, 0.0),
+            DVec3::new(0.0, 0.9, 0.0),
+        ],
+        edges: vec![[0, 1], [1, 2], [1, 3], [1, 4]],
+        ..Default::default()
+    };
+    let t = topology(&crossing, &cross);
+    assert_eq!((t.mesh_components, t.mesh_bodies), (2, 1));
+    assert!(t.components_match, "{t:?}");
+
+    let apart = TriMesh::concat([
+        &bar(DVec3::new(-1.0, -0.1, -0.1), DVec3::new(1.0, 0.1, 0.1)),
+        &bar(DVec3::new(-1.0, 0.9, -0.1), DVec3::new(1.0, 1.1, 0.1)),
+    ]);
+    let t = topology(&apart, &segment(DVec3::new(-0.9, 0.0, 0.0), DVec3::new(0.9, 0.0, 0.0), 4));
+    assert_eq!((t.mesh_components, t.mesh_bodies), (2, 2));
+    assert!(!t.components_match, "one component for two bodies");
+}

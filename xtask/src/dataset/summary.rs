@@ -71,6 +71,7 @@ const COLUMNS: &[Column] = &[
     col("edges", false, Int("/eval/topology/skeleton/edges")),
     col("components", true, Int("/eval/topology/skeleton/components")),
     col("mesh_components", true, Int("/eval/topology/mesh_components")),
+    col("mesh_bodies", true, Int("/eval/topology/mesh_bodies")),
     col("loops", true, Int("/eval/topology/skeleton/loops")),
     col("mesh_genus", true, Int("/eval/topology/mesh_genus")),
     col("mesh_closed", false, YesNo("/eval/topology/mesh_closed")),
