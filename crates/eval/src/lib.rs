@@ -103,7 +103,8 @@ pub struct TopologyComparison {
     pub loops_match: bool,
 }
 
-/// Topology of `skel` beside that of `mesh`.
+/// Topology of `skel` beside that of `mesh` (faced consistently outward,
+/// as [`evaluate`] gives it: its bodies are counted by winding numbers).
 pub fn topology(mesh: &TriMesh, skel: &Skeleton) -> TopologyComparison {
     let t = mesh.topology();
     let s = skel.stats();
@@ -127,12 +128,15 @@ pub const BODY_EDGE_SHARE: f64 = 0.05;
 
 /// The bodies a skeleton should have a component each for: the solid's
 /// ([`rbfskel_mesh::bodies::Bodies`]) but the open sheets that bound
-/// nothing. Parts are joined where a vertex of one lies in another, so,
-/// as the pipeline does, a mesh of several components with edges longer
-/// than [`BODY_EDGE_SHARE`] of its largest extent has them split first:
-/// two CAD boxes crossing between their corners have no vertex in each
-/// other.
+/// nothing. As the pipeline does, its holes are capped first (a part open
+/// at a cut is a solid, not a sheet), and a mesh of several components
+/// with edges longer than [`BODY_EDGE_SHARE`] of its largest extent has
+/// them split: parts are joined where a vertex of one lies in another,
+/// and two CAD boxes crossing between their corners have none. `mesh` is
+/// faced consistently outward, as [`evaluate`] gives it.
 pub fn count_bodies(mesh: &TriMesh) -> usize {
+    let capped = rbfskel_mesh::cap::cap_holes(mesh);
+    let mesh = capped.mesh.as_ref().unwrap_or(mesh);
     let comps = rbfskel_mesh::Components::of(mesh);
     let (lo, hi) = mesh.bounds();
     let max_len = BODY_EDGE_SHARE * (hi - lo).max_element();

@@ -522,4 +522,19 @@ fn a_soup_of_crossing_parts_is_one_body_and_wants_one_component() {
     let t = topology(&apart, &segment(DVec3::new(-0.9, 0.0, 0.0), DVec3::new(0.9, 0.0, 0.0), 4));
     assert_eq!((t.mesh_components, t.mesh_bodies), (2, 2));
     assert!(!t.components_match, "one component for two bodies");
+
+    // A capsule cut open across a quarter of its surface (a hemisphere
+    // gone, as a scan leaves a base) is still a body; a lone square sheet
+    // is none.
+    let ball = capsule(0.5, 0.5, 24, 8);
+    let kept: Vec<[u32; 3]> =
+        ball.triangles().iter().filter(|t| t.iter().any(|&v| ball.positions()[v as usize].z < 0.5)).copied().collect();
+    let (cut, _) = ball.part(&kept);
+    let t = topology(&cut.expect("the capsule less its end"), &Skeleton::default());
+    assert_eq!((t.mesh_closed, t.mesh_bodies), (false, 1));
+    let sheet =
+        TriMesh::new(vec![DVec3::ZERO, DVec3::X, DVec3::new(1.0, 1.0, 0.0), DVec3::Y], vec![[0, 1, 2], [0, 2, 3]])
+            .expect("a square")
+            .0;
+    assert_eq!(topology(&sheet, &Skeleton::default()).mesh_bodies, 0);
 }
