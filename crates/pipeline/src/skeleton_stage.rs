@@ -240,6 +240,29 @@ pub(crate) fn build(
             }
         }
     }
+    // A chord that still leaves the solid (across a fork of tubes thinner
+    // than the snake spacing) is split onto the axis at its middle.
+    let medial = |m: DVec3| {
+        let (q, d) = dist.closest_exact(m)?;
+        let into = if inside.winding(m) > 0.5 { q - m } else { m - q };
+        let n = (into / d).try_normalize()?;
+        let c = q - dist.inscribed_radius_exact(q, n, 1.0) * n;
+        (inside.winding(c) > 0.5).then_some(c)
+    };
+    for _ in 0..EXIT_PASSES {
+        let added = centre::split_exits(
+            &mut skel.nodes,
+            &mut skel.edges,
+            &distance,
+            &|pts| inside.flags(pts),
+            &medial,
+            params.shrink.step,
+        );
+        if added == 0 {
+            break;
+        }
+        skel.is_maximum.resize(skel.nodes.len(), false);
+    }
     drop(inside);
     // The normalisation is a similarity: cube distances scale to the
     // input's, and the cube's surface index is already built.
@@ -344,6 +367,10 @@ pub const BEND_TUBE_REACH: f64 = 1.5;
 
 /// Rounds of bend splitting, each halving the chords it splits.
 pub const BEND_PASSES: usize = 3;
+
+/// Rounds of [`centre::split_exits`], each halving the chords that leave
+/// the solid.
+pub const EXIT_PASSES: usize = 3;
 
 /// A grid cell for [`loops_from_grid`], in skeleton radii: the thinnest
 /// parts' radius ([`GRID_RADIUS_SHARE`] of the body's clusters are

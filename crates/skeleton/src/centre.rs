@@ -270,6 +270,73 @@ pub fn centre(
     out
 }
 
+/// Splits the edges that leave the solid at their midpoints, and returns
+/// how many it added (appended, in edge order). An edge is sampled every
+/// half the smaller distance to the surface at its ends (`distance`; at
+/// least `step`), so a chord cannot cross a tube thinner than that
+/// between samples; `inside` flags the samples. Its new node is
+/// `medial(midpoint)`, the centre of the inscribed ball there, and an edge
+/// whose midpoint has none inside, or one within a quarter of the edge of
+/// an end, is kept as it is. A chord across a fork
+/// of tubes thinner than the snake spacing, or round a bend the bend rule
+/// does not split (a sheet's), is taken back onto the axis; an edge that
+/// stays inside is never touched.
+pub fn split_exits(
+    nodes: &mut Vec<DVec3>,
+    edges: &mut Vec<[u32; 2]>,
+    distance: &(dyn Fn(DVec3) -> f64 + Sync),
+    inside: &dyn Fn(&[DVec3]) -> Vec<bool>,
+    medial: &(dyn Fn(DVec3) -> Option<DVec3> + Sync),
+    step: f64,
+) -> usize {
+    let d: Vec<f64> = nodes.par_iter().map(|&p| distance(p)).collect();
+    let mut samples = Vec::new();
+    let mut ranges = Vec::with_capacity(edges.len());
+    for &[a, b] in edges.iter() {
+        let (pa, pb) = (nodes[a as usize], nodes[b as usize]);
+        let spacing = (0.5 * d[a as usize].min(d[b as usize])).max(step / 8.0);
+        let n = (pa.distance(pb) / spacing).ceil().clamp(1.0, MAX_EXIT_SAMPLES as f64) as usize;
+        let start = samples.len();
+        samples.extend((1..n).map(|k| pa.lerp(pb, k as f64 / n as f64)));
+        ranges.push(start..samples.len());
+    }
+    let flags = inside(&samples);
+    let exits: Vec<usize> = (0..edges.len()).filter(|&k| flags[ranges[k].clone()].iter().any(|&f| !f)).collect();
+    let mids: Vec<Option<DVec3>> = exits
+        .par_iter()
+        .map(|&k| {
+            let (pa, pb) = (nodes[edges[k][0] as usize], nodes[edges[k][1] as usize]);
+            // A node that lands by an end splits nothing off the chord.
+            let far = 0.25 * pa.distance(pb);
+            medial(pa.lerp(pb, 0.5)).filter(|m| m.distance(pa) > far && m.distance(pb) > far)
+        })
+        .collect();
+    let mut split = vec![None; edges.len()];
+    for (&k, m) in exits.iter().zip(mids) {
+        split[k] = m;
+    }
+    let mut added = 0;
+    let mut out = Vec::with_capacity(edges.len());
+    for (k, &[a, b]) in edges.iter().enumerate() {
+        match split[k] {
+            Some(m) => {
+                let i = nodes.len() as u32;
+                nodes.push(m);
+                added += 1;
+                out.extend([[a, i], [b, i]]);
+            }
+            None => out.push([a, b]),
+        }
+    }
+    out.sort_unstable();
+    *edges = out;
+    added
+}
+
+/// Samples along one edge at most, for [`split_exits`]: an edge of a
+/// large part between nodes by the surface is not sampled finer than this.
+pub const MAX_EXIT_SAMPLES: usize = 256;
+
 /// Splits the edges of a bend drawn by chords coarser than it is thick,
 /// at their midpoints, and returns how many it added (appended, in edge
 /// order). A chord of length s turning by θ at a chain node follows
@@ -453,5 +520,42 @@ mod tests {
         let out = centre(&[x0], &[], &[], &s, &dist, &p);
         assert!(out[0].distance(x0) <= 0.5 * dist(x0) + 1e-12);
         assert!(dist(out[0]) > dist(x0), "it climbed");
+    }
+
+    /// The solid is a bent tube of radius 0.1 along (−1, 0) → (0, 1) →
+    /// (1, 0), and a straight one apart along y = −1: a chord across the
+    /// bend goes back onto its axis; the straight edge is left alone.
+    #[test]
+    fn a_chord_that_leaves_the_solid_is_split_onto_the_axis() {
+        let axis = [DVec3::new(-1.0, 0.0, 0.0), DVec3::new(0.0, 1.0, 0.0), DVec3::new(1.0, 0.0, 0.0)];
+        let onto = |p: DVec3, a: DVec3, b: DVec3| {
+            a + (b - a) * ((p - a).dot(b - a) / (b - a).length_squared()).clamp(0.0, 1.0)
+        };
+        let nearest = |p: DVec3| {
+            let (u, w) = (onto(p, axis[0], axis[1]), onto(p, axis[1], axis[2]));
+            if u.distance(p) <= w.distance(p) {
+                u
+            } else {
+                w
+            }
+        };
+        let straight = |p: DVec3| onto(p, DVec3::new(-1.0, -1.0, 0.0), DVec3::new(1.0, -1.0, 0.0));
+        let distance = |p: DVec3| (0.1 - nearest(p).distance(p)).max(0.1 - straight(p).distance(p));
+        let inside = |pts: &[DVec3]| pts.iter().map(|&p| distance(p) > 0.0).collect();
+        let medial = |p: DVec3| Some(nearest(p)).filter(|&m| m.distance(p) < 1.0);
+        let mut nodes = vec![axis[0], axis[2], DVec3::new(-0.9, -1.0, 0.0), DVec3::new(0.9, -1.0, 0.0)];
+        let mut edges = vec![[0, 1], [2, 3]];
+        for _ in 0..8 {
+            if split_exits(&mut nodes, &mut edges, &distance, &inside, &medial, 0.01) == 0 {
+                break;
+            }
+        }
+        assert!(edges.contains(&[2, 3]), "the straight edge was split: {edges:?}");
+        for &[a, b] in &edges {
+            let (pa, pb) = (nodes[a as usize], nodes[b as usize]);
+            let pts: Vec<DVec3> = (1..100).map(|k| pa.lerp(pb, k as f64 / 100.0)).collect();
+            assert!(inside(&pts).iter().all(|&f| f), "{pa} - {pb} leaves the solid");
+        }
+        assert!(nodes[4..].iter().all(|p| nearest(*p).distance(*p) < 1e-9), "new nodes off the axis");
     }
 }
