@@ -122,9 +122,12 @@ pub fn topology(mesh: &TriMesh, skel: &Skeleton) -> TopologyComparison {
 }
 
 /// Longest edge, as a share of the largest extent, beyond which
-/// [`count_bodies`] splits a mesh's edges: the pipeline's
-/// `FitParams::max_edge` (0.1 cube units, the largest extent being 2).
-pub const BODY_EDGE_SHARE: f64 = 0.05;
+/// [`count_bodies`] and [`evaluate`] split a soup's edges: five times finer
+/// than the pipeline's `FitParams::max_edge` (0.1 cube units, the largest
+/// extent being 2), so that a face crossing into another part leaves no
+/// sizeable piece of itself inside the solid's surface (docs/TUNING.md,
+/// "The evaluation's solid").
+pub const BODY_EDGE_SHARE: f64 = 0.01;
 
 /// The bodies a skeleton should have a component each for: the solid's
 /// ([`rbfskel_mesh::bodies::Bodies`]) but the open sheets that bound
@@ -136,19 +139,26 @@ pub const BODY_EDGE_SHARE: f64 = 0.05;
 /// faced consistently outward, as [`evaluate`] gives it.
 pub fn count_bodies(mesh: &TriMesh) -> usize {
     let capped = rbfskel_mesh::cap::cap_holes(mesh);
-    let mesh = capped.mesh.as_ref().unwrap_or(mesh);
+    let (mesh, comps) = split_for_bodies(capped.mesh.as_ref().unwrap_or(mesh));
+    let bodies = rbfskel_mesh::bodies::Bodies::of(&mesh, &comps);
+    bodies.count - bodies.sheet.iter().filter(|&&sheet| sheet).count()
+}
+
+/// `mesh` with its edges longer than [`BODY_EDGE_SHARE`] of its largest
+/// extent split where it has several components (see [`count_bodies`]),
+/// and its components: the same surface, on which the bodies are found as
+/// the pipeline finds them.
+fn split_for_bodies(mesh: &TriMesh) -> (std::borrow::Cow<'_, TriMesh>, rbfskel_mesh::Components) {
     let comps = rbfskel_mesh::Components::of(mesh);
     let (lo, hi) = mesh.bounds();
     let max_len = BODY_EDGE_SHARE * (hi - lo).max_element();
-    let split;
-    let (mesh, comps) = if comps.count > 1 && rbfskel_mesh::refine::longest_edge(mesh) > max_len {
-        split = rbfskel_mesh::refine::split_long_edges(mesh, max_len);
-        (&split, rbfskel_mesh::Components::of(&split))
+    if comps.count > 1 && rbfskel_mesh::refine::longest_edge(mesh) > max_len {
+        let split = rbfskel_mesh::refine::split_long_edges(mesh, max_len);
+        let comps = rbfskel_mesh::Components::of(&split);
+        (std::borrow::Cow::Owned(split), comps)
     } else {
-        (mesh, comps)
-    };
-    let bodies = rbfskel_mesh::bodies::Bodies::of(mesh, &comps);
-    bodies.count - bodies.sheet.iter().filter(|&&sheet| sheet).count()
+        (std::borrow::Cow::Borrowed(mesh), comps)
+    }
 }
 
 /// Every measure of one skeleton.
@@ -182,7 +192,14 @@ pub fn evaluate(mesh: &TriMesh, skel: &Skeleton, params: EvalParams, truth: Opti
     // Appendix B measures the solid's surface: where parts pass through
     // each other (a soup), the faces buried inside another part are not on
     // it, and a sample there is far from every inscribed ball.
-    let bodies = rbfskel_mesh::bodies::Bodies::of(mesh, &rbfskel_mesh::Components::of(mesh));
+    // On the split surface where parts cross between their vertices, as
+    // the pipeline judges it: of a coarse soup's own triangles, the buried
+    // ones are found by too few vertices, and a ragged solid surface left
+    // 89% of a right skeleton of 62 crossing cylinders and balls outside.
+    let input = mesh;
+    let (split, comps) = split_for_bodies(input);
+    let mesh = split.as_ref();
+    let bodies = rbfskel_mesh::bodies::Bodies::of(mesh, &comps);
     let solid = bodies.solid_surface(mesh);
     let surface = solid.as_ref().unwrap_or(mesh);
     // A skeleton read from a format without radii (OBJ) gets them from the
@@ -200,7 +217,7 @@ pub fn evaluate(mesh: &TriMesh, skel: &Skeleton, params: EvalParams, truth: Opti
     let diagonal = mesh.diagonal();
     let samples = sample_surface(surface, params.n_samples, params.seed);
     let appendix_b = appendix_b(skel, &samples, diagonal);
-    let topology = topology(mesh, skel);
+    let topology = topology(input, skel);
     let inside = if skel.nodes.is_empty() {
         None
     } else {
@@ -212,9 +229,9 @@ pub fn evaluate(mesh: &TriMesh, skel: &Skeleton, params: EvalParams, truth: Opti
     };
     EvalReport {
         mesh: MeshSummary {
-            vertices: mesh.n_vertices(),
-            triangles: mesh.triangles().len(),
-            area: mesh.area(),
+            vertices: input.n_vertices(),
+            triangles: input.triangles().len(),
+            area: input.area(),
             diagonal,
         },
         params,
