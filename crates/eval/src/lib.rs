@@ -122,12 +122,12 @@ pub fn topology(mesh: &TriMesh, skel: &Skeleton) -> TopologyComparison {
 }
 
 /// Longest edge, as a share of the largest extent, beyond which
-/// [`count_bodies`] and [`evaluate`] split a soup's edges: five times finer
+/// [`count_bodies`] and [`evaluate`] split a soup's edges: 2.5 times finer
 /// than the pipeline's `FitParams::max_edge` (0.1 cube units, the largest
 /// extent being 2), so that a face crossing into another part leaves no
 /// sizeable piece of itself inside the solid's surface (docs/TUNING.md,
 /// "The evaluation's solid").
-pub const BODY_EDGE_SHARE: f64 = 0.01;
+pub const BODY_EDGE_SHARE: f64 = 0.02;
 
 /// The bodies a skeleton should have a component each for: the solid's
 /// ([`rbfskel_mesh::bodies::Bodies`]) but the open sheets that bound
