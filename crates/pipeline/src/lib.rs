@@ -101,6 +101,13 @@ pub struct Report {
     pub n_links_raw: usize,
     /// Links kept.
     pub n_links: usize,
+    /// Pieces of a body joined by a straight segment inside the solid,
+    /// where no mesh edge linked them (parts crossing between vertices).
+    pub n_pieces_joined: usize,
+    /// Pieces of a body bridged along its surface through the medial
+    /// points of vertices whose ascents failed (a tube thinner than the
+    /// field resolves).
+    pub n_pieces_bridged: usize,
     /// What the clean-up removed.
     pub prune: PruneStats,
     /// Vertices whose own ascent reached no cluster, given the node of
@@ -712,6 +719,8 @@ fn run_sampled(
         n_clusters_outside: built.n_clusters_outside,
         n_links_raw: built.n_links_raw,
         n_links: built.n_links,
+        n_pieces_joined: built.n_joins.0,
+        n_pieces_bridged: built.n_joins.1,
         prune: built.prune,
         n_mapped_by_neighbour: built.n_mapped_by_neighbour,
         n_sample_vertices: prepared.cube.n_vertices(),

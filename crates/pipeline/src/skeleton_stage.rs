@@ -26,6 +26,10 @@ pub(crate) struct Built {
     pub n_links_raw: usize,
     /// Links kept.
     pub n_links: usize,
+    /// Links added between the pieces of a body: straight segments
+    /// (`connect::join_body_pieces`), and bridges along the surface
+    /// (`bridge::bridge_body_pieces`).
+    pub n_joins: (usize, usize),
     /// What the clean-up removed.
     pub prune: PruneStats,
     /// Vertices whose ascent reached no cluster, mapped to their nearest
@@ -119,7 +123,7 @@ pub(crate) fn build(
             group[*c as usize] = bodies.vertex_body[v];
         }
     }
-    let (graph, _) = connect::join_body_pieces(&clusters.centres, &graph, &group, &inside, params.shrink.step);
+    let (graph, n_joined) = connect::join_body_pieces(&clusters.centres, &graph, &group, &inside, params.shrink.step);
     // What straight segments could not join is bridged along the surface,
     // through the medial points of the vertices between the pieces.
     let surface_edges: std::borrow::Cow<[[u32; 2]]> = if bodies.seams.is_empty() {
@@ -277,6 +281,7 @@ pub(crate) fn build(
         n_clusters: clusters.centres.len(),
         n_links_raw: raw.links.len(),
         n_links: links.links.len(),
+        n_joins: (n_joined, n_bridges),
         prune: prune_stats,
         n_mapped_by_neighbour,
         n_clusters_outside: n_outside,

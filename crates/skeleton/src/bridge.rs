@@ -8,12 +8,12 @@
 //! [`crate::connect::join_body_pieces`] joins such pieces by straight
 //! segments inside the solid; along a curved or forked part none stays
 //! inside, and the piece stayed apart (a neuron of one body gave three
-//! components). Here the gap is crossed where the surface crosses it: the
-//! shortest path over mesh edges from the piece to another piece of the
-//! same body, each vertex on it lifted to the centre of its inscribed
-//! ball (the medial point the failed ascent was climbing to), the lifted
-//! chain thinned to the cluster spacing and taken only if it stays inside.
-//! Nothing else moves: a body whose graph is one piece is left as it is.
+//! components). Here the gap is crossed where the surface crosses it: a
+//! short path over mesh edges from the piece to another piece of the same
+//! body, each vertex on it lifted to the centre of its inscribed ball (the
+//! medial point the failed ascent was climbing to), the lifted chain
+//! thinned as far as it stays inside, and taken only if it does. Nothing
+//! else moves: a body whose graph is one piece is left as it is.
 
 use crate::cluster::Clusters;
 use crate::connect::ClusterGraph;
