@@ -70,6 +70,8 @@ const COLUMNS: &[Column] = &[
     col("nodes", false, Int("/eval/topology/skeleton/nodes")),
     col("edges", false, Int("/eval/topology/skeleton/edges")),
     col("components", true, Int("/eval/topology/skeleton/components")),
+    col("pieces_joined", false, Int("/report/n_pieces_joined")),
+    col("pieces_bridged", false, Int("/report/n_pieces_bridged")),
     col("mesh_components", true, Int("/eval/topology/mesh_components")),
     col("mesh_bodies", true, Int("/eval/topology/mesh_bodies")),
     col("loops", true, Int("/eval/topology/skeleton/loops")),
