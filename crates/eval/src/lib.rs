@@ -106,9 +106,12 @@ pub struct TopologyComparison {
 /// Topology of `skel` beside that of `mesh` (faced consistently outward,
 /// as [`evaluate`] gives it: its bodies are counted by winding numbers).
 pub fn topology(mesh: &TriMesh, skel: &Skeleton) -> TopologyComparison {
-    let t = mesh.topology();
+    topology_of(mesh.topology(), count_bodies(mesh), skel)
+}
+
+/// [`topology`] from the mesh's surface topology `t` and its bodies.
+fn topology_of(t: rbfskel_mesh::TopologyReport, mesh_bodies: usize, skel: &Skeleton) -> TopologyComparison {
     let s = skel.stats();
-    let mesh_bodies = count_bodies(mesh);
     TopologyComparison {
         skeleton: s,
         mesh_components: t.components,
@@ -140,7 +143,11 @@ pub const BODY_EDGE_SHARE: f64 = 0.02;
 pub fn count_bodies(mesh: &TriMesh) -> usize {
     let capped = rbfskel_mesh::cap::cap_holes(mesh);
     let (mesh, comps) = split_for_bodies(capped.mesh.as_ref().unwrap_or(mesh));
-    let bodies = rbfskel_mesh::bodies::Bodies::of(&mesh, &comps);
+    with_skeletons(&rbfskel_mesh::bodies::Bodies::of(&mesh, &comps))
+}
+
+/// The bodies but the lone open sheets: those that get a skeleton.
+fn with_skeletons(bodies: &rbfskel_mesh::bodies::Bodies) -> usize {
     bodies.count - bodies.sheet.iter().filter(|&&sheet| sheet).count()
 }
 
@@ -217,7 +224,10 @@ pub fn evaluate(mesh: &TriMesh, skel: &Skeleton, params: EvalParams, truth: Opti
     let diagonal = mesh.diagonal();
     let samples = sample_surface(surface, params.n_samples, params.seed);
     let appendix_b = appendix_b(skel, &samples, diagonal);
-    let topology = topology(input, skel);
+    // A closed mesh has no hole to cap: its bodies are those just found.
+    let t = input.topology();
+    let mesh_bodies = if t.closed { with_skeletons(&bodies) } else { count_bodies(input) };
+    let topology = topology_of(t, mesh_bodies, skel);
     let inside = if skel.nodes.is_empty() {
         None
     } else {

@@ -117,12 +117,7 @@ pub(crate) fn build(
     let (raw, graph) =
         connect::link_clusters(field, &clusters.centres, &cluster_of, &edges, &inside, params.shrink.step, min_value);
     // A body is one solid: the pieces the links left apart are joined.
-    let mut group = vec![0u32; clusters.centres.len()];
-    for (v, c) in clusters.of_point.iter().enumerate() {
-        if let Some(c) = c {
-            group[*c as usize] = bodies.vertex_body[v];
-        }
-    }
+    let mut group = clusters.groups(&bodies.vertex_body);
     let (graph, n_joined) = connect::join_body_pieces(&clusters.centres, &graph, &group, &inside, params.shrink.step);
     // What straight segments could not join is bridged along the surface,
     // through the medial points of the vertices between the pieces.
@@ -131,11 +126,14 @@ pub(crate) fn build(
     } else {
         et.edges.iter().chain(&bodies.seams).copied().collect::<Vec<_>>().into()
     };
-    let lift = |v: u32| {
-        let (p, n) = (cube.positions()[v as usize], normals[v as usize]);
-        let c = p - dist.inscribed_radius_exact(p, n, 1.0) * n;
+    // The centre of the inscribed ball at surface point `q` with outward
+    // normal `n`, where that is inside: the medial point of a part too
+    // thin for the field, placed by the exact distance.
+    let ball_centre = |q: DVec3, n: DVec3| {
+        let c = q - dist.inscribed_radius_exact(q, n, 1.0) * n;
         (n.is_finite() && n != DVec3::ZERO && inside.winding(c) > 0.5).then_some(c)
     };
+    let lift = |v: u32| ball_centre(cube.positions()[v as usize], normals[v as usize]);
     let on = bridge::Surface { positions: cube.positions(), edges: &surface_edges, vertex_body: &bodies.vertex_body };
     let (graph, n_bridges) = bridge::bridge_body_pieces(
         &mut clusters,
@@ -150,12 +148,7 @@ pub(crate) fn build(
         places.extend_from_slice(&clusters.centres[places.len()..]);
     }
     if n_bridges > 0 {
-        group = vec![0u32; clusters.centres.len()];
-        for (v, c) in clusters.of_point.iter().enumerate() {
-            if let Some(c) = c {
-                group[*c as usize] = bodies.vertex_body[v];
-            }
-        }
+        group = clusters.groups(&bodies.vertex_body);
     }
     let radius: Vec<f64> = clusters.centres.par_iter().map(|&c| distance(c)).collect();
     // The genus is the solid's: a shell buried inside another or a wall
@@ -249,9 +242,7 @@ pub(crate) fn build(
     let medial = |m: DVec3| {
         let (q, d) = dist.closest_exact(m)?;
         let into = if inside.winding(m) > 0.5 { q - m } else { m - q };
-        let n = (into / d).try_normalize()?;
-        let c = q - dist.inscribed_radius_exact(q, n, 1.0) * n;
-        (inside.winding(c) > 0.5).then_some(c)
+        ball_centre(q, (into / d).try_normalize()?)
     };
     for _ in 0..EXIT_PASSES {
         let added = centre::split_exits(
@@ -339,12 +330,7 @@ fn prune_clusters(
     params: &Params,
     resolved: &Resolved,
 ) -> (prune::Kept, PruneStats) {
-    let mut group = vec![0u32; clusters.centres.len()];
-    for (v, c) in clusters.of_point.iter().enumerate() {
-        if let Some(c) = c {
-            group[*c as usize] = bodies.vertex_body[v];
-        }
-    }
+    let group = clusters.groups(&bodies.vertex_body);
     let reach: Vec<f64> = if params.prune.enabled {
         // Sphere-traced: with the distance read round the nearest vertices,
         // a ray among long triangles stepped through the wall and the reach

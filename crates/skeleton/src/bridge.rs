@@ -57,20 +57,20 @@ pub fn bridge_body_pieces(
     spacing: f64,
 ) -> (ClusterGraph, usize) {
     let n_clusters = clusters.centres.len();
-    let mut body_of = cluster_bodies(clusters, surface.vertex_body);
+    let mut body_of = clusters.groups(surface.vertex_body);
     let mut parent: Vec<u32> = (0..n_clusters as u32).collect();
     for l in &g.links {
         union(&mut parent, l[0], l[1]);
     }
     let mut out = g.clone();
-    if !has_split_body(&mut parent, &body_of) {
+    let mut tried = vec![false; n_clusters];
+    if next_piece(&mut parent, &body_of, &tried).is_none() {
         return (out, 0);
     }
     let n = surface.positions.len();
     let root = n as u32;
     let n_edges = surface.edges.len() as u32;
     let mut adj = Adjacency::new(n + 1, surface.edges, None);
-    let mut tried = vec![false; n_clusters];
     let mut bridges = 0;
     // The first piece (by its lowest cluster) of a body still split that
     // has not been tried.
@@ -81,8 +81,8 @@ pub fn bridge_body_pieces(
         let piece_of: Vec<u32> =
             clusters.of_point.iter().map(|c| c.map_or(u32::MAX, |c| find(&mut parent, c))).collect();
         let sources: Vec<u32> = (0..n as u32).filter(|&v| piece_of[v as usize] == piece).collect();
-        adj.nodes[n] = sources.clone();
         adj.links[n] = (0..sources.len() as u32).map(|k| n_edges + k).collect();
+        adj.nodes[n] = sources;
         let search = Search { adj: &adj, limit: f64::INFINITY, prefer_lower_link: true };
         let other = |v: u32| {
             let r = piece_of[v as usize];
@@ -162,29 +162,6 @@ pub fn bridge_body_pieces(
     both.sort_unstable();
     both.dedup_by_key(|x| x.0);
     (ClusterGraph { links: both.iter().map(|x| x.0).collect(), support: both.iter().map(|x| x.1).collect() }, bridges)
-}
-
-/// The body of each cluster, from its members' (`u32::MAX` for none).
-fn cluster_bodies(clusters: &Clusters, vertex_body: &[u32]) -> Vec<u32> {
-    let mut body = vec![u32::MAX; clusters.centres.len()];
-    for (v, c) in clusters.of_point.iter().enumerate() {
-        if let (Some(c), Some(&b)) = (c, vertex_body.get(v)) {
-            body[*c as usize] = b;
-        }
-    }
-    body
-}
-
-/// Whether some body's clusters lie in more than one piece.
-fn has_split_body(parent: &mut [u32], body_of: &[u32]) -> bool {
-    let mut first: std::collections::BTreeMap<u32, u32> = std::collections::BTreeMap::new();
-    for c in 0..body_of.len() as u32 {
-        let r = find(parent, c);
-        if body_of[c as usize] != u32::MAX && *first.entry(body_of[c as usize]).or_insert(r) != r {
-            return true;
-        }
-    }
-    false
 }
 
 /// The root of the first untried piece of a body still in several pieces.

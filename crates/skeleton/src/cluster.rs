@@ -25,6 +25,19 @@ pub struct Clusters {
 }
 
 impl Clusters {
+    /// The group of each cluster (its body): that of its members under
+    /// `of_vertex` (`u32::MAX` for a cluster without members, which
+    /// [`cluster`] never makes).
+    pub fn groups(&self, of_vertex: &[u32]) -> Vec<u32> {
+        let mut group = vec![u32::MAX; self.centres.len()];
+        for (v, c) in self.of_point.iter().enumerate() {
+            if let (Some(c), Some(&g)) = (c, of_vertex.get(v)) {
+                group[*c as usize] = g;
+            }
+        }
+        group
+    }
+
     /// Keeps the clusters with `keep[c]`, renumbered in order; the points
     /// of the others are no longer clustered. Returns the old index of
     /// each kept cluster.
