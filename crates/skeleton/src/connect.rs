@@ -401,11 +401,16 @@ pub struct ExtendParams {
     /// The furthest a leaf moves, in its own radii: the walk is a
     /// correction of where the climbs stopped, not a new branch.
     pub max_travel: f64,
+    /// The walk's longest step, in the leaf's own radii: the step given
+    /// follows the cluster range, which on a limb thinner than the field's
+    /// resolution is most of the limb's radius, and a walk that stops at
+    /// the first step past the cap's centre then ends that far short of it.
+    pub max_step_radii: f64,
 }
 
 impl Default for ExtendParams {
     fn default() -> Self {
-        Self { enabled: true, ahead_cos: 0.5, min_radius_share: 0.5, max_travel: 2.0 }
+        Self { enabled: true, ahead_cos: 0.5, min_radius_share: 0.5, max_travel: 2.0, max_step_radii: 0.1 }
     }
 }
 
@@ -417,7 +422,7 @@ impl Default for ExtendParams {
 /// where the nearest surface stops being beside the axis and lies ahead of
 /// it (the inscribed ball touches the cap). So from each leaf `t`, along
 /// its branch's direction over its last `reach` of length, the leaf moves
-/// on in steps of `step` while the closest surface point of the next
+/// on in steps of `step` (at most `max_step_radii` of its radius) while the closest surface point of the next
 /// position lies more than `acos(ahead_cos)` away from straight ahead and
 /// the point is no nearer the surface than `min_radius_share` of the
 /// leaf's own radius, at most `max_travel` radii in all. `closest` gives a
@@ -452,6 +457,7 @@ pub fn extend_leaves(
                 return None;
             }
             let mut last = centres[t];
+            let step = step.min(params.max_step_radii * r0);
             let max_steps = (params.max_travel * r0 / step).ceil().min(10_000.0) as usize;
             for k in 1..=max_steps {
                 let q = centres[t] + d * (k as f64 * step);
@@ -868,6 +874,18 @@ mod tests {
         assert!(out[0].y.abs() < 1e-12 && out[0].z.abs() < 1e-12);
         assert_eq!(out[7], centres[7], "a leaf at the axis's end stays");
         assert_eq!(&out[1..7], &centres[1..7], "only leaves move");
+    }
+
+    #[test]
+    fn a_leaf_of_a_limb_thinner_than_its_step_still_reaches_the_caps_centre() {
+        // Capsule radius 0.2; the leaf starts 0.3 short of the cap's centre
+        // and the step given (0.25) is most of the radius: a walk in such
+        // steps stops 0.3 short (its first step lands past the centre).
+        let centres: Vec<DVec3> = (0..=7).map(|i| DVec3::new(0.3 + 0.1 * i as f64, 0.0, 0.0)).collect();
+        let links: Vec<[u32; 2]> = (0..7).map(|i| [i, i + 1]).collect();
+        let g = ClusterGraph { support: vec![1; links.len()], links };
+        let out = extend_leaves(&centres, &g, 0.3, 0.25, &capsule_closest, &ExtendParams::default());
+        assert!(out[0].x.abs() < 0.1 * 0.2, "{}: more than a tenth of the radius from the cap's centre", out[0]);
     }
 
     #[test]
