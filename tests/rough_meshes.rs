@@ -392,6 +392,36 @@ fn a_neuron_whose_finest_dendrites_the_field_misses_is_one_skeleton() {
     assert!(t.coverage >= 0.95, "coverage {:.3}", t.coverage);
 }
 
+/// A table as CAD exports it: round legs whose sides are single slivers
+/// from the floor to the top. Split to the legs' thickness, the field had
+/// a maximum at a leg's wall here and there, and the skeleton ran out to
+/// the wall and back (10 leaves); such clusters now go to the centre of
+/// the inscribed ball they sit in.
+#[test]
+fn a_tables_sliver_legs_have_their_skeleton_on_their_axes() {
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("data/hard/table_round_legs.obj");
+    let (mesh, _) = rbfskel_mesh::read(&path).expect("the shipped mesh reads");
+    let out = run(&mesh, &Params::default(), &NoProgress).expect("runs");
+    let s = out.skeleton.stats();
+    assert_eq!((s.components, s.loops), (1, 0), "{s:?}");
+    // Four legs, and the top's corners the clean-up may keep.
+    assert!((4..=6).contains(&s.leaves), "{} leaves", s.leaves);
+    // Legs of radius 0.04 at (±0.7, ±0.4), from z = -0.5 up into the top
+    // (0.47 to 0.53).
+    for (x, y) in [(0.7, 0.4), (0.7, -0.4), (-0.7, 0.4), (-0.7, -0.4)] {
+        let on_leg: Vec<f64> = out
+            .skeleton
+            .nodes
+            .iter()
+            .filter(|p| (p.x - x).abs() < 0.1 && (p.y - y).abs() < 0.1 && p.z < 0.4)
+            .map(|p| (p.x - x).hypot(p.y - y))
+            .collect();
+        assert!(on_leg.len() >= 5, "the leg at ({x}, {y}) has {} nodes", on_leg.len());
+        let worst = on_leg.iter().copied().fold(0.0, f64::max);
+        assert!(worst < 0.01, "a node of the leg at ({x}, {y}) is {worst:.3} from its axis (radius 0.04)");
+    }
+}
+
 /// The run on `data/hard/NAME.ply` with the defaults, and its skeleton
 /// against `NAME.truth.json`.
 fn run_hard(name: &str) -> (rbfskel_pipeline::Output, rbfskel_eval::TruthReport) {

@@ -27,6 +27,8 @@ def U(parts):
 shapes = {}
 legs = [B(0.08,0.08,0.8,(sx*0.9,sy*0.5,-0.44)) for sx in (-1,1) for sy in (-1,1)]
 shapes['table'] = [B(2,1.2,0.08)] + legs
+# round legs, each side one sliver from floor to top (data/hard/table_round_legs.obj)
+shapes['table_round_legs'] = [B(1.6,1.0,0.06,(0,0,0.5))] + [C(0.04,1.0,(sx*0.7,sy*0.4,0.0)) for sx in (-1,1) for sy in (-1,1)]
 seat = B(0.9,0.9,0.06)
 cl = [B(0.06,0.06,0.8,(sx*0.4,sy*0.4,-0.43)) for sx in (-1,1) for sy in (-1,1)]
 posts = [B(0.06,0.06,0.9,(sx*0.4,0.4,0.48)) for sx in (-1,1)]

@@ -97,6 +97,10 @@ pub struct Report {
     /// Clusters dropped because they lay outside the solid (past an
     /// opening, or beyond a part thinner than the field resolves).
     pub n_clusters_outside: usize,
+    /// Clusters at a part's wall, far nearer the surface than the inscribed
+    /// ball they sit in (a maximum a coarse or uneven sample left there),
+    /// moved to that ball's centre.
+    pub n_clusters_onto_axis: usize,
     /// Links from mesh edges before any was removed.
     pub n_links_raw: usize,
     /// Links kept.
@@ -717,6 +721,7 @@ fn run_sampled(
         shrink: stats,
         n_clusters: built.n_clusters,
         n_clusters_outside: built.n_clusters_outside,
+        n_clusters_onto_axis: built.n_clusters_onto_axis,
         n_links_raw: built.n_links_raw,
         n_links: built.n_links,
         n_pieces_joined: built.n_joins.0,

@@ -37,6 +37,8 @@ pub(crate) struct Built {
     pub n_mapped_by_neighbour: usize,
     /// Clusters dropped because they lay outside the solid.
     pub n_clusters_outside: usize,
+    /// Clusters at a part's wall moved onto its axis ([`centre::onto_axis`]).
+    pub n_clusters_onto_axis: usize,
     /// The loops each body's skeleton may keep ([`loops_of_bodies`]).
     pub max_loops: Vec<Option<usize>>,
 }
@@ -93,6 +95,36 @@ pub(crate) fn build(
     };
     let inside = rbfskel_mesh::inside::InsideTest::of_triangles(cube.positions(), solid_triangles);
     let n_outside = keep_clusters_inside(&mut clusters, &mut field_places, &inside);
+    // The centre of the inscribed ball at surface point `q` with outward
+    // normal `n`, and its radius, where that centre is inside.
+    let ball = |q: DVec3, n: DVec3| {
+        let r = dist.inscribed_radius_exact(q, n, 1.0);
+        let c = q - r * n;
+        (n.is_finite() && n != DVec3::ZERO && inside.winding(c) > 0.5).then_some((c, r))
+    };
+    let ball_centre = |q: DVec3, n: DVec3| ball(q, n).map(|(c, _)| c);
+    // A maximum at a part's wall is no medial point: it goes to the centre
+    // of the ball it sits in.
+    let n_onto_axis = {
+        let to = centre::onto_axis(
+            &clusters.centres,
+            &|p| dist.closest_exact(p),
+            &ball,
+            &|p| inside.winding(p) > 0.5,
+            centre::WALL_SHARE,
+        );
+        let mut moved = 0;
+        for (c, m) in to.into_iter().enumerate() {
+            if let Some(m) = m {
+                clusters.centres[c] = m;
+                if let Some(places) = field_places.as_mut() {
+                    places[c] = m;
+                }
+                moved += 1;
+            }
+        }
+        moved
+    };
     let min_value = 0.5 * params.fit.constraints.inner_value;
     // Clusters are linked where their vertices are neighbours on the
     // solid's surface: along mesh edges, and across the seams where one
@@ -125,13 +157,6 @@ pub(crate) fn build(
         (&et.edges[..]).into()
     } else {
         et.edges.iter().chain(&bodies.seams).copied().collect::<Vec<_>>().into()
-    };
-    // The centre of the inscribed ball at surface point `q` with outward
-    // normal `n`, where that is inside: the medial point of a part too
-    // thin for the field, placed by the exact distance.
-    let ball_centre = |q: DVec3, n: DVec3| {
-        let c = q - dist.inscribed_radius_exact(q, n, 1.0) * n;
-        (n.is_finite() && n != DVec3::ZERO && inside.winding(c) > 0.5).then_some(c)
     };
     let lift = |v: u32| ball_centre(cube.positions()[v as usize], normals[v as usize]);
     let on = bridge::Surface { positions: cube.positions(), edges: &surface_edges, vertex_body: &bodies.vertex_body };
@@ -276,6 +301,7 @@ pub(crate) fn build(
         prune: prune_stats,
         n_mapped_by_neighbour,
         n_clusters_outside: n_outside,
+        n_clusters_onto_axis: n_onto_axis,
         max_loops,
     }
 }

@@ -270,6 +270,43 @@ pub fn centre(
     out
 }
 
+/// [`onto_axis`]'s bound: a point nearer the surface than this share of
+/// the inscribed ball it sits in is off the medial axis. On the clean test
+/// shapes and the real meshes no cluster is under 0.5 (`docs/TUNING.md`).
+pub const WALL_SHARE: f64 = 0.5;
+
+/// For each point nearer the surface than `share` of the inscribed ball
+/// touching the surface at its closest point, that ball's centre; `None`
+/// for the others. A point on the medial axis is as far from the surface
+/// as its ball's radius. A maximum of the field at a part's wall (where a
+/// coarse or uneven sample gave the field a bump) is not, and centring,
+/// whose moves are bounded by the point's own distance to keep it on its
+/// part, cannot take it across the part.
+///
+/// `closest` gives a point's closest surface point and distance, `ball` the
+/// inscribed ball (centre, radius) at a surface point with an outward
+/// normal, where its centre is inside, and `is_inside` the solid. A point
+/// whose closest surface point is not on the solid's boundary (just
+/// outside it, a quarter of the ball's radius along the normal, is still
+/// inside: a face of a soup buried in another part) is left alone.
+pub fn onto_axis(
+    points: &[DVec3],
+    closest: &(dyn Fn(DVec3) -> Option<(DVec3, f64)> + Sync),
+    ball: &(dyn Fn(DVec3, DVec3) -> Option<(DVec3, f64)> + Sync),
+    is_inside: &(dyn Fn(DVec3) -> bool + Sync),
+    share: f64,
+) -> Vec<Option<DVec3>> {
+    points
+        .par_iter()
+        .map(|&p| {
+            let (q, d) = closest(p)?;
+            let n = ((q - p) / d).try_normalize()?;
+            let (c, r) = ball(q, n)?;
+            (d < share * r && !is_inside(q + 0.25 * r * n)).then_some(c)
+        })
+        .collect()
+}
+
 /// Splits the edges that leave the solid at their midpoints, and returns
 /// how many it added (appended, in edge order). An edge is sampled every
 /// half the smaller distance to the surface at its ends (`distance`; at
@@ -451,6 +488,28 @@ mod tests {
             }
         }
         p
+    }
+
+    #[test]
+    fn a_point_at_a_tubes_wall_goes_to_its_axis_and_one_on_it_or_near_it_stays() {
+        // An infinite tube of radius 0.2 around the z axis.
+        let rad = 0.2;
+        let closest = |p: DVec3| {
+            let r = p.truncate().length();
+            let q = (p.truncate() / r * rad).extend(p.z);
+            Some((q, (rad - r).abs()))
+        };
+        let ball = |q: DVec3, n: DVec3| Some((q - rad * n, rad));
+        let inside = |p: DVec3| p.truncate().length() < rad;
+        let pts = [DVec3::new(0.01, 0.0, 0.3), DVec3::new(0.0, 0.19, -0.2), DVec3::new(0.06, 0.0, 0.0)];
+        let to = onto_axis(&pts, &closest, &ball, &inside, WALL_SHARE);
+        assert_eq!(to[0], None, "near the axis: its own distance is most of the ball's");
+        let moved = to[1].expect("0.01 from the wall of a tube 0.2 thick");
+        assert!(moved.distance(DVec3::new(0.0, 0.0, -0.2)) < 1e-12, "{moved}");
+        assert_eq!(to[2], None, "0.14 from the wall: over half the ball");
+        // The same wall buried in another part: the solid goes on past it.
+        let to = onto_axis(&pts, &closest, &ball, &|p: DVec3| p.truncate().length() < 2.0 * rad, WALL_SHARE);
+        assert_eq!(to[1], None, "a buried face is no wall");
     }
 
     #[test]
