@@ -328,6 +328,7 @@ impl SkeletonArgs {
         p.prune.spur_factor = self.spur_factor;
         p.straighten.enabled = !self.no_straighten;
         p.extend.enabled = !self.no_extend;
+        p.trace.enabled = !self.no_extend;
         p.centre.enabled = !self.no_centre;
         p.centre.clusters = !self.no_centre_clusters;
         p

@@ -392,6 +392,20 @@ fn a_neuron_whose_finest_dendrites_the_field_misses_is_one_skeleton() {
     assert!(t.coverage >= 0.95, "coverage {:.3}", t.coverage);
 }
 
+/// Tentacles tapering to a tip of radius 0.0064 (a sixteenth of the
+/// field's floor), as a boolean union of capsules gives them: their
+/// clusters stop where the field no longer resolves them, halfway down
+/// (coverage 70%), and each leaf is traced on along the inscribed balls'
+/// centres to its tip, past the steps where one capsule meets a thinner.
+#[test]
+fn tentacles_thinner_than_the_field_are_traced_to_their_tips() {
+    let (out, t) = run_hard("tentacles");
+    let s = out.skeleton.stats();
+    assert_eq!((s.components, s.loops, s.leaves), (1, 0, 4), "{s:?}");
+    assert!(t.coverage >= 0.98, "coverage {:.3}", t.coverage);
+    assert!(t.mean_dist_r <= 0.1, "mean distance {:.3} r", t.mean_dist_r);
+}
+
 /// A table as CAD exports it: round legs whose sides are single slivers
 /// from the floor to the top. Split to the legs' thickness, the field had
 /// a maximum at a leg's wall here and there, and the skeleton ran out to

@@ -101,6 +101,9 @@ pub struct Report {
     /// ball they sit in (a maximum a coarse or uneven sample left there),
     /// moved to that ball's centre.
     pub n_clusters_onto_axis: usize,
+    /// Leaves traced on along a tube thinner than the field resolves, to
+    /// its end, through the centres of its inscribed balls.
+    pub n_leaves_traced: usize,
     /// Links from mesh edges before any was removed.
     pub n_links_raw: usize,
     /// Links kept.
@@ -722,6 +725,7 @@ fn run_sampled(
         n_clusters: built.n_clusters,
         n_clusters_outside: built.n_clusters_outside,
         n_clusters_onto_axis: built.n_clusters_onto_axis,
+        n_leaves_traced: built.n_leaves_traced,
         n_links_raw: built.n_links_raw,
         n_links: built.n_links,
         n_pieces_joined: built.n_joins.0,

@@ -7,6 +7,7 @@ use rbfskel_skeleton::connect::{ExtendParams, StraightenParams};
 use rbfskel_skeleton::prune::PruneParams;
 use rbfskel_skeleton::shrink::ShrinkParams;
 use rbfskel_skeleton::snake::SnakeParams;
+use rbfskel_skeleton::trace::TraceParams;
 use serde::Serialize;
 
 /// Every parameter of the method. Lengths are in cube units (the mesh
@@ -28,6 +29,9 @@ pub struct Params {
     pub straighten: StraightenParams,
     /// Leaves carried on to their limb's end (off with the clean-up).
     pub extend: ExtendParams,
+    /// Leaves traced on along thin tubes to their ends (`--no-extend`
+    /// turns it off with the leaf walk).
+    pub trace: TraceParams,
     /// Centring the skeleton on the inscribed balls.
     pub centre: CentreParams,
     /// Most memory a run may use, bytes: checked against an estimate before

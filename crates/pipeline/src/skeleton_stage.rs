@@ -13,7 +13,7 @@ use rbfskel_skeleton::centre::{self, SurfaceSamples};
 use rbfskel_skeleton::cluster;
 use rbfskel_skeleton::prune::{PruneParams, PruneStats};
 use rbfskel_skeleton::snake::SnakeParams;
-use rbfskel_skeleton::{bridge, connect, prune, shrink, Skeleton};
+use rbfskel_skeleton::{bridge, connect, prune, shrink, trace, Skeleton};
 
 /// What the skeleton stage made.
 pub(crate) struct Built {
@@ -39,6 +39,8 @@ pub(crate) struct Built {
     pub n_clusters_outside: usize,
     /// Clusters at a part's wall moved onto its axis ([`centre::onto_axis`]).
     pub n_clusters_onto_axis: usize,
+    /// Leaves traced on along their tubes ([`trace::trace_leaves`]).
+    pub n_leaves_traced: usize,
     /// The loops each body's skeleton may keep ([`loops_of_bodies`]).
     pub max_loops: Vec<Option<usize>>,
 }
@@ -262,6 +264,31 @@ pub(crate) fn build(
             }
         }
     }
+    // A leaf in a tube thinner than the field resolves goes on to the
+    // tube's end, along the centres of its inscribed balls.
+    let n_traced = {
+        let closest = |p| dist.closest_exact(p);
+        let across = |p| prune::sheet_reach(p, &closest, &params.prune.reach);
+        let traced = trace::trace_leaves(
+            &skel.nodes,
+            &skel.edges,
+            resolved.attach_reach,
+            resolved.snake_spacing,
+            &trace::Medial { closest: &closest, ball: &ball, across: &across },
+            &params.trace,
+        );
+        for (leaf, pts) in &traced {
+            let mut prev = *leaf;
+            for &p in pts {
+                let i = skel.nodes.len() as u32;
+                skel.nodes.push(p);
+                skel.edges.push([prev, i]);
+                prev = i;
+            }
+        }
+        skel.is_maximum.resize(skel.nodes.len(), false);
+        traced.len()
+    };
     // A chord that still leaves the solid (across a fork of tubes thinner
     // than the snake spacing) is split onto the axis at its middle.
     let medial = |m: DVec3| {
@@ -302,6 +329,7 @@ pub(crate) fn build(
         n_mapped_by_neighbour,
         n_clusters_outside: n_outside,
         n_clusters_onto_axis: n_onto_axis,
+        n_leaves_traced: n_traced,
         max_loops,
     }
 }

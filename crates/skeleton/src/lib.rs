@@ -15,5 +15,6 @@ pub mod prune;
 pub mod reach;
 pub mod shrink;
 pub mod snake;
+pub mod trace;
 
 pub use graph::{neighbours, GraphStats, Skeleton};
