@@ -46,6 +46,11 @@ def skeletonize(
     spur_factor: float = 1.5,
     pou_spacing: float = 0.012,
     csrbf_support: float = 0.2,
+    max_edge: float = 0.1,
+    sheet_points: int = 0,
+    no_thin_split: bool = False,
+    no_straighten: bool = False,
+    no_extend: bool = False,
 ) -> Skeleton: ...
 def evaluate(
     mesh: _MeshLike | tuple[npt.ArrayLike, npt.ArrayLike],

@@ -29,6 +29,11 @@ pub const KEYWORDS: &[(&str, &str)] = &[
     ("spur_factor", "prune.spur_factor"),
     ("pou_spacing", "fit.sample_spacing"),
     ("csrbf_support", "fit.csrbf.support"),
+    ("max_edge", "fit.max_edge"),
+    ("sheet_points", "fit.thin_sample_max_points"),
+    ("no_thin_split", "fit.thin_split_max_triangles"),
+    ("no_straighten", "straighten.enabled"),
+    ("no_extend", "extend.enabled"),
 ];
 
 /// A parameter error in keyword terms: `lambda_surf must be a positive
@@ -73,6 +78,20 @@ fn apply(p: &mut Params, key: &str, v: &Bound<'_, PyAny>) -> PyResult<()> {
         "spur_factor" => p.prune.spur_factor = float(key, v)?,
         "pou_spacing" => p.fit.sample_spacing = float(key, v)?,
         "csrbf_support" => p.fit.csrbf.support = float(key, v)?,
+        "max_edge" => p.fit.max_edge = float(key, v)?,
+        "sheet_points" => p.fit.thin_sample_max_points = int(key, v)?,
+        "no_thin_split" => {
+            if boolean(key, v)? {
+                p.fit.thin_split_max_triangles = 0;
+            }
+        }
+        "no_straighten" => p.straighten.enabled = !boolean(key, v)?,
+        // As the CLI's flag: neither the leaf walk nor the trace.
+        "no_extend" => {
+            let on = !boolean(key, v)?;
+            p.extend.enabled = on;
+            p.trace.enabled = on;
+        }
         _ => {
             let names: Vec<&str> = KEYWORDS.iter().map(|(k, _)| *k).collect();
             return Err(PyTypeError::new_err(format!(
@@ -109,6 +128,11 @@ pub fn defaults<'py>(py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
     d.set_item("spur_factor", p.prune.spur_factor)?;
     d.set_item("pou_spacing", p.fit.sample_spacing)?;
     d.set_item("csrbf_support", p.fit.csrbf.support)?;
+    d.set_item("max_edge", p.fit.max_edge)?;
+    d.set_item("sheet_points", p.fit.thin_sample_max_points)?;
+    d.set_item("no_thin_split", p.fit.thin_split_max_triangles == 0)?;
+    d.set_item("no_straighten", !p.straighten.enabled)?;
+    d.set_item("no_extend", !p.extend.enabled)?;
     Ok(d)
 }
 

@@ -18,6 +18,19 @@ def assert_same_as_cli(skel, cli):
     assert skel.vertex_map.tolist() == [-1 if c is None else c for c in cli["correspondence"]]
 
 
+def test_the_flags_for_resampling_and_the_clean_up_match_the_cli(tmp_path):
+    out = tmp_path / "flags.json"
+    flags = ["--no-extend", "--no-straighten", "--max-edge", "0.05", "--no-thin-split", "--sheet-points", "1000"]
+    run_cli("skeleton", CAPSULE, "-o", out, "--solver", "pou", "--quiet", *flags)
+    skel = rbfskel.skeletonize(
+        str(CAPSULE), solver="pou", no_extend=True, no_straighten=True, max_edge=0.05, no_thin_split=True, sheet_points=1000
+    )
+    assert_same_as_cli(skel, json.loads(out.read_text()))
+    # They change the capsule's skeleton, so a keyword taken and ignored
+    # would show.
+    assert not np.array_equal(skel.nodes, rbfskel.skeletonize(str(CAPSULE), solver="pou").nodes)
+
+
 def test_path_input_matches_cli(py_capsule, cli_capsule):
     assert_same_as_cli(py_capsule, cli_capsule[1])
 
