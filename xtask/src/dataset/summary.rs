@@ -72,6 +72,8 @@ const COLUMNS: &[Column] = &[
     col("components", true, Int("/eval/topology/skeleton/components")),
     col("pieces_joined", false, Int("/report/n_pieces_joined")),
     col("pieces_bridged", false, Int("/report/n_pieces_bridged")),
+    col("leaves_traced", false, Int("/report/n_leaves_traced")),
+    col("clusters_onto_axis", false, Int("/report/n_clusters_onto_axis")),
     col("mesh_components", true, Int("/eval/topology/mesh_components")),
     col("mesh_bodies", true, Int("/eval/topology/mesh_bodies")),
     col("loops", true, Int("/eval/topology/skeleton/loops")),
