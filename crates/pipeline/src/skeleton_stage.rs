@@ -105,16 +105,16 @@ pub(crate) fn build(
         (n.is_finite() && n != DVec3::ZERO && inside.winding(c) > 0.5).then_some((c, r))
     };
     let ball_centre = |q: DVec3, n: DVec3| ball(q, n).map(|(c, _)| c);
+    // A sheet's reach across and the traces' steps on exact distances: read
+    // round the nearest vertices, a step among long triangles can cross the
+    // wall.
+    let closest = |p| dist.closest_exact(p);
+    let across = |p| prune::sheet_reach(p, &closest, &params.prune.reach);
     // A maximum at a part's wall is no medial point: it goes to the centre
     // of the ball it sits in.
     let n_onto_axis = {
-        let to = centre::onto_axis(
-            &clusters.centres,
-            &|p| dist.closest_exact(p),
-            &ball,
-            &|p| inside.winding(p) > 0.5,
-            centre::WALL_SHARE,
-        );
+        let to =
+            centre::onto_axis(&clusters.centres, &closest, &ball, &|p| inside.winding(p) > 0.5, centre::WALL_SHARE);
         let mut moved = 0;
         for (c, m) in to.into_iter().enumerate() {
             if let Some(m) = m {
@@ -237,16 +237,13 @@ pub(crate) fn build(
         }
         // Bends drawn by chords coarser than they are thick get more
         // nodes, centred like the rest (the old ones held).
-        // Rays are sphere-traced: exact distances, or a step can cross the wall.
-        let closest = |p| dist.closest_exact(p);
-        let reach = |p| prune::sheet_reach(p, &closest, &params.prune.reach);
         for _ in 0..BEND_PASSES {
             let old = skel.nodes.len();
             let added = centre::split_coarse_bends(
                 &mut skel.nodes,
                 &mut skel.edges,
                 &distance,
-                &reach,
+                &across,
                 BEND_SAGITTA,
                 BEND_TUBE_REACH,
             );
@@ -267,8 +264,6 @@ pub(crate) fn build(
     // A leaf in a tube thinner than the field resolves goes on to the
     // tube's end, along the centres of its inscribed balls.
     let n_traced = {
-        let closest = |p| dist.closest_exact(p);
-        let across = |p| prune::sheet_reach(p, &closest, &params.prune.reach);
         let traced = trace::trace_leaves(
             &skel.nodes,
             &skel.edges,
@@ -277,15 +272,7 @@ pub(crate) fn build(
             &trace::Medial { closest: &closest, ball: &ball, across: &across },
             &params.trace,
         );
-        for (leaf, pts) in &traced {
-            let mut prev = *leaf;
-            for &p in pts {
-                let i = skel.nodes.len() as u32;
-                skel.nodes.push(p);
-                skel.edges.push([prev, i]);
-                prev = i;
-            }
-        }
+        trace::attach(&mut skel.nodes, &mut skel.edges, &traced);
         skel.is_maximum.resize(skel.nodes.len(), false);
         traced.len()
     };

@@ -863,12 +863,17 @@ mod tests {
         Some((s, s.distance(p)))
     }
 
-    #[test]
-    fn leaves_short_of_a_limbs_end_go_on_to_it_and_leaves_at_it_stay() {
-        // A path along the axis ending 0.3 short of one end and at the other.
+    /// A path along [`capsule_closest`]'s axis from x = 0.3 to its end at
+    /// x = 1: 0.3 short of one cap's centre, at the other's.
+    fn short_of_one_end() -> (Vec<DVec3>, ClusterGraph) {
         let centres: Vec<DVec3> = (0..=7).map(|i| DVec3::new(0.3 + 0.1 * i as f64, 0.0, 0.0)).collect();
         let links: Vec<[u32; 2]> = (0..7).map(|i| [i, i + 1]).collect();
-        let g = ClusterGraph { support: vec![1; links.len()], links };
+        (centres, ClusterGraph { support: vec![1; links.len()], links })
+    }
+
+    #[test]
+    fn leaves_short_of_a_limbs_end_go_on_to_it_and_leaves_at_it_stay() {
+        let (centres, g) = short_of_one_end();
         let out = extend_leaves(&centres, &g, 0.3, 0.01, &capsule_closest, &ExtendParams::default());
         assert!(out[0].x < 0.02 && out[0].x > -0.01, "{}", out[0]);
         assert!(out[0].y.abs() < 1e-12 && out[0].z.abs() < 1e-12);
@@ -881,9 +886,7 @@ mod tests {
         // Capsule radius 0.2; the leaf starts 0.3 short of the cap's centre
         // and the step given (0.25) is most of the radius: a walk in such
         // steps stops 0.3 short (its first step lands past the centre).
-        let centres: Vec<DVec3> = (0..=7).map(|i| DVec3::new(0.3 + 0.1 * i as f64, 0.0, 0.0)).collect();
-        let links: Vec<[u32; 2]> = (0..7).map(|i| [i, i + 1]).collect();
-        let g = ClusterGraph { support: vec![1; links.len()], links };
+        let (centres, g) = short_of_one_end();
         let out = extend_leaves(&centres, &g, 0.3, 0.25, &capsule_closest, &ExtendParams::default());
         assert!(out[0].x.abs() < 0.1 * 0.2, "{}: more than a tenth of the radius from the cap's centre", out[0]);
     }

@@ -113,32 +113,28 @@ pub fn trace_leaves(
         .filter_map(|&t| {
             let back = chain_back(&adj, nodes, t, adj[t as usize][0], reach);
             let way = (nodes[t as usize] - nodes[back as usize]).try_normalize()?;
-            let path = trace(nodes[t as usize], way, solid, params);
-            let r0 = (solid.closest)(nodes[t as usize])?.1;
-            let length: f64 = std::iter::once(nodes[t as usize])
-                .chain(path.iter().map(|&(p, _)| p))
-                .collect::<Vec<_>>()
-                .windows(2)
-                .map(|w| w[0].distance(w[1]))
-                .sum();
-            let r_end = path.last()?.1;
+            let (r0, path) = trace(nodes[t as usize], way, solid, params)?;
+            let &(_, r_end) = path.last()?;
+            let (length, _) =
+                path.iter().fold((0.0, nodes[t as usize]), |(len, prev), &(p, _)| (len + prev.distance(p), p));
             if r0 - r_end > params.max_mean_taper * length {
                 return None;
             }
-            let kept = thin(nodes[t as usize], &path, spacing);
-            (!kept.is_empty()).then_some((t, kept))
+            // Never empty: the trace's last point is always kept.
+            Some((t, thin(nodes[t as usize], &path, spacing)))
         })
         .collect()
 }
 
-/// The medial points from `start` on along `way`, each with its ball's
-/// radius, until a stop of [`TraceParams`].
-fn trace(start: DVec3, way: DVec3, solid: &Medial, params: &TraceParams) -> Vec<(DVec3, f64)> {
+/// The distance of `start` to the surface, and the medial points from it
+/// on along `way`, each with its ball's radius, until a stop of
+/// [`TraceParams`]; `None` where `start` is on or past the surface.
+fn trace(start: DVec3, way: DVec3, solid: &Medial, params: &TraceParams) -> Option<(f64, Vec<(DVec3, f64)>)> {
     let Medial { closest, ball, across } = *solid;
     let mut out = Vec::new();
-    let Some((_, r0)) = closest(start) else { return out };
+    let (_, r0) = closest(start)?;
     if r0.is_nan() || r0 <= 0.0 {
-        return out;
+        return None;
     }
     let (mut p, mut r, mut way) = (start, r0, way);
     for k in 0..params.max_steps {
@@ -164,7 +160,21 @@ fn trace(start: DVec3, way: DVec3, solid: &Medial, params: &TraceParams) -> Vec<
         out.push((c, rc));
         (p, r, way) = (c, rc, next_way);
     }
-    out
+    Some((r0, out))
+}
+
+/// Appends each traced leaf's points to the graph as a chain from its
+/// leaf, in order.
+pub fn attach(nodes: &mut Vec<DVec3>, edges: &mut Vec<[u32; 2]>, traced: &[(u32, Vec<DVec3>)]) {
+    for (leaf, pts) in traced {
+        let mut prev = *leaf;
+        for &p in pts {
+            let i = nodes.len() as u32;
+            nodes.push(p);
+            edges.push([prev, i]);
+            prev = i;
+        }
+    }
 }
 
 /// The trace's points kept no farther apart than `spacing` or four local
