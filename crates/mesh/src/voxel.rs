@@ -36,6 +36,12 @@ pub const MAX_CELLS: usize = 8_000_000;
 /// across a coplanar seam), not parts: their loops are not counted.
 pub const MIN_PIECE_CELLS: usize = 8;
 
+/// How nearly opposite two faces' normals are (minus their cosine, at
+/// least) for the faces to be the two sides of a sheet filling a cell
+/// between them ([`SolidGrid`]): a sheet's sides are near parallel, a
+/// box's edge is at a right angle.
+pub const SHEET_FACING: f64 = 0.5;
+
 /// A grid of the solid over a box.
 pub struct SolidGrid {
     origin: DVec3,
@@ -113,9 +119,10 @@ impl SolidGrid {
         // crosses, about two cells thick rather than the three of all 27.
         let h = self.cell;
         let reach = 0.5 * 3f64.sqrt() * h;
-        let mut band_cells: Vec<usize> = triangles
+        let mut near_cells: Vec<(usize, u32)> = triangles
             .par_iter()
-            .flat_map_iter(|t| {
+            .enumerate()
+            .flat_map_iter(|(ti, t)| {
                 let [a, b, c] = t.map(|v| pos[v as usize]);
                 let (tlo, thi) = (a.min(b).min(c), a.max(b).max(c));
                 let mut out = Vec::new();
@@ -139,15 +146,21 @@ impl SolidGrid {
                         .collect();
                     around.sort_unstable();
                     around.dedup();
-                    out.extend(around.into_iter().filter(|&cell| {
-                        let centre = self.centre(cell);
-                        (crate::spatial::closest_point_on_triangle(centre, a, b, c) - centre).length() <= reach
-                    }));
+                    out.extend(
+                        around
+                            .into_iter()
+                            .filter(|&cell| {
+                                let centre = self.centre(cell);
+                                (crate::spatial::closest_point_on_triangle(centre, a, b, c) - centre).length() <= reach
+                            })
+                            .map(|cell| (cell, ti as u32)),
+                    );
                 }
                 out.into_iter()
             })
             .collect();
-        band_cells.par_sort_unstable();
+        near_cells.par_sort_unstable();
+        let mut band_cells: Vec<usize> = near_cells.iter().map(|&(c, _)| c).collect();
         band_cells.dedup();
         let mut band = vec![false; n];
         for &c in &band_cells {
@@ -156,6 +169,45 @@ impl SolidGrid {
         let w = inside.windings(&band_cells.iter().map(|&c| self.centre(c)).collect::<Vec<_>>());
         for (&c, w) in band_cells.iter().zip(w) {
             self.filled[c] = w > 0.5;
+        }
+        // A sheet thinner than a cell (an ear, a fin) has few cell centres
+        // between its faces, and would read as lace whose holes are loops;
+        // a cell holding such a sheet is filled, as a coarser cell would
+        // take it whole. A sheet, not a gap between two parts: two faces
+        // turned against each other with the point midway between them
+        // behind both (in a gap it is in front of both).
+        let starts: Vec<usize> = (0..near_cells.len())
+            .filter(|&i| i == 0 || near_cells[i].0 != near_cells[i - 1].0)
+            .chain([near_cells.len()])
+            .collect();
+        let sheet: Vec<usize> = starts
+            .par_windows(2)
+            .filter_map(|w| {
+                let group = &near_cells[w[0]..w[1]];
+                let cell = group[0].0;
+                if self.filled[cell] || group.len() < 2 {
+                    return None;
+                }
+                let centre = self.centre(cell);
+                let faces: Vec<(DVec3, DVec3)> = group
+                    .iter()
+                    .filter_map(|&(_, t)| {
+                        let [a, b, c] = triangles[t as usize].map(|v| pos[v as usize]);
+                        let n = (b - a).cross(c - a).try_normalize()?;
+                        Some((crate::spatial::closest_point_on_triangle(centre, a, b, c), n))
+                    })
+                    .collect();
+                let holds_sheet = faces.iter().enumerate().any(|(i, &(p, m))| {
+                    faces[i + 1..].iter().any(|&(q, n)| {
+                        let mid = 0.5 * (p + q);
+                        m.dot(n) < -SHEET_FACING && (mid - p).dot(m) < 0.0 && (mid - q).dot(n) < 0.0
+                    })
+                });
+                holds_sheet.then_some(cell)
+            })
+            .collect();
+        for c in sheet {
+            self.filled[c] = true;
         }
         // The rest: constant on each 6-connected piece, which the surface
         // does not cross.
@@ -454,6 +506,20 @@ mod tests {
         // The centre is in the cavity, beside no filled cell; the wall's
         // middle is in the piece.
         assert_eq!(pieces[0].probes, [1]);
+    }
+
+    #[test]
+    fn a_plate_thinner_than_a_cell_is_one_piece_without_loops() {
+        // Tilted against the grid, a plate a fraction of a cell thick has
+        // cell centres between its faces in a pattern full of holes; read
+        // as they fall, they are lace whose every hole is a loop.
+        let turn = glam::DQuat::from_euler(glam::EulerRot::XYZ, 0.31, 0.47, 0.12);
+        for thickness in [0.2, 0.5, 0.8] {
+            let cell = 0.05;
+            let plate = TriMesh::cuboid(DVec3::new(0.8, 0.6, 0.5 * thickness * cell)).map_positions(|p| turn * p);
+            let pieces = loops_of(&plate, cell);
+            assert_eq!(pieces, [0], "a plate {thickness} cells thick");
+        }
     }
 
     #[test]
