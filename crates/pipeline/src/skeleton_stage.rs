@@ -377,7 +377,7 @@ fn prune_clusters(
         // a ray among long triangles stepped through the wall and the reach
         // ran to its cap (data/hard/vessel_tree.ply).
         let closest = |p| dist.closest_exact(p);
-        clusters.centres.par_iter().map(|&c| prune::sheet_reach(c, &closest, &params.prune.reach)).collect()
+        clusters.centres.par_iter().map(|&c| prune::sheet_reach_along(c, &closest, &params.prune.reach)).collect()
     } else {
         radius.to_vec()
     };

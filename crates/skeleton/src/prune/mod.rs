@@ -92,7 +92,7 @@ pub fn keep(centres: &[DVec3], radius: &[f64], pruned: &ClusterGraph, target: &[
 mod tests;
 
 use crate::connect::ClusterGraph;
-pub use crate::reach::{sheet_reach, ReachParams};
+pub use crate::reach::{sheet_reach, sheet_reach_along, ReachParams};
 use glam::DVec3;
 
 /// Parameters of the clean-up.
