@@ -352,7 +352,7 @@ fn real_meshes(root: &std::path::Path, solver: Solver, levels: usize) -> anyhow:
             s.components,
             topo.mesh_bodies,
             s.loops,
-            topo.mesh_genus,
+            topo.solid_genus,
             s.leaves,
             s.junctions,
             hausdorff,

@@ -24,6 +24,8 @@ pub use rbfskel_mesh::inside::{inside_flags, inside_fraction};
 pub use sample::{sample_surface, SplitMix64, DEFAULT_SAMPLES};
 pub use truth::{compare_truth, Truth, TruthError, TruthReport};
 
+use glam::DVec3;
+use rayon::prelude::*;
 use rbfskel_mesh::TriMesh;
 use rbfskel_skeleton::{GraphStats, Skeleton};
 use std::fmt::Write as _;
@@ -95,22 +97,39 @@ pub struct TopologyComparison {
     pub mesh_closed: bool,
     /// Mesh genus (sum over components; meaningful for closed meshes).
     pub mesh_genus: i64,
+    /// Genus of the solid the surface bounds: the surface's where every
+    /// body is bounded by one component; a body of several (parts that
+    /// touch or pass through each other, a ring of overlapping balls) has
+    /// the loops of its solid on a voxel grid ([`solid_genus`]), which its
+    /// parts' surfaces do not tell.
+    pub solid_genus: i64,
     /// Mesh boundary edges.
     pub mesh_boundary_edges: usize,
     /// Whether the skeleton has a component per body.
     pub components_match: bool,
-    /// Whether the skeleton has as many loops as the mesh has handles.
+    /// Whether the skeleton has as many loops as the solid has handles
+    /// (`solid_genus`).
     pub loops_match: bool,
 }
 
 /// Topology of `skel` beside that of `mesh` (faced consistently outward,
 /// as [`evaluate`] gives it: its bodies are counted by winding numbers).
 pub fn topology(mesh: &TriMesh, skel: &Skeleton) -> TopologyComparison {
-    topology_of(mesh.topology(), count_bodies(mesh), skel)
+    let t = mesh.topology();
+    let (split, comps) = split_for_bodies(mesh);
+    let bodies = rbfskel_mesh::bodies::Bodies::of(&split, &comps);
+    let genus = solid_genus(&split, &comps, &bodies, t.genus);
+    topology_of(t, count_bodies(mesh), genus, skel)
 }
 
-/// [`topology`] from the mesh's surface topology `t` and its bodies.
-fn topology_of(t: rbfskel_mesh::TopologyReport, mesh_bodies: usize, skel: &Skeleton) -> TopologyComparison {
+/// [`topology`] from the mesh's surface topology `t`, its bodies and its
+/// solid's genus.
+fn topology_of(
+    t: rbfskel_mesh::TopologyReport,
+    mesh_bodies: usize,
+    solid_genus: i64,
+    skel: &Skeleton,
+) -> TopologyComparison {
     let s = skel.stats();
     TopologyComparison {
         skeleton: s,
@@ -118,10 +137,76 @@ fn topology_of(t: rbfskel_mesh::TopologyReport, mesh_bodies: usize, skel: &Skele
         mesh_bodies,
         mesh_closed: t.closed,
         mesh_genus: t.genus,
+        solid_genus,
         mesh_boundary_edges: t.boundary_edges,
         components_match: s.components == mesh_bodies,
-        loops_match: s.loops as i64 == t.genus,
+        loops_match: s.loops as i64 == solid_genus,
     }
+}
+
+/// Most vertices of a body whose inscribed radii set [`solid_genus`]'s
+/// grid cell: a bound on the cost, enough for its 5th percentile.
+const GENUS_RADIUS_SAMPLES: usize = 2000;
+
+/// The share of a body's inscribed radii below its grid cell in
+/// [`solid_genus`]: the thin end of its parts, so they are two cells
+/// thick, as the pipeline chooses its own grid from its clusters' radii.
+const GENUS_RADIUS_SHARE: f64 = 0.05;
+
+/// The genus of the solid `mesh` bounds (`comps` its components, `bodies`
+/// its bodies, `surface_genus` its surface's): that where every body is
+/// one component. Otherwise each body of one component keeps its capped
+/// surface's genus, and each of several gets the loops of its solid on a
+/// voxel grid ([`rbfskel_mesh::voxel::SolidGrid`], exact for its cells),
+/// the cell the 5th percentile of the inscribed radii at its vertices:
+/// the parts' own surfaces say nothing of a handle their union closes.
+pub fn solid_genus(
+    mesh: &TriMesh,
+    comps: &rbfskel_mesh::Components,
+    bodies: &rbfskel_mesh::bodies::Bodies,
+    surface_genus: i64,
+) -> i64 {
+    let several = |b: u32| b != u32::MAX && bodies.n_components[b as usize] > 1 && !bodies.sheet[b as usize];
+    if !bodies.of_component.iter().any(|&b| several(b)) {
+        return surface_genus;
+    }
+    let et = rbfskel_mesh::EdgeTopology::of(mesh);
+    let own: i64 = comps
+        .capped_genus(mesh.triangles(), &et)
+        .iter()
+        .zip(&bodies.of_component)
+        .filter(|&(_, &b)| b != u32::MAX && !several(b))
+        .map(|(g, _)| g.map_or(0, |g| g as i64))
+        .sum();
+    let inside = rbfskel_mesh::inside::InsideTest::new(mesh);
+    let dist = rbfskel_mesh::spatial::SurfaceDistance::new(mesh);
+    let normals = mesh.vertex_normals();
+    let diagonal = mesh.diagonal();
+    let mut loops = 0i64;
+    for b in 0..bodies.count as u32 {
+        if !bodies.of_component.contains(&b) || !several(b) {
+            continue;
+        }
+        let vertices: Vec<usize> = (0..mesh.n_vertices()).filter(|&v| bodies.vertex_body[v] == b).collect();
+        let probes: Vec<DVec3> = vertices.iter().map(|&v| mesh.positions()[v]).collect();
+        let (lo, hi) = probes.iter().fold((DVec3::INFINITY, DVec3::NEG_INFINITY), |(l, h), &p| (l.min(p), h.max(p)));
+        let stride = vertices.len().div_ceil(GENUS_RADIUS_SAMPLES).max(1);
+        let mut radii: Vec<f64> = vertices
+            .par_iter()
+            .step_by(stride)
+            .filter(|&&v| normals[v] != DVec3::ZERO)
+            .map(|&v| dist.inscribed_radius(mesh.positions()[v], normals[v], diagonal))
+            .filter(|r| *r > 0.0)
+            .collect();
+        if radii.is_empty() {
+            continue;
+        }
+        radii.sort_by(f64::total_cmp);
+        let cell = radii[((radii.len() - 1) as f64 * GENUS_RADIUS_SHARE) as usize].max(1e-4 * diagonal);
+        let grid = rbfskel_mesh::voxel::SolidGrid::new(mesh.positions(), mesh.triangles(), &inside, lo, hi, cell);
+        loops += grid.pieces(&probes).iter().filter(|p| !p.probes.is_empty()).map(|p| p.loops as i64).sum::<i64>();
+    }
+    own + loops
 }
 
 /// Longest edge, as a share of the largest extent, beyond which
@@ -227,7 +312,8 @@ pub fn evaluate(mesh: &TriMesh, skel: &Skeleton, params: EvalParams, truth: Opti
     // A closed mesh has no hole to cap: its bodies are those just found.
     let t = input.topology();
     let mesh_bodies = if t.closed { with_skeletons(&bodies) } else { count_bodies(input) };
-    let topology = topology_of(t, mesh_bodies, skel);
+    let genus = solid_genus(mesh, &comps, &bodies, t.genus);
+    let topology = topology_of(t, mesh_bodies, genus, skel);
     let inside = if skel.nodes.is_empty() {
         None
     } else {
@@ -278,7 +364,7 @@ impl EvalReport {
         );
         let _ = writeln!(
             s,
-            "  topology: {} component(s), {} bod{}, {}, genus {}",
+            "  topology: {} component(s), {} bod{}, {}, genus {}{}",
             t.mesh_components,
             t.mesh_bodies,
             if t.mesh_bodies == 1 { "y" } else { "ies" },
@@ -287,7 +373,8 @@ impl EvalReport {
             } else {
                 format!("open ({} boundary edges)", t.mesh_boundary_edges)
             },
-            t.mesh_genus
+            t.mesh_genus,
+            if t.solid_genus == t.mesh_genus { String::new() } else { format!(" (the solid's: {})", t.solid_genus) }
         );
         let _ = writeln!(
             s,

@@ -538,3 +538,28 @@ fn a_soup_of_crossing_parts_is_one_body_and_wants_one_component() {
             .0;
     assert_eq!(topology(&sheet, &Skeleton::default()).mesh_bodies, 0);
 }
+
+#[test]
+fn a_ring_of_overlapping_balls_has_the_genus_of_their_union() {
+    // Ten balls, each a closed surface of genus 0, overlapping round a
+    // circle: one body whose solid has a handle, as a CAD soup's parts
+    // close one between them. The surfaces say genus 0; the solid's loop
+    // is the skeleton's.
+    let balls: Vec<TriMesh> = (0..10)
+        .map(|i| {
+            let a = TAU * i as f64 / 10.0;
+            sphere(0.35, 24).map_positions(|p| p + DVec3::new(a.cos(), a.sin(), 0.0))
+        })
+        .collect();
+    let mesh = TriMesh::concat(&balls);
+    let rep = evaluate(&mesh, &ring(1.0, 60), EvalParams { n_samples: 2000, seed: 1 }, None);
+    let t = &rep.topology;
+    assert_eq!((t.mesh_components, t.mesh_bodies, t.mesh_genus, t.solid_genus), (10, 1, 0, 1), "{t:?}");
+    assert!(t.loops_match && t.components_match);
+    assert!(rep.to_text().contains("genus 0 (the solid's: 1)"), "{}", rep.to_text());
+    // Apart, they are ten balls and no loop.
+    let apart: Vec<TriMesh> =
+        (0..10).map(|i| sphere(0.2, 24).map_positions(|p| p + DVec3::new(i as f64, 0.0, 0.0))).collect();
+    let t = topology(&TriMesh::concat(&apart), &Skeleton::default());
+    assert_eq!((t.mesh_bodies, t.solid_genus), (10, 0));
+}

@@ -78,6 +78,7 @@ const COLUMNS: &[Column] = &[
     col("mesh_bodies", true, Int("/eval/topology/mesh_bodies")),
     col("loops", true, Int("/eval/topology/skeleton/loops")),
     col("mesh_genus", true, Int("/eval/topology/mesh_genus")),
+    col("solid_genus", false, Int("/eval/topology/solid_genus")),
     col("mesh_closed", false, YesNo("/eval/topology/mesh_closed")),
     col("components_match", false, YesNo("/eval/topology/components_match")),
     col("loops_match", false, YesNo("/eval/topology/loops_match")),
