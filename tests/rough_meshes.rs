@@ -472,41 +472,12 @@ fn a_tail_thinner_than_the_normal_offset_keeps_its_branch() {
     }
 }
 
-/// A pipe along z: walls from radius `inner` to `outer`, `height` long,
-/// `sections` quads round, each wall a single band of long triangles as a
-/// CAD export gives it.
-fn pipe(inner: f64, outer: f64, height: f64, sections: usize) -> rbfskel_mesh::TriMesh {
-    use glam::DVec3;
-    let mut positions = Vec::new();
-    for (r, z) in [(outer, -0.5), (outer, 0.5), (inner, -0.5), (inner, 0.5)] {
-        for k in 0..sections {
-            let a = std::f64::consts::TAU * k as f64 / sections as f64;
-            positions.push(DVec3::new(r * a.cos(), r * a.sin(), z * height));
-        }
-    }
-    let at = |ring: usize, k: usize| (ring * sections + k % sections) as u64;
-    let mut faces = Vec::new();
-    let mut quad = |a: u64, b: u64, c: u64, d: u64| {
-        faces.push([a, b, c]);
-        faces.push([a, c, d]);
-    };
-    for k in 0..sections {
-        // Outer wall, inner wall, top and bottom rims, all facing out of
-        // the wall.
-        quad(at(0, k), at(0, k + 1), at(1, k + 1), at(1, k));
-        quad(at(2, k), at(3, k), at(3, k + 1), at(2, k + 1));
-        quad(at(1, k), at(1, k + 1), at(3, k + 1), at(3, k));
-        quad(at(0, k), at(2, k), at(2, k + 1), at(0, k + 1));
-    }
-    rbfskel_mesh::TriMesh::new(positions, faces).expect("a valid pipe").0
-}
-
 #[test]
 fn a_thin_walled_pipe_is_a_loop_not_a_comb_over_its_wall() {
     // Its wall's medial sheet curves round the axis: straight rays across
     // it leave through a face, the sheet's reach read short and every
     // spur over the wall looked long beside it (40 leaves).
-    let m = pipe(0.4, 0.46, 1.2, 64);
+    let m = rough::pipe(0.4, 0.46, 1.2, 64);
     let out = run(&m, &Params::default(), &NoProgress).expect("a pipe has a skeleton");
     let s = out.skeleton.stats();
     assert_eq!((s.components, s.loops, s.leaves), (1, 1, 0), "{s:?}");

@@ -586,6 +586,39 @@ pub fn sliver_torus(big: f64, small: f64, rings: usize, around: usize) -> TriMes
     TriMesh::torus(big, small, rings, around)
 }
 
+/// A pipe along z as a CAD export gives it: walls from radius `inner` to
+/// `outer`, `height` long, `sections` quads round, each wall (outer,
+/// inner, the two rims) a single band of long triangles. A solid of genus
+/// 1 whose medial sheet curves round the axis.
+///
+/// # Panics
+/// If `sections` is below 3 or the radii are not 0 < `inner` < `outer`.
+pub fn pipe(inner: f64, outer: f64, height: f64, sections: usize) -> TriMesh {
+    assert!(sections >= 3 && 0.0 < inner && inner < outer, "a pipe needs three sections and a wall");
+    let mut p = Vec::new();
+    for (r, z) in [(outer, -0.5), (outer, 0.5), (inner, -0.5), (inner, 0.5)] {
+        for k in 0..sections {
+            let a = std::f64::consts::TAU * k as f64 / sections as f64;
+            p.push(v(r * a.cos(), r * a.sin(), z * height));
+        }
+    }
+    let at = |ring: usize, k: usize| (ring * sections + k % sections) as u64;
+    let mut t = Vec::new();
+    let mut quad = |a: u64, b: u64, c: u64, d: u64| {
+        t.push([a, b, c]);
+        t.push([a, c, d]);
+    };
+    for k in 0..sections {
+        // Outer wall, inner wall, top and bottom rims, all facing out of
+        // the wall.
+        quad(at(0, k), at(0, k + 1), at(1, k + 1), at(1, k));
+        quad(at(2, k), at(3, k), at(3, k + 1), at(2, k + 1));
+        quad(at(1, k), at(1, k + 1), at(3, k + 1), at(3, k));
+        quad(at(0, k), at(2, k), at(2, k + 1), at(0, k + 1));
+    }
+    TriMesh::new(p, t).expect("a pipe is valid").0
+}
+
 /// An `n`-sided prism along x from `−half_length` to `half_length` with
 /// circumradius `radius`, its ends fans from one corner: the fewest
 /// triangles that make the solid, as a low-poly model has.
@@ -668,6 +701,15 @@ pub fn low_poly() -> Vec<Rough> {
             )
         },
         Rough { loops: 5, ..member("wheel", "a rim, a hub and five spokes pushed into both, 7 shells", wheel(), 0) },
+        Rough {
+            loops: 1,
+            ..member(
+                "pipe_64",
+                "a pipe of radii 0.4 and 0.46, 1.2 long, 64 sections, each wall one band of slivers",
+                pipe(0.4, 0.46, 1.2, 64),
+                0,
+            )
+        },
         Rough {
             loops: 2,
             ..member(
