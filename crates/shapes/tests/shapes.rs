@@ -447,7 +447,8 @@ fn the_low_poly_members_are_closed_solids_without_truth_but_the_sheet_chair() {
             assert_eq!(topo.components, 2);
             continue;
         }
-        let genus = if r.name == "wheel" { 1 } else { 0 };
+        // The wheel's rim is a torus, and the pipe one piece of genus 1.
+        let genus = if ["wheel", "pipe_64"].contains(&r.name.as_str()) { 1 } else { 0 };
         assert_eq!((topo.components, topo.genus), (shells, genus), "{}", r.name);
     }
 }
