@@ -107,7 +107,34 @@ impl DenseField {
             }
             rhs[r] = (0..n).map(|i| cvec(r, i) * cols[4][i]).sum();
         }
-        let poly = solve4(s, rhs).ok_or(FieldError::Singular { pivot: n })?;
+        // Constraints that all lie in one plane (a patch on the flat end
+        // of a finely tessellated pipe's wall, whose normals lie in that
+        // plane too) leave the polynomial's slope across the plane
+        // undetermined: S is singular. The slope nothing determines is
+        // taken as none: the system is solved about the constraints'
+        // centroid, where that slope's column is zero, with a ridge far
+        // below S's own scale.
+        let poly = solve4(s, rhs)
+            .or_else(|| {
+                let m = pts.iter().copied().sum::<DVec3>() / n.max(1) as f64;
+                // The polynomial about m: (1, x − m) = (1, x) T.
+                let t = [[1.0, -m.x, -m.y, -m.z], [0.0, 1.0, 0.0, 0.0], [0.0, 0.0, 1.0, 0.0], [0.0, 0.0, 0.0, 1.0]];
+                let mut centred = [[0.0f64; 4]; 4];
+                let mut rhs_c = [0.0f64; 4];
+                for r in 0..4 {
+                    for c in 0..4 {
+                        centred[r][c] = (0..4).map(|i| (0..4).map(|j| t[i][r] * s[i][j] * t[j][c]).sum::<f64>()).sum();
+                    }
+                    rhs_c[r] = (0..4).map(|i| t[i][r] * rhs[i]).sum();
+                }
+                let scale = (0..4).map(|k| centred[k][k].abs()).fold(0.0, f64::max);
+                for (k, row) in centred.iter_mut().enumerate() {
+                    row[k] += POLY_RIDGE * scale;
+                }
+                let a = solve4(centred, rhs_c)?;
+                Some([0, 1, 2, 3].map(|r| (0..4).map(|c| t[r][c] * a[c]).sum()))
+            })
+            .ok_or(FieldError::Singular { pivot: n })?;
         let weight: Vec<f64> = (0..n).map(|i| cols[4][i] - (0..4).map(|k| cols[k][i] * poly[k]).sum::<f64>()).collect();
         let mut field = Self::from_parts(kernel, pts, weight, poly);
         // The residual includes λ's deliberate smoothing, so it measures
@@ -137,11 +164,25 @@ impl DenseField {
     }
 }
 
+/// A pivot of [`solve4`] below this share of its matrix's largest entry
+/// ends the elimination as singular (dimensionless): rounding leaves
+/// about 1e-16 of a dependent row.
+const SINGULAR_PIVOT: f64 = 1e-13;
+
+/// The ridge [`DenseField::fit`] adds to the polynomial's 4 × 4 system
+/// when it is singular, as a share of its largest diagonal entry
+/// (dimensionless): far below any slope the constraints do determine.
+const POLY_RIDGE: f64 = 1e-10;
+
 /// Gaussian elimination with partial pivoting for the 4×4 polynomial block.
 pub(crate) fn solve4(mut a: [[f64; 4]; 4], mut b: [f64; 4]) -> Option<[f64; 4]> {
+    let scale = a.iter().flatten().map(|x| x.abs()).fold(0.0, f64::max);
     for col in 0..4 {
         let piv = (col..4).max_by(|&i, &j| a[i][col].abs().total_cmp(&a[j][col].abs()))?;
-        if a[piv][col].abs() < 1e-300 {
+        // A pivot at rounding level of the matrix is a dependence among
+        // its rows, not a number to divide by.
+        let usable = a[piv][col].abs() > SINGULAR_PIVOT * scale;
+        if !usable {
             return None;
         }
         a.swap(col, piv);
@@ -183,6 +224,7 @@ mod tests {
     use super::*;
 
     use crate::sphere_constraints;
+    use crate::ConstraintParams;
 
     #[test]
     fn interpolates_its_constraints_when_lambda_is_small() {
@@ -192,6 +234,33 @@ mod tests {
         for (p, h) in c.points.iter().zip(&c.values) {
             assert!((f.value(*p) - h).abs() < 1e-4, "f = {} at a constraint with h = {h}", f.value(*p));
         }
+    }
+
+    #[test]
+    fn constraints_in_one_plane_fit_without_the_slope_across_it() {
+        // A patch on a pipe's flat end, its vertices on the rim's two
+        // circles with the walls' radial normals: every constraint lies in
+        // the plane x = 0.5, and nothing fixes the linear part's slope in
+        // x (before, a singular system and no skeleton at all).
+        let mut pos = Vec::new();
+        let mut nrm = Vec::new();
+        for (r, out) in [(0.46, 1.0), (0.4, -1.0)] {
+            for k in 0..12 {
+                let a = 0.3 + 0.05 * k as f64;
+                pos.push(DVec3::new(0.5, r * a.cos(), r * a.sin()));
+                nrm.push(DVec3::new(0.0, a.cos(), a.sin()) * out);
+            }
+        }
+        let c = Constraints::from_vertices(&pos, &nrm, &ConstraintParams::default());
+        assert!(c.points.iter().all(|p| p.x == 0.5));
+        let f = DenseField::fit(&c, &DenseParams { rbf_radius: 0.066, ..Default::default() })
+            .expect("a plane of constraints fits");
+        for (p, h) in c.points.iter().zip(&c.values) {
+            assert!((f.value(*p) - h).abs() < 0.2, "f = {} at a constraint with h = {h}", f.value(*p));
+        }
+        // The undetermined slope is taken as none.
+        let (_, g) = f.value_gradient(DVec3::new(0.5, 0.3, 0.2));
+        assert!(g.is_finite() && g.x.abs() < 1e-3, "{g}");
     }
 
     #[test]

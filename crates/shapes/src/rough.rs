@@ -1125,10 +1125,12 @@ const HOLE_RADII: [f64; 5] = [0.015, 0.025, 0.035, 0.045, 0.03];
 ///   (0.100 r; met at 40,000). Its balls are no longer run again on their
 ///   own scale (`own_scale::ROUND_SHARE`): 16 s → 1.8 s, the same nodes'
 ///   count and distances (`docs/TUNING.md`).
-/// - `quadruped_sliver_soup`: one component, no loop, every point inside,
-///   but 7 leaves for 6 (a second path down a front leg) and a mean
-///   distance of 0.16 r to the axes, coverage 93%: the thin legs' caps
-///   give the field little to hold them by.
+/// - `quadruped_sliver_soup`: one component, no loop, every point inside;
+///   at 4,000 vertices it now meets its bars too (6 leaves, mean 0.075 r,
+///   coverage 97%, since pou patches whose constraints lie in one plane
+///   are fitted without the slope across it), but it is not yet measured
+///   at the other sizes. It had 7 leaves (a second path down a front leg)
+///   and a mean of 0.114 r.
 pub fn unmet(vertices: usize) -> Vec<Rough> {
     let scene = scene();
     vec![
