@@ -182,12 +182,16 @@ pub fn solid_genus(
     let dist = rbfskel_mesh::spatial::SurfaceDistance::new(mesh);
     let normals = mesh.vertex_normals();
     let diagonal = mesh.diagonal();
-    let mut loops = 0i64;
-    for b in 0..bodies.count as u32 {
-        if !bodies.of_component.contains(&b) || !several(b) {
-            continue;
+    // The vertices of each body of several parts, in one pass: a soup of
+    // many such bodies stays linear.
+    let mut of_body: Vec<Vec<usize>> = vec![Vec::new(); bodies.count];
+    for (v, &b) in bodies.vertex_body.iter().enumerate() {
+        if several(b) {
+            of_body[b as usize].push(v);
         }
-        let vertices: Vec<usize> = (0..mesh.n_vertices()).filter(|&v| bodies.vertex_body[v] == b).collect();
+    }
+    let mut loops = 0i64;
+    for vertices in of_body.iter().filter(|v| !v.is_empty()) {
         let probes: Vec<DVec3> = vertices.iter().map(|&v| mesh.positions()[v]).collect();
         let (lo, hi) = probes.iter().fold((DVec3::INFINITY, DVec3::NEG_INFINITY), |(l, h), &p| (l.min(p), h.max(p)));
         let stride = vertices.len().div_ceil(GENUS_RADIUS_SAMPLES).max(1);

@@ -49,20 +49,35 @@ pub fn sheet_reach(p: DVec3, closest: &dyn Fn(DVec3) -> Option<(DVec3, f64)>, pa
     let eps = params.stop_share * r0;
     let mut best = params.cap.max(r0);
     for dir in dirs {
-        let mut t = 0.0;
-        for _ in 0..params.max_steps {
-            if t >= best {
-                break;
-            }
-            let d = closest(p + dir * t).map_or(0.0, |(_, d)| d);
-            if d < eps {
-                break;
-            }
-            t += d;
-        }
-        best = best.min(t);
+        best = best.min(march(p, dir, best, eps, params.max_steps, closest).0);
     }
     best.max(r0)
+}
+
+/// Sphere-traces the ray from `p` along `dir` until it comes within `eps`
+/// of the surface, passes `limit`, or takes `max_steps` steps: its length,
+/// and the surface point it came to (`None` where it stopped short of
+/// one).
+fn march(
+    p: DVec3,
+    dir: DVec3,
+    limit: f64,
+    eps: f64,
+    max_steps: u32,
+    closest: &dyn Fn(DVec3) -> Option<(DVec3, f64)>,
+) -> (f64, Option<DVec3>) {
+    let mut t = 0.0;
+    for _ in 0..max_steps {
+        if t >= limit {
+            break;
+        }
+        let Some((q, d)) = closest(p + dir * t) else { break };
+        if d < eps {
+            return (t, Some(q));
+        }
+        t += d;
+    }
+    (t, None)
 }
 
 /// Where the rays of [`sheet_reach`] start from `p`: its distance to the
@@ -126,21 +141,10 @@ pub fn sheet_reach_along(p: DVec3, closest: &dyn Fn(DVec3) -> Option<(DVec3, f64
     let rays: Vec<(f64, bool)> = dirs
         .iter()
         .map(|&dir| {
-            let mut t = 0.0;
-            for _ in 0..params.max_steps {
-                if t >= cap {
-                    break;
-                }
-                match closest(p + dir * t) {
-                    Some((_, d)) if d >= eps => t += d,
-                    Some((qt, _)) => {
-                        let facing = (p + dir * t - qt).try_normalize().is_some_and(|m| m.dot(n).abs() > FACE_COS);
-                        return (t, facing);
-                    }
-                    None => break,
-                }
-            }
-            (t.min(cap), false)
+            let (t, at) = march(p, dir, cap, eps, params.max_steps, closest);
+            let facing =
+                at.is_some_and(|q| (p + dir * t - q).try_normalize().is_some_and(|m| m.dot(n).abs() > FACE_COS));
+            (t.min(cap), facing)
         })
         .collect();
     let straight = rays.iter().map(|r| r.0).fold(cap, f64::min).max(r0);
