@@ -484,3 +484,43 @@ fn a_thin_walled_pipe_is_a_loop_not_a_comb_over_its_wall() {
     let eval = evaluate(&m, &out.skeleton, EvalParams { n_samples: 2000, seed: 1 }, None);
     assert_eq!(eval.inside.expect("a skeleton with nodes").fraction, 1.0);
 }
+
+/// Shapes nobody tuned on: random creatures (`rbfskel_shapes::creature`,
+/// a body with two to six limbs, thick and thin, some with knees, some
+/// off the body's ends) keep a branch per limb and a junction per place
+/// limbs leave the body, inside, on the axis.
+#[test]
+fn random_creatures_get_a_branch_per_limb() {
+    let mut failures = Vec::new();
+    for r in rough::creatures(0, 12, VERTICES) {
+        let out = run(&r.mesh, &Params::default(), &NoProgress).unwrap_or_else(|e| panic!("{}: {e}", r.name));
+        let shape = r.shape.as_ref().expect("a creature has its shape");
+        let truth = rbfskel_eval::Truth::from_json(&shape.truth().to_json()).expect("a shape's truth parses");
+        let t = compare_truth(&out.skeleton, &truth);
+        let s = out.skeleton.stats();
+        let got = (s.components, s.loops, s.leaves, s.junctions);
+        let want = (1, 0, r.leaves, t.truth_junctions.expect("the truth counts its junctions"));
+        if got != want {
+            failures.push(format!("{}: components, loops, leaves, junctions {got:?}, expected {want:?}", r.name));
+        }
+        let inside = evaluate(&r.mesh, &out.skeleton, EvalParams { n_samples: 2000, seed: 1 }, None)
+            .inside
+            .expect("a skeleton with nodes")
+            .fraction;
+        // The truth runs each limb's axis straight on to the body's axis,
+        // where for a limb leaving at a slant the solid's own medial axis
+        // bends (creature 9's slanted limbs: 94.9% covered, with every
+        // branch there): coverage is a bar for a missing stretch, not for
+        // the junctions' shape.
+        if inside < 1.0 || t.mean_dist_r > 0.08 || t.coverage < 0.9 {
+            failures.push(format!(
+                "{}: {:.1}% inside, mean distance {:.3} r, coverage {:.1}%",
+                r.name,
+                100.0 * inside,
+                t.mean_dist_r,
+                100.0 * t.coverage
+            ));
+        }
+    }
+    assert!(failures.is_empty(), "{}", failures.join("\n"));
+}

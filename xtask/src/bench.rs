@@ -136,6 +136,7 @@ pub fn run(args: &BenchArgs) -> anyhow::Result<()> {
                 // The clean shapes per solver; the rough set is quality's.
                 rough_vertices: Vec::new(),
                 no_rough: true,
+                creatures: 0,
             })?;
         }
     }

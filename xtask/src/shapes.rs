@@ -24,6 +24,10 @@ pub struct ShapesArgs {
     /// the clean shape's, its truth in `<name>.truth.json`
     #[arg(long)]
     pub rough: bool,
+    /// Write this many random creatures instead (`creature_<seed>`, seeds
+    /// from 0: `rbfskel_shapes::creature`), each with its truth
+    #[arg(long, value_name = "N")]
+    pub creatures: Option<usize>,
 }
 
 /// Runs the `shapes` command.
@@ -39,7 +43,17 @@ pub fn run(args: &ShapesArgs) -> anyhow::Result<()> {
     };
     std::fs::create_dir_all(&out).with_context(|| format!("creating {}", out.display()))?;
     if args.rough {
-        return write_rough(vertices, &out);
+        return write_rough(
+            shapes::rough::all(vertices)
+                .into_iter()
+                .chain(shapes::rough::unmet(vertices))
+                .chain(shapes::rough::low_poly())
+                .collect(),
+            &out,
+        );
+    }
+    if let Some(n) = args.creatures {
+        return write_rough(shapes::rough::creatures(0, n, vertices), &out);
     }
     for shape in &selected {
         let meshed = shape.mesh_with_info(vertices);
@@ -69,14 +83,9 @@ pub fn run(args: &ShapesArgs) -> anyhow::Result<()> {
     Ok(())
 }
 
-/// Writes the rough set: each mesh, its clean shape's truth and what a user
+/// Writes a rough set: each mesh, its clean shape's truth and what a user
 /// expects of the skeleton.
-fn write_rough(vertices: usize, out: &std::path::Path) -> anyhow::Result<()> {
-    let set: Vec<_> = shapes::rough::all(vertices)
-        .into_iter()
-        .chain(shapes::rough::unmet(vertices))
-        .chain(shapes::rough::low_poly())
-        .collect();
+fn write_rough(set: Vec<shapes::rough::Rough>, out: &std::path::Path) -> anyhow::Result<()> {
     for r in &set {
         let off = out.join(format!("{}.off", r.name));
         shapes::write_off(&r.mesh, &off).with_context(|| format!("writing {}", off.display()))?;

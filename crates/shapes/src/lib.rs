@@ -13,6 +13,7 @@
 //! oriented outward, of the shape's genus, and deterministic (independent of
 //! the number of threads).
 
+pub mod creature;
 mod off;
 mod primitive;
 mod remesh;

@@ -38,6 +38,29 @@ pub struct Rough {
     pub leaves: usize,
 }
 
+/// `count` random creatures ([`crate::creature::creature`], seeds
+/// `first..first + count`) meshed with `vertices` vertices: clean closed
+/// meshes of shapes drawn from a family rather than picked, each against
+/// its exact skeleton.
+pub fn creatures(first: u64, count: usize, vertices: usize) -> Vec<Rough> {
+    (first..first + count as u64)
+        .map(|seed| {
+            let shape = crate::creature::creature(seed);
+            let truth = shape.truth();
+            Rough {
+                name: format!("creature_{seed}"),
+                what: "a random creature",
+                mesh: shape.mesh(vertices),
+                shape: Some(shape),
+                same_solid: true,
+                components: truth.components,
+                loops: truth.loops,
+                leaves: truth.leaves,
+            }
+        })
+        .collect()
+}
+
 /// Removes the triangles with a vertex within `radius` of `at`: a hole
 /// (or several, where the ball cuts the surface more than once).
 pub fn with_hole(mesh: &TriMesh, at: DVec3, radius: f64) -> TriMesh {
