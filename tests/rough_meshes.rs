@@ -507,12 +507,7 @@ fn random_creatures_get_a_branch_per_limb() {
             .inside
             .expect("a skeleton with nodes")
             .fraction;
-        // The truth runs each limb's axis straight on to the body's axis,
-        // where for a limb leaving at a slant the solid's own medial axis
-        // bends (creature 9's slanted limbs: 94.9% covered, with every
-        // branch there): coverage is a bar for a missing stretch, not for
-        // the junctions' shape.
-        if inside < 1.0 || t.mean_dist_r > 0.08 || t.coverage < 0.9 {
+        if inside < 1.0 || t.mean_dist_r > 0.08 || t.coverage < rbfskel_shapes::creature::COVERAGE_BAR {
             failures.push(format!(
                 "{}: {:.1}% inside, mean distance {:.3} r, coverage {:.1}%",
                 r.name,

@@ -155,7 +155,7 @@ pub fn run(args: &QualityArgs) -> anyhow::Result<()> {
     let creatures = if args.no_rough { 0 } else { args.creatures };
     for &n in &args.rough_vertices {
         for r in rbfskel_shapes::rough::creatures(0, creatures, n) {
-            rough.met += rough_row(&r, solver, false, CREATURE_COVERAGE)? as usize;
+            rough.met += rough_row(&r, solver, false, rbfskel_shapes::creature::COVERAGE_BAR)? as usize;
         }
     }
     if !args.shapes_only {
@@ -204,13 +204,6 @@ fn rough_rows(sizes: &[usize], solver: Solver) -> anyhow::Result<RoughFailed> {
     }
     Ok(failed)
 }
-
-/// The creatures' coverage bar: their truth runs each limb's axis straight
-/// on to the body's axis, where for a limb leaving at a slant the solid's
-/// own medial axis bends (creature 9: 94.9% covered with every branch
-/// there), so coverage there is a bar for a missing stretch
-/// (`tests/rough_meshes.rs` holds them to it too).
-const CREATURE_COVERAGE: f64 = 0.9;
 
 /// Prints one rough member's row, `coverage` its coverage bar; returns
 /// whether it misses a bar.

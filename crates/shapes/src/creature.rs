@@ -22,6 +22,14 @@ use crate::rng::{next_u64, uniform};
 use crate::{Primitive, Shape};
 use glam::DVec3;
 
+/// The coverage a creature's skeleton is held to against its truth
+/// (`tests/rough_meshes.rs`, `cargo xtask quality`), below the clean
+/// shapes' 99%: the truth runs each limb's axis straight on to the body's
+/// axis, while where a limb leaves at a slant the solid's own medial axis
+/// bends, so coverage here is a bar for a missing stretch, not for the
+/// junctions' shape (docs/TUNING.md, "Random creatures").
+pub const COVERAGE_BAR: f64 = 0.9;
+
 /// A random creature for `seed`: one body (a capsule, or a ball with limbs
 /// from its centre) and two to six limbs, some with a knee. Deterministic
 /// in the seed.
@@ -57,18 +65,13 @@ struct Limb {
     radius: f64,
 }
 
-fn seg_dist(p: DVec3, a: DVec3, b: DVec3) -> f64 {
-    let ab = b - a;
-    let t = if ab.length_squared() > 0.0 { ((p - a).dot(ab) / ab.length_squared()).clamp(0.0, 1.0) } else { 0.0 };
-    (p - (a + ab * t)).length()
-}
-
 fn draw(s: &mut u64) -> Option<Vec<Primitive>> {
     let ball = uniform(s) < 0.25;
     let big = range(s, 0.14, 0.26);
     let half = if ball { 0.0 } else { range(s, 2.0, 4.5) * big };
     let (ba, bb) = (DVec3::new(-half, 0.0, 0.0), DVec3::new(half, 0.0, 0.0));
-    let body_sdf = |p: DVec3| seg_dist(p, ba, bb) - big;
+    let body = Primitive::capsule(ba, bb, big);
+    let body_sdf = |p: DVec3| body.sdf(p);
     let n_limbs = 2 + (next_u64(s) % 5) as usize;
     // Where limbs leave the body's axis: the ball's centre, or stations
     // along the capsule's axis (a pair of legs shares one), each at least
@@ -150,7 +153,7 @@ fn draw(s: &mut u64) -> Option<Vec<Primitive>> {
     if limbs.len() < 2 || used.contains(&0) {
         return None;
     }
-    let mut prims = vec![Primitive::capsule(ba, bb, big)];
+    let mut prims = vec![body];
     for l in &limbs {
         for &(a, b) in &l.segments {
             prims.push(Primitive::capsule(a, b, l.radius));
