@@ -119,7 +119,10 @@ pub fn topology(mesh: &TriMesh, skel: &Skeleton) -> TopologyComparison {
     let (split, comps) = split_for_bodies(mesh);
     let bodies = rbfskel_mesh::bodies::Bodies::of(&split, &comps);
     let genus = solid_genus(&split, &comps, &bodies, t.genus);
-    topology_of(t, count_bodies(mesh), genus, skel)
+    // A closed mesh has no hole to cap: its bodies are those just found,
+    // as in `evaluate`.
+    let mesh_bodies = if t.closed { with_skeletons(&bodies) } else { count_bodies(mesh) };
+    topology_of(t, mesh_bodies, genus, skel)
 }
 
 /// [`topology`] from the mesh's surface topology `t`, its bodies and its
