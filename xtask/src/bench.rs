@@ -40,6 +40,11 @@ pub struct BenchArgs {
     /// With --peers: seconds before a run is stopped and reported as timed out
     #[arg(long, value_name = "SECS", default_value_t = 900.0)]
     pub peer_timeout: f64,
+    /// Further `rbfskel skeleton` flags for the armadillo runs, after `--`
+    /// (`cargo xtask bench -- --no-centre-flat`): a rule's A/B on the
+    /// series without a second build
+    #[arg(last = true, value_name = "FLAGS")]
+    pub rbfskel_args: Vec<String>,
 }
 
 /// Runs the benchmark and prints a Markdown table (also written to
@@ -172,6 +177,7 @@ pub fn rbfskel_flags(args: &BenchArgs) -> Vec<String> {
     if let Some(s) = args.csrbf_support {
         flags.extend(["--csrbf-support".to_string(), s.to_string()]);
     }
+    flags.extend(args.rbfskel_args.iter().cloned());
     flags
 }
 
