@@ -184,6 +184,10 @@ struct SkeletonArgs {
     /// mesh whose parts touch can keep more branches.
     #[arg(long)]
     no_centre_clusters: bool,
+    /// Leave a plate's or a flat bar's clusters where the field put them,
+    /// along its rims, instead of moving them to the middle of its width.
+    #[arg(long)]
+    no_centre_flat: bool,
     /// Spurs shorter than this many junction radii are removed.
     #[arg(long, default_value_t = defaults().prune.spur_factor, allow_negative_numbers = true)]
     spur_factor: f64,
@@ -331,6 +335,7 @@ impl SkeletonArgs {
         p.trace.enabled = !self.no_extend;
         p.centre.enabled = !self.no_centre;
         p.centre.clusters = !self.no_centre_clusters;
+        p.centre.flat = !self.no_centre_flat;
         p
     }
 }

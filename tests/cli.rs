@@ -243,7 +243,7 @@ fn cli_help_defaults_are_the_library_defaults() {
     assert_eq!(num("--pou-spacing"), p.fit.sample_spacing);
     assert_eq!(num("--csrbf-support"), p.fit.csrbf.support);
     // The switches are off by default, so the library's stages are on.
-    assert!(p.prune.enabled && p.centre.enabled && p.centre.clusters);
+    assert!(p.prune.enabled && p.centre.enabled && p.centre.clusters && p.centre.flat);
     assert_eq!((p.fit.rbf_radius, p.cluster_range, p.max_memory_bytes), (None, None, None));
 }
 

@@ -68,11 +68,53 @@ fn an_eight_vertex_box_gives_a_segment_along_its_long_axis() {
         v.iter().copied().fold(f64::NEG_INFINITY, f64::max) - v.iter().copied().fold(f64::INFINITY, f64::min)
     };
     let (ex, ey, ez) = (extent(|p| p.x), extent(|p| p.y), extent(|p| p.z));
-    // Along x, and flat in the box's thin direction. Across its width the
-    // chain still strays (0.44 of the width 1.0 at this sampling): the
-    // medial sheet of a box is not yet thinned to its midline.
+    // Along x and flat in the box's thin direction; its middle on the
+    // long axis (the medial sheet's rims gave a chain wandering over 0.44
+    // of the width 1.0), the ends forking towards the corners as a
+    // rectangle's medial axis does.
     assert!(ex > 1.0 && ex > 2.5 * ey && ex > 10.0 * ez, "extents {ex} {ey} {ez}");
+    let middle: Vec<DVec3> = out.skeleton.sample(0.01).into_iter().filter(|p| p.x.abs() < 0.4).collect();
+    let off = middle.iter().map(|p| p.y.hypot(p.z)).fold(0.0, f64::max);
+    assert!(!middle.is_empty() && off < 0.05, "the middle strays {off} from the long axis");
     assert!(out.report.n_sample_vertices > 100 * b.n_vertices(), "its long edges were split");
+}
+
+/// A bar 3 × 1 × 0.5 of 8 vertices, triangulated as trimesh writes a box
+/// (other diagonals than `TriMesh::cuboid`'s): its maxima lie on the two
+/// rims of its medial sheet, and linked as they were they gave two rails
+/// 0.36 apart, joined at one end. A user expects one segment on the axis.
+#[test]
+fn a_bar_gives_one_segment_on_its_axis_not_two_rails() {
+    let v = DVec3::new;
+    let (x, y, z) = (1.5, 0.5, 0.25);
+    let corners = (0..8)
+        .map(|k| v(if k & 4 != 0 { x } else { -x }, if k & 2 != 0 { y } else { -y }, if k & 1 != 0 { z } else { -z }));
+    let faces = vec![
+        [1, 3, 0],
+        [4, 1, 0],
+        [0, 3, 2],
+        [2, 4, 0],
+        [1, 7, 3],
+        [5, 1, 4],
+        [5, 7, 1],
+        [3, 7, 2],
+        [6, 4, 2],
+        [2, 7, 6],
+        [6, 5, 4],
+        [7, 5, 6],
+    ];
+    let bar = TriMesh::new(corners.collect(), faces).expect("a box").0;
+    let out = skeletonize(&bar);
+    sane("bar", &bar, &out);
+    assert_eq!(out.skeleton.stats().leaves, 2, "a segment");
+    // Its middle two thirds on the axis; the ends may fork towards the
+    // corners, as a rectangle's medial axis does.
+    let points = out.skeleton.sample(0.01);
+    let middle: Vec<&DVec3> = points.iter().filter(|p| p.x.abs() < 1.0).collect();
+    let off = middle.iter().map(|p| p.y.hypot(p.z)).fold(0.0, f64::max);
+    assert!(!middle.is_empty() && off < 0.05, "the middle strays {off} from the axis (rails are 0.18 off)");
+    let span = |f: fn(&DVec3) -> f64| points.iter().map(f).fold(f64::NEG_INFINITY, f64::max);
+    assert!(span(|p| p.x) > 0.8 && span(|p| -p.x) > 0.8, "it runs the bar's length");
 }
 
 /// A long thin low-poly cylinder: its caps are finely fanned (a median edge

@@ -52,9 +52,9 @@ def skeletonize(mesh, faces=None, *, solver="auto", threads=None, progress=False
     Every other keyword is a CLI flag with underscores: rbf_radius,
     lambda_surf, lambda_ex, offset, step, refinements, max_steps, max_turn,
     cluster_range, snake_alpha, snake_beta, snake_gamma, max_memory (bytes),
-    no_prune, no_centre, no_centre_clusters, spur_factor, pou_spacing,
-    csrbf_support, max_edge, sheet_points, no_thin_split, no_straighten,
-    no_extend; see :data:`DEFAULTS`. Lengths are in cube units (the mesh
+    no_prune, no_centre, no_centre_clusters, no_centre_flat, spur_factor,
+    pou_spacing, csrbf_support, max_edge, sheet_points, no_thin_split,
+    no_straighten, no_extend; see :data:`DEFAULTS`. Lengths are in cube units (the mesh
     scaled so its longest side is 2).
 
     Raises ``ValueError`` for bad input (arrays of the wrong shape or type,

@@ -43,6 +43,7 @@ def skeletonize(
     no_prune: bool = False,
     no_centre: bool = False,
     no_centre_clusters: bool = False,
+    no_centre_flat: bool = False,
     spur_factor: float = 1.5,
     pou_spacing: float = 0.012,
     csrbf_support: float = 0.2,

@@ -26,6 +26,7 @@ pub const KEYWORDS: &[(&str, &str)] = &[
     ("no_prune", "prune.enabled"),
     ("no_centre", "centre.enabled"),
     ("no_centre_clusters", "centre.clusters"),
+    ("no_centre_flat", "centre.flat"),
     ("spur_factor", "prune.spur_factor"),
     ("pou_spacing", "fit.sample_spacing"),
     ("csrbf_support", "fit.csrbf.support"),
@@ -75,6 +76,7 @@ fn apply(p: &mut Params, key: &str, v: &Bound<'_, PyAny>) -> PyResult<()> {
         "no_prune" => p.prune.enabled = !boolean(key, v)?,
         "no_centre" => p.centre.enabled = !boolean(key, v)?,
         "no_centre_clusters" => p.centre.clusters = !boolean(key, v)?,
+        "no_centre_flat" => p.centre.flat = !boolean(key, v)?,
         "spur_factor" => p.prune.spur_factor = float(key, v)?,
         "pou_spacing" => p.fit.sample_spacing = float(key, v)?,
         "csrbf_support" => p.fit.csrbf.support = float(key, v)?,
@@ -125,6 +127,7 @@ pub fn defaults<'py>(py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
     d.set_item("no_prune", !p.prune.enabled)?;
     d.set_item("no_centre", !p.centre.enabled)?;
     d.set_item("no_centre_clusters", !p.centre.clusters)?;
+    d.set_item("no_centre_flat", !p.centre.flat)?;
     d.set_item("spur_factor", p.prune.spur_factor)?;
     d.set_item("pou_spacing", p.fit.sample_spacing)?;
     d.set_item("csrbf_support", p.fit.csrbf.support)?;

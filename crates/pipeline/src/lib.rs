@@ -101,6 +101,9 @@ pub struct Report {
     /// ball they sit in (a maximum a coarse or uneven sample left there),
     /// moved to that ball's centre.
     pub n_clusters_onto_axis: usize,
+    /// Clusters of a plate or a flat bar, along its rims, moved to the
+    /// middle of its width (`--no-centre-flat` leaves them).
+    pub n_clusters_centred_flat: usize,
     /// Leaves traced on along a tube thinner than the field resolves, to
     /// its end, through the centres of its inscribed balls.
     pub n_leaves_traced: usize,
@@ -725,6 +728,7 @@ fn run_sampled(
         n_clusters: built.n_clusters,
         n_clusters_outside: built.n_clusters_outside,
         n_clusters_onto_axis: built.n_clusters_onto_axis,
+        n_clusters_centred_flat: built.n_clusters_centred_flat,
         n_leaves_traced: built.n_leaves_traced,
         n_links_raw: built.n_links_raw,
         n_links: built.n_links,

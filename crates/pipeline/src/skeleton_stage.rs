@@ -13,7 +13,7 @@ use rbfskel_skeleton::centre::{self, SurfaceSamples};
 use rbfskel_skeleton::cluster;
 use rbfskel_skeleton::prune::{PruneParams, PruneStats};
 use rbfskel_skeleton::snake::SnakeParams;
-use rbfskel_skeleton::{bridge, connect, prune, shrink, trace, Skeleton};
+use rbfskel_skeleton::{bridge, connect, prune, sheets, shrink, trace, Skeleton};
 
 /// What the skeleton stage made.
 pub(crate) struct Built {
@@ -39,6 +39,9 @@ pub(crate) struct Built {
     pub n_clusters_outside: usize,
     /// Clusters at a part's wall moved onto its axis ([`centre::onto_axis`]).
     pub n_clusters_onto_axis: usize,
+    /// Clusters of flat parts moved to the middle of their width
+    /// ([`sheets::centre_flat`]), before those that met were merged.
+    pub n_clusters_centred_flat: usize,
     /// Leaves traced on along their tubes ([`trace::trace_leaves`]).
     pub n_leaves_traced: usize,
     /// The loops each body's skeleton may keep ([`loops_of_bodies`]).
@@ -126,6 +129,48 @@ pub(crate) fn build(
             }
         }
         moved
+    };
+    // A flat part's maxima lie along its medial sheet's rims: each goes to
+    // the middle of the part's width, and those that meet there merge, so
+    // the links run along the midline.
+    let n_centred_flat = if params.centre.clusters && params.centre.flat {
+        let near = |c: DVec3, reach: f64| -> Vec<DVec3> {
+            dist.vertices_within(c, reach).iter().map(|&(v, _)| surface.positions()[v]).collect()
+        };
+        let to = sheets::centre_flat(
+            &clusters.centres,
+            &near,
+            &closest,
+            &distance,
+            &|p| inside.winding(p) > 0.5,
+            params.prune.reach.cap,
+        );
+        let mut moved = 0;
+        for (c, to) in to.iter().enumerate() {
+            if let Some(to) = to {
+                if let Some(places) = field_places.as_mut() {
+                    places[c] += *to - clusters.centres[c];
+                }
+                clusters.centres[c] = *to;
+                moved += 1;
+            }
+        }
+        if moved > 0 {
+            let group = clusters.groups(&bodies.vertex_body);
+            let sizes = clusters.size.clone();
+            let moved: Vec<bool> = to.iter().map(Option::is_some).collect();
+            let new = clusters.merge_within(&group, &moved, sheets::MERGE_RANGES * resolved.cluster_range);
+            if let Some(places) = field_places.as_mut() {
+                let mut sum = vec![DVec3::ZERO; clusters.centres.len()];
+                for (c, &k) in new.iter().enumerate() {
+                    sum[k as usize] += places[c] * sizes[c] as f64;
+                }
+                *places = sum.iter().zip(&clusters.size).map(|(&s, &k)| s / k.max(1) as f64).collect();
+            }
+        }
+        moved
+    } else {
+        0
     };
     let min_value = 0.5 * params.fit.constraints.inner_value;
     // Clusters are linked where their vertices are neighbours on the
@@ -316,6 +361,7 @@ pub(crate) fn build(
         n_mapped_by_neighbour,
         n_clusters_outside: n_outside,
         n_clusters_onto_axis: n_onto_axis,
+        n_clusters_centred_flat: n_centred_flat,
         n_leaves_traced: n_traced,
         max_loops,
     }

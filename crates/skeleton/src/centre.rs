@@ -57,6 +57,11 @@ pub struct CentreParams {
     /// parts touch each other it can cost branches: the field's own places
     /// keep the parts apart where the distance's ridge joins them.
     pub clusters: bool,
+    /// Whether the clusters of a plate or a flat bar go to the middle of
+    /// its width ([`crate::sheets`]), where the inscribed balls cannot
+    /// centre them: every point of a flat part's medial sheet is a ball's
+    /// centre. Only with `clusters`.
+    pub flat: bool,
     /// Surface samples within this many distances of a point pull it.
     pub band: f64,
     /// Step, as a fraction of the point's distance to the surface.
@@ -79,6 +84,7 @@ impl Default for CentreParams {
         Self {
             enabled: true,
             clusters: true,
+            flat: true,
             band: 1.2,
             step: 0.1,
             max_move: 0.5,

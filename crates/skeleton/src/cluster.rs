@@ -9,6 +9,7 @@
 
 use glam::DVec3;
 use rayon::prelude::*;
+use rbfskel_mesh::union_find::find;
 use rustc_hash::FxHashMap;
 
 /// The clusters of a set of converged points.
@@ -54,6 +55,54 @@ impl Clusters {
             *c = c.and_then(|c| (new[c as usize] != u32::MAX).then_some(new[c as usize]));
         }
         old
+    }
+
+    /// Merges clusters among those with `among[c]` and of one group
+    /// (`group[c]`) whose centres are within `dist` of each other,
+    /// chained: each merged cluster sits at its members' mean weighted by
+    /// their sizes, and is numbered by its lowest old index, so the result
+    /// does not depend on the order of the pairs. Returns the new index of
+    /// each old cluster.
+    pub fn merge_within(&mut self, group: &[u32], among: &[bool], dist: f64) -> Vec<u32> {
+        let n = self.centres.len();
+        let index = rbfskel_mesh::spatial::PointIndex::new(&self.centres);
+        let mut parent: Vec<u32> = (0..n as u32).collect();
+        for i in (0..n).filter(|&i| among[i]) {
+            for (j, _) in index.within(self.centres[i], dist) {
+                if j > i && among[j] && group[j] == group[i] {
+                    let (a, b) = (find(&mut parent, i as u32), find(&mut parent, j as u32));
+                    let (lo, hi) = (a.min(b), a.max(b));
+                    parent[hi as usize] = lo;
+                }
+            }
+        }
+        let mut new = vec![u32::MAX; n];
+        let mut count = 0u32;
+        for c in 0..n {
+            let r = find(&mut parent, c as u32) as usize;
+            if new[r] == u32::MAX {
+                new[r] = count;
+                count += 1;
+            }
+            new[c] = new[r];
+        }
+        let m = count as usize;
+        let mut sum = vec![DVec3::ZERO; m];
+        let mut size = vec![0u32; m];
+        let mut peak = vec![f64::NEG_INFINITY; m];
+        for (c, &k) in new.iter().enumerate() {
+            let k = k as usize;
+            sum[k] += self.centres[c] * self.size[c] as f64;
+            size[k] += self.size[c];
+            peak[k] = peak[k].max(self.peak_value[c]);
+        }
+        self.centres = sum.iter().zip(&size).map(|(&s, &k)| s / (k.max(1) as f64)).collect();
+        self.size = size;
+        self.peak_value = peak;
+        for c in self.of_point.iter_mut().flatten() {
+            *c = new[*c as usize];
+        }
+        new
     }
 }
 
@@ -147,6 +196,28 @@ mod tests {
         for (ca, cb) in a.centres.iter().zip(&b.centres) {
             assert!(ca.distance(*cb) < 1e-12);
         }
+    }
+
+    #[test]
+    fn merging_joins_only_the_marked_clusters_of_one_group() {
+        // Four points, each its own cluster: 0 and 1 marked and close, 2
+        // close to 1 but not marked, 3 marked and close to 1 but of
+        // another group.
+        let pts = [DVec3::ZERO, DVec3::new(0.01, 0.0, 0.0), DVec3::new(0.02, 0.0, 0.0), DVec3::new(0.01, 0.01, 0.0)];
+        let group_of_point = [0, 0, 0, 1];
+        let mut c = cluster(&pts, &[1.0, 0.9, 0.8, 0.7], &[true; 4], &group_of_point, 0.001);
+        assert_eq!(c.centres.len(), 4);
+        let group: Vec<u32> =
+            (0..4).map(|k| group_of_point[c.of_point.iter().position(|&o| o == Some(k)).unwrap()]).collect();
+        let marked: Vec<bool> = (0..4).map(|k| c.centres[k].distance(pts[2]) > 1e-9).collect();
+        let new = c.merge_within(&group, &marked, 0.015);
+        assert_eq!(c.centres.len(), 3, "{new:?}");
+        let of = |i: usize| c.of_point[i].unwrap();
+        assert_eq!(of(0), of(1));
+        assert_ne!(of(1), of(2));
+        assert_ne!(of(1), of(3));
+        assert!(c.centres[of(0) as usize].distance(DVec3::new(0.005, 0.0, 0.0)) < 1e-12);
+        assert_eq!(c.size[of(0) as usize], 2);
     }
 
     #[test]

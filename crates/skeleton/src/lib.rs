@@ -13,6 +13,7 @@ pub mod graph;
 pub mod io;
 pub mod prune;
 pub mod reach;
+pub mod sheets;
 pub mod shrink;
 pub mod snake;
 pub mod trace;

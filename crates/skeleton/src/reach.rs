@@ -58,7 +58,7 @@ pub fn sheet_reach(p: DVec3, closest: &dyn Fn(DVec3) -> Option<(DVec3, f64)>, pa
 /// of the surface, passes `limit`, or takes `max_steps` steps: its length,
 /// and the surface point it came to (`None` where it stopped short of
 /// one).
-fn march(
+pub(crate) fn march(
     p: DVec3,
     dir: DVec3,
     limit: f64,
