@@ -57,6 +57,26 @@ fn low_poly_prisms_give_their_axis() {
     }
 }
 
+/// A cube and a cylinder as tall as it is wide: their skeleton is the
+/// point at their centre, as a tetrahedron's is. The field's maxima lie
+/// on a shell inside their faces, and linked they gave a tangle of about
+/// a hundred nodes across half the solid. A 2:1:1 box is not compact and
+/// keeps a skeleton of its own.
+#[test]
+fn a_cube_and_a_squat_cylinder_give_a_point_at_their_centre() {
+    let squat = rbfskel_shapes::rough::prism(8, 0.5, 0.5);
+    for (what, m) in [("cube", TriMesh::cuboid(DVec3::splat(0.5))), ("squat cylinder", squat)] {
+        let out = skeletonize(&m);
+        sane(what, &m, &out);
+        assert_eq!(out.skeleton.nodes.len(), 1, "{what}: a point, not {} nodes", out.skeleton.nodes.len());
+        assert!(out.skeleton.nodes[0].length() < 1e-9, "{what}: {} is not the centre", out.skeleton.nodes[0]);
+        assert_eq!(out.report.n_bodies_compact, 1, "{what}");
+    }
+    let bar = TriMesh::cuboid(DVec3::new(1.0, 0.5, 0.5));
+    let out = skeletonize(&bar);
+    assert!(out.skeleton.nodes.len() > 1 && out.report.n_bodies_compact == 0, "a 2:1:1 box is no point");
+}
+
 #[test]
 fn an_eight_vertex_box_gives_a_segment_along_its_long_axis() {
     let b = TriMesh::cuboid(DVec3::new(1.0, 0.5, 0.25));

@@ -319,7 +319,8 @@ fn the_scenes_small_tori_are_drawn_on_their_axis_circles() {
 
 /// Compact parts (an 8-vertex cube, a tetrahedron) too small for the
 /// shared field but above the minimum size are a point each, at their
-/// centroid, as a tetrahedron is on its own; an elongated one beside them
+/// centroid, as a tetrahedron is on its own, and so is the large ball,
+/// whose skeleton stays within its middle; an elongated one beside them
 /// (a 4:1 bar) still gets its own run and a segment.
 #[test]
 fn compact_small_parts_are_a_point_each_and_an_elongated_one_a_segment() {
@@ -344,9 +345,11 @@ fn compact_small_parts_are_a_point_each_and_an_elongated_one_a_segment() {
     let mesh = TriMesh::concat(parts.iter());
     let out = run(&mesh, &Params::default(), &NoProgress).expect("runs");
     assert_eq!(out.report.n_bodies, 4);
-    assert_eq!(out.report.n_bodies_compact, 2, "{:?}", out.report);
+    assert_eq!(out.report.n_bodies_compact, 3, "{:?}", out.report);
     let s = out.skeleton.stats();
     assert_eq!((s.components, s.loops), (4, 0), "{s:?}");
+    let in_ball: Vec<_> = out.skeleton.nodes.iter().filter(|p| p.length() < 0.5).collect();
+    assert!(in_ball.len() == 1 && in_ball[0].length() < 0.01, "the ball is its centre: {in_ball:?}");
     for c in [cube_at, tetra_at] {
         let near: Vec<_> = out.skeleton.nodes.iter().filter(|p| p.distance(c) < 0.1).collect();
         assert_eq!(near.len(), 1, "one node for the part at {c}: {near:?}");

@@ -83,9 +83,8 @@ pub(crate) fn redo_small_bodies(
     params: &Params,
 ) -> Redone {
     let mut done = Redone::default();
-    if bodies.count < 2 {
-        return done;
-    }
+    // One body has no smaller body to redo; it may still be compact.
+    let alone = bodies.count < 2;
     let mut nodes_of: Vec<Vec<u32>> = vec![Vec::new(); bodies.count];
     for (&b, c) in bodies.vertex_body.iter().zip(&skel.correspondence) {
         if let (true, Some(c)) = (b != u32::MAX, c) {
@@ -111,13 +110,17 @@ pub(crate) fn redo_small_bodies(
     let (label, n_labels) = skel.component_labels();
     let missing_loops = fewer_loops_than_genus(skel, &label, n_labels, &nodes_of, max_loops);
     let ball = round_bodies(skel, cube, bodies, &nodes_of, prepared);
-    let redo = |b: usize| {
-        !bodies.sheet[b]
+    let within = within_deepest_ball(skel, &label, n_labels, &nodes_of);
+    let small_redo = |b: usize| {
+        !alone
             && (tiny[b]
                 || (nodes_of[b].len() < FEW_NODES && !ball[b])
                 || failed(b)
                 || (missing_loops[b] && share[b] < LOOPS_REDO_SHARE))
     };
+    // A body whose skeleton lies within its deepest ball is looked at only
+    // to be given a point if it is compact.
+    let redo = |b: usize| !bodies.sheet[b] && (small_redo(b) || within[b]);
     // Each body's triangles, gathered in one pass: scanning the whole mesh
     // per small body would make a scene of many small parts quadratic.
     let mut tris_of: Vec<Vec<[u32; 3]>> = vec![Vec::new(); bodies.count];
@@ -145,6 +148,8 @@ pub(crate) fn redo_small_bodies(
                 (single_node(&sub), Kind::BelowMinimum)
             } else if is_compact(&sub) {
                 (single_node(&sub), Kind::Compact)
+            } else if !small_redo(b) {
+                return None;
             } else {
                 // Not split across thin parts: scaled to fill its own
                 // cube, what is thin in it is the rim of a coarse flat
@@ -223,6 +228,55 @@ fn round_bodies(
         }
     }
     centre.iter().zip(&farthest).map(|(c, &f)| c.is_some_and(|(_, r)| f > 0.0 && r >= ROUND_SHARE * f)).collect()
+}
+
+/// How far a body's skeleton may reach for [`within_deepest_ball`], as a
+/// scale of its deepest node's ball (dimensionless). The scale axis's
+/// measure of a branch's significance: a branch whose balls all lie
+/// within the main ball scaled by it adds nothing a user can see. A cube's
+/// or a squat cylinder's tangle (the field's maxima on a shell inside the
+/// faces) reads 1.29-1.37, a 2:1:1 box's segment 2.0, a capsule's more
+/// (docs/TUNING.md).
+const WITHIN_SCALE: f64 = 1.5;
+
+/// Whether each body's skeleton is one tree of two or more nodes whose
+/// every ball lies within [`WITHIN_SCALE`] of the ball of its deepest node
+/// (`|n - k| + r_n <= WITHIN_SCALE r_k`): nothing of it reaches out of
+/// the body's middle. Such a body, if also compact ([`is_compact`]), is a
+/// point.
+fn within_deepest_ball(skel: &Skeleton, label: &[u32], n_labels: usize, nodes_of: &[Vec<u32>]) -> Vec<bool> {
+    let mut size = vec![0usize; n_labels];
+    for &l in label {
+        size[l as usize] += 1;
+    }
+    let mut edges = vec![0usize; n_labels];
+    for &[a, _] in &skel.edges {
+        edges[label[a as usize] as usize] += 1;
+    }
+    let mut deepest: Vec<Option<usize>> = vec![None; n_labels];
+    for (n, &l) in label.iter().enumerate() {
+        let d = &mut deepest[l as usize];
+        if d.is_none_or(|k| skel.radius[n] > skel.radius[k]) {
+            *d = Some(n);
+        }
+    }
+    let mut reach = vec![0.0f64; n_labels];
+    for (n, &l) in label.iter().enumerate() {
+        if let Some(k) = deepest[l as usize] {
+            reach[l as usize] = reach[l as usize].max(skel.nodes[n].distance(skel.nodes[k]) + skel.radius[n]);
+        }
+    }
+    nodes_of
+        .iter()
+        .map(|nodes| match components_of(nodes, label).as_slice() {
+            [l] if !skel.radius.is_empty() => {
+                let l = *l as usize;
+                let k = deepest[l].expect("a component has a node");
+                size[l] >= 2 && edges[l] + 1 == size[l] && reach[l] <= WITHIN_SCALE * skel.radius[k]
+            }
+            _ => false,
+        })
+        .collect()
 }
 
 /// How a body redone got its new skeleton.
