@@ -13,6 +13,11 @@
 //! stray chip of a CAD export) is not worth a skeleton of its own and
 //! would cost a whole run each: it gets one node at its centroid, and the
 //! report counts it.
+//!
+//! A compact body (a cube, a ball) whose skeleton stays within its deepest
+//! ball gets the same single node at any size, also when it is the mesh's
+//! only body: the field's maxima scatter over a shell inside such a solid,
+//! and their tangle is no shape a user can read.
 
 use crate::{run, NoProgress, Params};
 use glam::DVec3;
