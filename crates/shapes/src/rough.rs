@@ -702,6 +702,7 @@ pub fn low_poly() -> Vec<Rough> {
         member("cylinder_8", "an 8-sided cylinder of 16 vertices", prism(8, 0.3, 1.0), 2),
         member("prism_3", "a triangular prism of 6 vertices", prism(3, 0.35, 1.0), 2),
         member("tetrahedron", "a regular tetrahedron of 4 vertices", tetra, 0),
+        member("cube_8", "a cube of 8 vertices: a point at its centre", TriMesh::cuboid(v(0.5, 0.5, 0.5)), 0),
         member(
             "cylinder_12_long",
             "a 12-sided cylinder 15 times as long as wide, each side one sliver",
