@@ -9,21 +9,23 @@
 #
 # Sets: the CAD-like solids and their soups, the
 # wild meshes, the vessel trees, the low-poly solids and their subdivisions,
+# curved sheets,
 # the rough set and 40 random creatures (`cargo xtask shapes`), and the
 # sample meshes of the pymeshlab wheel (real models: a scan with an open
 # base, an airplane, a cow, a bone; downloaded from PyPI, skipped offline).
-# Needs python3 with numpy, trimesh and manifold3d (pip install trimesh
-# manifold3d). Not run by the tests.
+# Needs python3 with numpy, trimesh, shapely and manifold3d (pip install
+# trimesh shapely manifold3d). Not run by the tests.
 set -euo pipefail
 out=${1:?usage: probe_sets.sh OUT}
 here=$(cd "$(dirname "$0")" && pwd)
 mkdir -p "$out"
 out=$(cd "$out" && pwd)
-mkdir -p "$out"/{cad,wild,vessels,lowpoly}
+mkdir -p "$out"/{cad,wild,vessels,lowpoly,curved}
 python3 "$here/cad_solids.py" "$out/cad" > /dev/null
 (cd "$out/wild" && python3 "$here/wild_meshes.py" > /dev/null)
 python3 "$here/vessel_trees.py" "$out/vessels" > /dev/null
 python3 "$here/low_poly_solids.py" "$out/lowpoly" > /dev/null
+python3 "$here/curved_sheets.py" "$out/curved" > /dev/null
 cd "$here/../.."
 cargo xtask shapes --rough --vertices 4000 --out "$out/rough" > /dev/null
 cargo xtask shapes --creatures 40 --vertices 4000 --out "$out/creatures" > /dev/null
