@@ -22,6 +22,13 @@ fn sane(what: &str, mesh: &TriMesh, out: &Output) {
     assert_eq!(rep.inside.expect("has nodes").fraction, 1.0, "{what}: inside");
 }
 
+/// How many of the skeleton's samples (every 0.01) lie within `half` of
+/// the middle along x, and the farthest of them from the x axis.
+fn off_the_x_axis(out: &Output, half: f64) -> (usize, f64) {
+    let middle: Vec<DVec3> = out.skeleton.sample(0.01).into_iter().filter(|p| p.x.abs() < half).collect();
+    (middle.len(), middle.iter().map(|p| p.y.hypot(p.z)).fold(0.0, f64::max))
+}
+
 #[test]
 fn a_tetrahedron_gives_a_point_at_its_centre() {
     let v = DVec3::new;
@@ -93,9 +100,8 @@ fn an_eight_vertex_box_gives_a_segment_along_its_long_axis() {
     // of the width 1.0), the ends forking towards the corners as a
     // rectangle's medial axis does.
     assert!(ex > 1.0 && ex > 2.5 * ey && ex > 10.0 * ez, "extents {ex} {ey} {ez}");
-    let middle: Vec<DVec3> = out.skeleton.sample(0.01).into_iter().filter(|p| p.x.abs() < 0.4).collect();
-    let off = middle.iter().map(|p| p.y.hypot(p.z)).fold(0.0, f64::max);
-    assert!(!middle.is_empty() && off < 0.05, "the middle strays {off} from the long axis");
+    let (n, off) = off_the_x_axis(&out, 0.4);
+    assert!(n > 0 && off < 0.05, "the middle strays {off} from the long axis");
     assert!(out.report.n_sample_vertices > 100 * b.n_vertices(), "its long edges were split");
 }
 
@@ -129,10 +135,9 @@ fn a_bar_gives_one_segment_on_its_axis_not_two_rails() {
     assert_eq!(out.skeleton.stats().leaves, 2, "a segment");
     // Its middle two thirds on the axis; the ends may fork towards the
     // corners, as a rectangle's medial axis does.
+    let (n, off) = off_the_x_axis(&out, 1.0);
+    assert!(n > 0 && off < 0.05, "the middle strays {off} from the axis (rails are 0.18 off)");
     let points = out.skeleton.sample(0.01);
-    let middle: Vec<&DVec3> = points.iter().filter(|p| p.x.abs() < 1.0).collect();
-    let off = middle.iter().map(|p| p.y.hypot(p.z)).fold(0.0, f64::max);
-    assert!(!middle.is_empty() && off < 0.05, "the middle strays {off} from the axis (rails are 0.18 off)");
     let span = |f: fn(&DVec3) -> f64| points.iter().map(f).fold(f64::NEG_INFINITY, f64::max);
     assert!(span(|p| p.x) > 0.8 && span(|p| -p.x) > 0.8, "it runs the bar's length");
 }

@@ -250,6 +250,9 @@ const WITHIN_SCALE: f64 = 1.5;
 /// the body's middle. Such a body, if also compact ([`is_compact`]), is a
 /// point.
 fn within_deepest_ball(skel: &Skeleton, label: &[u32], n_labels: usize, nodes_of: &[Vec<u32>]) -> Vec<bool> {
+    if skel.radius.len() != skel.nodes.len() {
+        return vec![false; nodes_of.len()];
+    }
     let mut size = vec![0usize; n_labels];
     for &l in label {
         size[l as usize] += 1;
@@ -274,7 +277,7 @@ fn within_deepest_ball(skel: &Skeleton, label: &[u32], n_labels: usize, nodes_of
     nodes_of
         .iter()
         .map(|nodes| match components_of(nodes, label).as_slice() {
-            [l] if !skel.radius.is_empty() => {
+            [l] => {
                 let l = *l as usize;
                 let k = deepest[l].expect("a component has a node");
                 size[l] >= 2 && edges[l] + 1 == size[l] && reach[l] <= WITHIN_SCALE * skel.radius[k]

@@ -161,11 +161,7 @@ pub(crate) fn build(
             let moved: Vec<bool> = to.iter().map(Option::is_some).collect();
             let new = clusters.merge_within(&group, &moved, sheets::MERGE_RANGES * resolved.cluster_range);
             if let Some(places) = field_places.as_mut() {
-                let mut sum = vec![DVec3::ZERO; clusters.centres.len()];
-                for (c, &k) in new.iter().enumerate() {
-                    sum[k as usize] += places[c] * sizes[c] as f64;
-                }
-                *places = sum.iter().zip(&clusters.size).map(|(&s, &k)| s / k.max(1) as f64).collect();
+                *places = cluster::merged_means(places, &sizes, &new, clusters.centres.len());
             }
         }
         moved

@@ -87,16 +87,13 @@ impl Clusters {
             new[c] = new[r];
         }
         let m = count as usize;
-        let mut sum = vec![DVec3::ZERO; m];
         let mut size = vec![0u32; m];
         let mut peak = vec![f64::NEG_INFINITY; m];
         for (c, &k) in new.iter().enumerate() {
-            let k = k as usize;
-            sum[k] += self.centres[c] * self.size[c] as f64;
-            size[k] += self.size[c];
-            peak[k] = peak[k].max(self.peak_value[c]);
+            size[k as usize] += self.size[c];
+            peak[k as usize] = peak[k as usize].max(self.peak_value[c]);
         }
-        self.centres = sum.iter().zip(&size).map(|(&s, &k)| s / (k.max(1) as f64)).collect();
+        self.centres = merged_means(&self.centres, &self.size, &new, m);
         self.size = size;
         self.peak_value = peak;
         for c in self.of_point.iter_mut().flatten() {
@@ -104,6 +101,19 @@ impl Clusters {
         }
         new
     }
+}
+
+/// The mean of `values` over each merged cluster (`new[c]` of `m`),
+/// weighted by the old clusters' `sizes`: where [`Clusters::merge_within`]
+/// puts a merged centre, and where a caller's per-cluster points go along.
+pub fn merged_means(values: &[DVec3], sizes: &[u32], new: &[u32], m: usize) -> Vec<DVec3> {
+    let mut sum = vec![DVec3::ZERO; m];
+    let mut weight = vec![0u32; m];
+    for ((&v, &w), &k) in values.iter().zip(sizes).zip(new) {
+        sum[k as usize] += v * w as f64;
+        weight[k as usize] += w;
+    }
+    sum.iter().zip(&weight).map(|(&s, &w)| s / (w.max(1) as f64)).collect()
 }
 
 /// Clusters the points with `keep[i]`; a point only joins a seed with the
