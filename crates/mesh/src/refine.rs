@@ -135,17 +135,44 @@ pub fn split_to_thickness(mesh: &TriMesh, split: &ThicknessSplit) -> Option<TriM
             let longest = longest_of(t);
             let m = (b - a).cross(c - a);
             let n = m.normalize_or_zero();
-            // A strip narrower than `min_thickness` spans a part thinner
-            // than that: the rim of a sheet, left to it.
-            let narrow = m.length() < longest * min_thickness;
-            if longest <= checked_above.max(min_len) || n == DVec3::ZERO || narrow {
+            if longest <= checked_above.max(min_len) || n == DVec3::ZERO {
                 return f64::INFINITY;
             }
             // A ball larger than the longest edge asks for no split, nor
             // one thicker than `max_thickness`.
             let max_r = (longest.min(max_len) / per_radius).min(max_thickness);
-            let r = surface.thickness_across((a + b + c) / 3.0, n, max_r, ACROSS);
-            if r < min_thickness || r >= max_r || longest <= sliver_radii * r {
+            let centroid = (a + b + c) / 3.0;
+            let r = surface.thickness_across(centroid, n, max_r, ACROSS);
+            if r >= max_r || longest <= sliver_radii * r {
+                return f64::INFINITY;
+            }
+            // A part thinner than `min_thickness` is left to the sheet
+            // rules if it is a sheet, and so is the rim of a thicker one
+            // (a strip narrower than that); a tube that thin is split
+            // however narrow its sides (a 16-sided vessel's strips are a
+            // fifth of its radius wide): the partition of unity fits it at
+            // its own scale once it has vertices along it, and it has none
+            // from joint to joint.
+            if r < min_thickness {
+                // Only where the sliver's middle is beyond the kernel's
+                // reach of its ends (two kernels, `max_thickness` being
+                // the kernel): a tube whose sides are shorter is seen from
+                // its ends' vertices, and split, its ring of two or three
+                // samples gave ascents that failed more (docs/TUNING.md).
+                if longest <= 2.0 * max_thickness {
+                    return f64::INFINITY;
+                }
+                let along = [b - a, c - b, a - c].into_iter().fold(DVec3::ZERO, |m, e| {
+                    if e.length_squared() > m.length_squared() {
+                        e
+                    } else {
+                        m
+                    }
+                });
+                if !round_across(&surface, centroid, n, along, r) {
+                    return f64::INFINITY;
+                }
+            } else if m.length() < longest * min_thickness {
                 return f64::INFINITY;
             }
             (per_radius * r).clamp(min_len, max_len)
@@ -173,6 +200,25 @@ pub fn split_to_thickness(mesh: &TriMesh, split: &ThicknessSplit) -> Option<TriM
     }
     limits.iter().any(|l| l.is_finite()).then(|| split_to_limits(mesh, limits))
 }
+
+/// Whether the part round the inscribed ball of radius `r` at `p` (on a
+/// triangle with normal `n` whose longest edge runs along `along`) is
+/// round across, a tube, rather than flat, a sheet: beside the ball's
+/// centre, across both `n` and `along`, a tube's wall is within a fraction
+/// of the radius, a sheet's faces a whole radius away.
+fn round_across(surface: &crate::spatial::SurfaceDistance, p: DVec3, n: DVec3, along: DVec3, r: f64) -> bool {
+    let Some(side) = n.cross(along).try_normalize() else { return false };
+    let centre = p - r * n;
+    [side, -side]
+        .iter()
+        .all(|&s| surface.closest_exact(centre + TUBE_PROBE * r * s).is_some_and(|(_, d)| d < TUBE_WALL * r))
+}
+
+/// How far beside an inscribed ball's centre [`round_across`] looks, in
+/// radii, and how near the wall must be there, in radii: a circle's wall
+/// is 0.1 r from a point 0.9 r off its centre, a sheet's faces r.
+const TUBE_PROBE: f64 = 0.9;
+const TUBE_WALL: f64 = 0.4;
 
 /// The faces that bound a part's thickness are turned back against the
 /// measuring face's normal by more than this cosine (53°): the far side of
