@@ -155,7 +155,7 @@ pub fn run(args: &QualityArgs) -> anyhow::Result<()> {
     let creatures = if args.no_rough { 0 } else { args.creatures };
     for &n in &args.rough_vertices {
         for r in rbfskel_shapes::rough::creatures(0, creatures, n) {
-            rough.met += rough_row(&r, solver, false, rbfskel_shapes::creature::COVERAGE_BAR)? as usize;
+            rough.expected += rough_row(&r, solver, false, rbfskel_shapes::creature::COVERAGE_BAR)? as usize;
         }
     }
     if !args.shapes_only {
@@ -170,8 +170,10 @@ pub fn run(args: &QualityArgs) -> anyhow::Result<()> {
 /// method meets and those it does not yet.
 #[derive(Clone, Copy, Debug, Default)]
 struct RoughFailed {
-    met: usize,
-    unmet: usize,
+    /// Misses among the members the method is expected to meet: failures.
+    expected: usize,
+    /// Misses among the members known to be unmet (`rough::unmet`).
+    known: usize,
 }
 
 /// Rows for the rough set (`rbfskel_shapes::rough`, issue 14): each member
@@ -197,8 +199,8 @@ fn rough_rows(sizes: &[usize], solver: Solver) -> anyhow::Result<RoughFailed> {
             let missed = rough_row(&r, solver, unmet, 0.95)?;
             match (missed, unmet) {
                 (false, _) => {}
-                (true, false) => failed.met += 1,
-                (true, true) => failed.unmet += 1,
+                (true, false) => failed.expected += 1,
+                (true, true) => failed.known += 1,
             }
         }
     }
@@ -295,11 +297,11 @@ fn summary(failed: usize, extra_failed: usize, rough: RoughFailed) {
     if extra_failed > 0 {
         println!("{extra_failed} row(s) of the extra shapes miss a topology bar");
     }
-    if rough.met > 0 {
-        println!("{} row(s) of the rough set miss a bar", rough.met);
+    if rough.expected > 0 {
+        println!("{} row(s) of the rough set miss a bar", rough.expected);
     }
-    if rough.unmet > 0 {
-        println!("{} row(s) of the rough members not yet met miss a bar, as they are known to", rough.unmet);
+    if rough.known > 0 {
+        println!("{} row(s) of the rough members not yet met miss a bar, as they are known to", rough.known);
     }
 }
 
