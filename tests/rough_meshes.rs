@@ -368,15 +368,20 @@ fn compact_small_parts_are_a_point_each_and_an_elongated_one_a_segment() {
 /// the nearest vertices was twice the true one in the middle of those
 /// tubes; a reach traced with it stepped out through the wall and read
 /// 2 cube units, and the strand rule's ball of that size ate the tree down
-/// to one path (2 leaves, 21% coverage).
+/// to one path (2 leaves, 21% coverage). Its thinner tubes, thinned to
+/// the mesh's mean edge (its slivers'), kept two or three sample points
+/// round their rings: 781 of its 15,710 ascents escaped and 98.1% of it
+/// was covered, at 0.096 r; sampled at their own thickness, none escapes.
 #[test]
 fn a_vessel_tree_of_long_triangles_keeps_a_branch_per_tip() {
     let (out, t) = run_hard("vessel_tree");
     let s = out.skeleton.stats();
     assert_eq!((s.components, s.loops), (1, 0), "{s:?}");
     assert!((31..=34).contains(&s.leaves), "{} leaves for 33", s.leaves);
-    assert!(t.coverage >= 0.95, "coverage {:.3}", t.coverage);
-    assert!(t.mean_dist_r <= 0.1, "mean distance {:.3} r", t.mean_dist_r);
+    assert!(t.coverage >= 0.99, "coverage {:.3}", t.coverage);
+    assert!(t.mean_dist_r <= 0.085, "mean distance {:.3} r", t.mean_dist_r);
+    let escaped = out.report.shrink.escaped as f64 / out.report.n_sample_vertices as f64;
+    assert!(escaped < 0.01, "{:.1}% of the ascents escaped", 100.0 * escaped);
 }
 
 /// A neuron as a boolean union gives it (`data/hard/neuron.ply`: a soma

@@ -329,7 +329,11 @@ impl SurfaceSample {
         let estimate: f64 =
             cube.triangles().iter().zip(&wanted).filter_map(|(t, w)| w.map(|s| count(divisions(t, s)) as f64)).sum();
         let widen = if estimate > max_points as f64 { (estimate / max_points as f64).sqrt() } else { 1.0 };
-        let mut finest = vec![f64::INFINITY; self.points.len()];
+        let mut finest = if self.finest_cell.len() == self.points.len() {
+            std::mem::take(&mut self.finest_cell)
+        } else {
+            vec![f64::INFINITY; self.points.len()]
+        };
         let mut finest_spacing = f64::INFINITY;
         for (t, w) in cube.triangles().iter().zip(&wanted) {
             let Some((s, sheet)) = w.map(|(s, sheet)| (s * widen, sheet)) else { continue };
@@ -368,6 +372,30 @@ impl SurfaceSample {
         info.finest_spacing = if finest_spacing.is_finite() { finest_spacing } else { 0.0 };
         self.finest_cell = finest;
         (self, info)
+    }
+
+    /// The sample with a thinning cell of [`TUBE_CELL`] radii (at least
+    /// [`MIN_TUBE_CELL`]) at each point whose `radius` (one per point, or
+    /// fewer: the rest keep theirs) is finite: the vertices of a thin tube
+    /// whose inscribed radius the mesh's split measured
+    /// (`rbfskel_mesh::refine::split_to_thickness_marked`). Thinned at the
+    /// sample's spacing, a tube thinner than it keeps two or three points
+    /// round its ring and the field no maximum inside; at these cells,
+    /// about eight. The resolution follows the tube's thickness; elsewhere
+    /// the cells stay the spacing.
+    pub fn with_tube_cells(mut self, radius: &[f64]) -> Self {
+        if !radius.iter().any(|r| r.is_finite()) {
+            return self;
+        }
+        if self.finest_cell.len() != self.points.len() {
+            self.finest_cell = vec![f64::INFINITY; self.points.len()];
+        }
+        for (cell, &r) in self.finest_cell.iter_mut().zip(radius) {
+            if r.is_finite() {
+                *cell = cell.min((TUBE_CELL * r).max(MIN_TUBE_CELL));
+            }
+        }
+        self
     }
 
     /// Number of points.
@@ -497,6 +525,15 @@ impl SurfaceSample {
 /// had 147 probes on bumps without it, docs/TUNING.md).
 const FACING_BACK: f64 = 0.8;
 
+/// Thinning cell on a thin tube, in inscribed radii
+/// ([`SurfaceSample::with_tube_cells`]): about eight cells round its ring.
+pub const TUBE_CELL: f64 = 0.78;
+
+/// The finest thinning cell [`SurfaceSample::with_tube_cells`] gives, cube
+/// units: the thinnest sheet the partition of unity fits
+/// ([`crate::pou::MIN_SHEET_RADIUS`]).
+const MIN_TUBE_CELL: f64 = 0.002;
+
 /// Least coherence of a thin probe's cell (its members' summed area
 /// vectors over the sum of their lengths): a face of a sheet is smooth
 /// over a probe cell, a scan whose noise folds it over reads far less
@@ -545,6 +582,33 @@ mod tests {
 
     fn cube_mesh() -> TriMesh {
         TriMesh::cuboid(DVec3::splat(0.5))
+    }
+
+    #[test]
+    fn a_thin_tube_marked_with_its_radius_keeps_its_ring_when_thinned() {
+        // A tube of radius 0.005 sampled by rings of 16 points 0.004
+        // apart: thinned to 0.025 it keeps two or three points a ring;
+        // with its radius marked, about eight or more.
+        let (r, rows, ring) = (0.005, 50, 16);
+        let mut s = SurfaceSample::default();
+        for i in 0..rows {
+            for k in 0..ring {
+                let a = std::f64::consts::TAU * k as f64 / ring as f64;
+                let n = DVec3::new(0.0, a.cos(), a.sin());
+                s.points.push(DVec3::new(0.004 * i as f64, 0.0, 0.0) + r * n);
+                s.normals.push(n);
+                s.area_vectors.push(n * 1e-6);
+            }
+        }
+        let per_ring = |t: &SurfaceSample| t.len() as f64 / (0.004 * rows as f64 / 0.025).max(1.0);
+        let coarse = s.thinned(0.025);
+        let marked = s.clone().with_tube_cells(&vec![r; s.len()]);
+        let fine = marked.thinned(0.025);
+        assert!(per_ring(&coarse) <= 4.0, "{} a ring unmarked", per_ring(&coarse));
+        assert!(fine.len() >= 2 * coarse.len(), "{} points marked, {} not", fine.len(), coarse.len());
+        // Unmarked points keep the spacing's cells.
+        let unmarked = s.clone().with_tube_cells(&vec![f64::INFINITY; s.len()]);
+        assert_eq!(unmarked.thinned(0.025).len(), coarse.len());
     }
 
     #[test]

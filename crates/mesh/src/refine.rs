@@ -106,6 +106,28 @@ pub fn split_long_edges_of(mesh: &TriMesh, max_len: f64, part: &[bool]) -> TriMe
 ///
 /// `None` where no triangle is split: the mesh as it is.
 pub fn split_to_thickness(mesh: &TriMesh, split: &ThicknessSplit) -> Option<TriMesh> {
+    split_to_thickness_marked(mesh, split).and_then(|s| s.mesh)
+}
+
+/// What [`split_to_thickness_marked`] made of a mesh.
+#[derive(Clone, Debug)]
+pub struct ThicknessSplitMesh {
+    /// The split mesh (the input's vertices first); `None` where no
+    /// triangle was split.
+    pub mesh: Option<TriMesh>,
+    /// Each vertex's inscribed radius (of the split mesh, or of the input
+    /// where it was not split) where it lies on a tube thinner than
+    /// `ThicknessSplit::min_thickness` whose triangles were measured,
+    /// infinite elsewhere: what the sample's thinning must resolve there,
+    /// since a sample as coarse as the mesh's keeps two or three points
+    /// round such a tube's ring.
+    pub thin_tube_radius: Vec<f64>,
+}
+
+/// [`split_to_thickness`], and the inscribed radius at the vertices of the
+/// thin tubes it measured ([`ThicknessSplitMesh::thin_tube_radius`]);
+/// `None` where it neither split nor found such a tube.
+pub fn split_to_thickness_marked(mesh: &TriMesh, split: &ThicknessSplit) -> Option<ThicknessSplitMesh> {
     let ThicknessSplit {
         max_len,
         min_len,
@@ -127,7 +149,7 @@ pub fn split_to_thickness(mesh: &TriMesh, split: &ThicknessSplit) -> Option<TriM
         return None;
     }
     let surface = crate::spatial::SurfaceDistance::new(mesh);
-    let mut limits: Vec<f64> = mesh
+    let measured: Vec<(f64, f64)> = mesh
         .triangles()
         .par_iter()
         .map(|t| {
@@ -136,7 +158,7 @@ pub fn split_to_thickness(mesh: &TriMesh, split: &ThicknessSplit) -> Option<TriM
             let m = (b - a).cross(c - a);
             let n = m.normalize_or_zero();
             if longest <= checked_above.max(min_len) || n == DVec3::ZERO {
-                return f64::INFINITY;
+                return (f64::INFINITY, f64::INFINITY);
             }
             // A ball larger than the longest edge asks for no split, nor
             // one thicker than `max_thickness`.
@@ -144,7 +166,7 @@ pub fn split_to_thickness(mesh: &TriMesh, split: &ThicknessSplit) -> Option<TriM
             let centroid = (a + b + c) / 3.0;
             let r = surface.thickness_across(centroid, n, max_r, ACROSS);
             if r >= max_r || longest <= sliver_radii * r {
-                return f64::INFINITY;
+                return (f64::INFINITY, f64::INFINITY);
             }
             // A part thinner than `min_thickness` is left to the sheet
             // rules if it is a sheet, and so is the rim of a thicker one
@@ -154,14 +176,6 @@ pub fn split_to_thickness(mesh: &TriMesh, split: &ThicknessSplit) -> Option<TriM
             // its own scale once it has vertices along it, and it has none
             // from joint to joint.
             if r < min_thickness {
-                // Only where the sliver's middle is beyond the kernel's
-                // reach of its ends (two kernels, `max_thickness` being
-                // the kernel): a tube whose sides are shorter is seen from
-                // its ends' vertices, and split, its ring of two or three
-                // samples gave ascents that failed more (docs/TUNING.md).
-                if longest <= 2.0 * max_thickness {
-                    return f64::INFINITY;
-                }
                 let along = [b - a, c - b, a - c].into_iter().fold(DVec3::ZERO, |m, e| {
                     if e.length_squared() > m.length_squared() {
                         e
@@ -170,14 +184,28 @@ pub fn split_to_thickness(mesh: &TriMesh, split: &ThicknessSplit) -> Option<TriM
                     }
                 });
                 if !round_across(&surface, centroid, n, along, r) {
-                    return f64::INFINITY;
+                    return (f64::INFINITY, f64::INFINITY);
                 }
+                // Split only where the sliver's middle is beyond the
+                // kernel's reach of its ends (two kernels, `max_thickness`
+                // being the kernel): a shorter one is seen from its ends'
+                // vertices, which its radius marks for a sample fine
+                // enough round the ring; split too, the midpoint split of
+                // its slivers multiplied the vertices (a vessel tree's
+                // 17k to 351k) and its ascents failed more (docs/TUNING.md).
+                let limit = if longest <= 2.0 * max_thickness {
+                    f64::INFINITY
+                } else {
+                    (per_radius * r).clamp(min_len, max_len)
+                };
+                return (limit, r);
             } else if m.length() < longest * min_thickness {
-                return f64::INFINITY;
+                return (f64::INFINITY, f64::INFINITY);
             }
-            (per_radius * r).clamp(min_len, max_len)
+            ((per_radius * r).clamp(min_len, max_len), f64::INFINITY)
         })
         .collect();
+    let (mut limits, tube): (Vec<f64>, Vec<f64>) = measured.into_iter().unzip();
     // A triangle of area A split to edges of about L makes about
     // 4 A / (√3 L²) equilateral pieces; midpoint splits leave them between
     // L / 2 and L, so count them at L / √2.
@@ -198,7 +226,26 @@ pub fn split_to_thickness(mesh: &TriMesh, split: &ThicknessSplit) -> Option<TriM
         let k = (pieces / max_triangles as f64).sqrt();
         limits.iter_mut().for_each(|l| *l *= k);
     }
-    limits.iter().any(|l| l.is_finite()).then(|| split_to_limits(mesh, limits))
+    if !limits.iter().any(|l| l.is_finite()) {
+        return tube
+            .iter()
+            .any(|r| r.is_finite())
+            .then(|| ThicknessSplitMesh { thin_tube_radius: vertex_minima(mesh, &tube), mesh: None });
+    }
+    let (mesh, tube) = split_to_limits_carrying(mesh, limits, tube);
+    Some(ThicknessSplitMesh { thin_tube_radius: vertex_minima(&mesh, &tube), mesh: Some(mesh) })
+}
+
+/// Each vertex's least value of `per_triangle` over its triangles
+/// (infinite on none).
+fn vertex_minima(mesh: &TriMesh, per_triangle: &[f64]) -> Vec<f64> {
+    let mut out = vec![f64::INFINITY; mesh.n_vertices()];
+    for (t, &x) in mesh.triangles().iter().zip(per_triangle) {
+        for &v in t {
+            out[v as usize] = out[v as usize].min(x);
+        }
+    }
+    out
 }
 
 /// Whether the part round the inscribed ball of radius `r` at `p` (on a
@@ -253,7 +300,13 @@ pub struct ThicknessSplit {
 
 /// Splits every edge longer than the limit of a triangle it borders, pass
 /// after pass; the pieces of a triangle keep its limit.
-fn split_to_limits(mesh: &TriMesh, mut limits: Vec<f64>) -> TriMesh {
+fn split_to_limits(mesh: &TriMesh, limits: Vec<f64>) -> TriMesh {
+    split_to_limits_carrying(mesh, limits, Vec::new()).0
+}
+
+/// [`split_to_limits`], each piece of a triangle also keeping its value
+/// of `carried` (one per triangle, or empty for none).
+fn split_to_limits_carrying(mesh: &TriMesh, mut limits: Vec<f64>, mut carried: Vec<f64>) -> (TriMesh, Vec<f64>) {
     let mut positions = mesh.positions().to_vec();
     let mut triangles: Vec<[u32; 3]> = mesh.triangles().to_vec();
     // Each pass halves the long edges; the cap only guards against a
@@ -286,14 +339,18 @@ fn split_to_limits(mesh: &TriMesh, mut limits: Vec<f64>) -> TriMesh {
         let mid = |a: u32, b: u32| midpoint.get(&[a.min(b), a.max(b)]).copied();
         let mut next = Vec::with_capacity(triangles.len() * 2);
         let mut next_limits = Vec::with_capacity(triangles.len() * 2);
-        for (&t, &limit) in triangles.iter().zip(&limits) {
+        let mut next_carried = Vec::with_capacity(if carried.is_empty() { 0 } else { triangles.len() * 2 });
+        for (i, (&t, &limit)) in triangles.iter().zip(&limits).enumerate() {
             split_triangle(t, &positions, &mid, &mut next);
             next_limits.resize(next.len(), limit);
+            if let Some(&c) = carried.get(i) {
+                next_carried.resize(next.len(), c);
+            }
         }
-        (triangles, limits) = (next, next_limits);
+        (triangles, limits, carried) = (next, next_limits, next_carried);
     }
     let tris: Vec<[u64; 3]> = triangles.iter().map(|t| t.map(u64::from)).collect();
-    TriMesh::new(positions, tris).expect("midpoint splits of a valid mesh are valid").0
+    (TriMesh::new(positions, tris).expect("midpoint splits of a valid mesh are valid").0, carried)
 }
 
 fn longest_edge_of(pos: &[DVec3], tris: &[[u32; 3]]) -> f64 {
@@ -420,9 +477,10 @@ mod tests {
         assert!(unseen_parts(&cube, &crate::Components::of(&cube), 0.4, 0.25).is_none());
     }
 
-    #[test]
-    fn only_a_part_thinner_than_the_kernel_is_split_to_its_thickness() {
-        let split = ThicknessSplit {
+    /// The split's defaults for a kernel of 0.1 and an offset of 0.01,
+    /// every triangle measured.
+    fn test_split() -> ThicknessSplit {
+        ThicknessSplit {
             max_len: 0.1,
             min_len: 0.012,
             per_radius: 1.0,
@@ -431,7 +489,12 @@ mod tests {
             checked_above: 0.0,
             sliver_radii: 0.0,
             max_triangles: 1_000_000,
-        };
+        }
+    }
+
+    #[test]
+    fn only_a_part_thinner_than_the_kernel_is_split_to_its_thickness() {
+        let split = test_split();
         // A box thicker than the kernel, already at `max_len`: as it is.
         let thick = split_long_edges(&TriMesh::cuboid(DVec3::new(1.0, 0.5, 0.25)), 0.1);
         assert!(split_to_thickness(&thick, &split).is_none());
@@ -464,6 +527,52 @@ mod tests {
         let bounded = split_to_thickness(&bar, &ThicknessSplit { max_triangles: bar.triangles().len(), ..split })
             .map_or(bar.triangles().len(), |m| m.triangles().len());
         assert!(bounded < fine.triangles().len(), "{bounded} of {}", fine.triangles().len());
+    }
+
+    /// A closed `n`-sided prism along x from -`h` to `h` of radius `r`:
+    /// each side two slivers from end to end, each end a fan.
+    fn prism(n: usize, r: f64, h: f64) -> TriMesh {
+        let mut p = vec![DVec3::new(-h, 0.0, 0.0), DVec3::new(h, 0.0, 0.0)];
+        for x in [-h, h] {
+            for k in 0..n {
+                let a = std::f64::consts::TAU * k as f64 / n as f64;
+                p.push(DVec3::new(x, r * a.cos(), r * a.sin()));
+            }
+        }
+        let (lo, hi) = (|k: usize| (2 + k % n) as u64, |k: usize| (2 + n + k % n) as u64);
+        let mut t = Vec::new();
+        for k in 0..n {
+            t.push([lo(k), lo(k + 1), hi(k + 1)]);
+            t.push([lo(k), hi(k + 1), hi(k)]);
+            t.push([0, lo(k + 1), lo(k)]);
+            t.push([1, hi(k), hi(k + 1)]);
+        }
+        TriMesh::new(p, t).expect("a valid prism").0
+    }
+
+    #[test]
+    fn a_thin_tube_of_slivers_is_marked_with_its_radius_and_split_only_where_long() {
+        let split = ThicknessSplit { checked_above: 0.05, sliver_radii: 4.0, ..test_split() };
+        let flat = 0.005 * (std::f64::consts::PI / 16.0).cos();
+        // Shorter than two kernels: marked, not split.
+        let short = prism(16, 0.005, 0.08);
+        let marked = split_to_thickness_marked(&short, &split).expect("a thin tube is measured");
+        assert!(marked.mesh.is_none(), "a short tube is seen from its ends");
+        for v in 2..short.n_vertices() {
+            let r = marked.thin_tube_radius[v];
+            assert!((r - flat).abs() < 0.1 * flat, "ring vertex {v}: radius {r}");
+        }
+        assert!(marked.thin_tube_radius[..2].iter().all(|r| r.is_infinite()), "the ends' centres are no ring");
+        // Longer: split along it, every vertex of its sides marked.
+        let long = prism(16, 0.005, 0.5);
+        let marked = split_to_thickness_marked(&long, &split).expect("a thin tube is measured");
+        let mesh = marked.mesh.expect("a long tube of slivers is split");
+        assert!(mesh.n_vertices() > 4 * long.n_vertices(), "{} vertices", mesh.n_vertices());
+        let sides = (2..mesh.n_vertices()).filter(|&v| marked.thin_tube_radius[v].is_finite()).count();
+        assert_eq!(sides, mesh.n_vertices() - 2);
+        // A sheet as thin is neither.
+        let plate = split_long_edges(&TriMesh::cuboid(DVec3::new(1.0, 0.5, 0.005)), 0.1);
+        assert!(split_to_thickness_marked(&plate, &test_split()).is_none());
     }
 
     #[test]

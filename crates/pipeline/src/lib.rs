@@ -370,9 +370,13 @@ fn fit_field_sampled(input: &TriMesh, params: &Params, resample: Resample) -> Re
     // `max_edge` wherever the input's were longer); of a fine mesh only
     // those much longer than its mean edge, slivers (the mean: the median
     // of a 1.66M-vertex scan's 10M edges held 80 MB).
+    // The inscribed radius at the vertices of the thin tubes the split
+    // below measures, for the sample's thinning cells there (infinite
+    // elsewhere; empty where it measured none).
+    let mut thin_tube_radius = Vec::new();
     if params.fit.thin_split_max_triangles > 0 && resample != Resample::AtThickness {
         let checked_above = if refine { 0.0 } else { LONG_EDGE_SHARE * prepared.cube.mean_edge_length() };
-        let split = rbfskel_mesh::refine::split_to_thickness(
+        let split = rbfskel_mesh::refine::split_to_thickness_marked(
             &prepared.cube,
             &rbfskel_mesh::refine::ThicknessSplit {
                 max_len: max_edge,
@@ -397,7 +401,10 @@ fn fit_field_sampled(input: &TriMesh, params: &Params, resample: Resample) -> Re
             },
         );
         if let Some(split) = split {
-            keep_coarse(&mut prepared, split);
+            if let Some(mesh) = split.mesh {
+                keep_coarse(&mut prepared, mesh);
+            }
+            thin_tube_radius = split.thin_tube_radius;
         }
     }
     let components = Components::of(&prepared.cube);
@@ -439,6 +446,7 @@ fn fit_field_sampled(input: &TriMesh, params: &Params, resample: Resample) -> Re
         } else {
             (rbfskel_field::sample::ThinKinds::Tubes, rbfskel_field::fit::THIN_SAMPLE_MAX_POINTS)
         };
+        sample = sample.with_tube_cells(&thin_tube_radius);
         (sample, thin_sampling) = sample.with_thin(surface, resolved.rbf_radius, floor, budget, kinds);
     }
     let prepare_seconds = t.elapsed().as_secs_f64();

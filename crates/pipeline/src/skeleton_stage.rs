@@ -265,6 +265,12 @@ pub(crate) fn build(
     let snake_params = SnakeParams { spacing: resolved.snake_spacing, ..params.snake };
     let (mut skel, on_straight) =
         connect::build_skeleton(field, &kept_centres, &links, &straight, &snake_params, &inside);
+    // The centre of the inscribed ball under a point, inside or out.
+    let medial = |m: DVec3| {
+        let (q, d) = dist.closest_exact(m)?;
+        let into = if inside.winding(m) > 0.5 { q - m } else { m - q };
+        ball_centre(q, (into / d).try_normalize()?)
+    };
     if let Some(samples) = &samples {
         let moved = centre::centre(&skel.nodes, &skel.edges, &on_straight, samples, &distance, &params.centre);
         // Centring climbs the unsigned distance to the surface, which
@@ -300,6 +306,22 @@ pub(crate) fn build(
                     skel.nodes[i] = moved[i];
                 }
             }
+            // A new node left on a chord that cuts out of the solid, which
+            // centring did not take back in, goes to the centre of the
+            // inscribed ball under it, if that is inside: no node of the
+            // skeleton is outside the solid.
+            let stranded: Vec<usize> =
+                (old..skel.nodes.len()).zip(inside.flags(&skel.nodes[old..])).filter(|p| !p.1).map(|p| p.0).collect();
+            let onto: Vec<Option<DVec3>> = stranded.iter().map(|&i| medial(skel.nodes[i])).collect();
+            let onto_ok = inside.flags(&onto.iter().flatten().copied().collect::<Vec<_>>());
+            let mut onto_ok = onto_ok.into_iter();
+            for (&i, m) in stranded.iter().zip(onto) {
+                if let Some(m) = m {
+                    if onto_ok.next().unwrap_or(false) {
+                        skel.nodes[i] = m;
+                    }
+                }
+            }
         }
     }
     // A leaf in a tube thinner than the field resolves goes on to the
@@ -319,11 +341,6 @@ pub(crate) fn build(
     };
     // A chord that still leaves the solid (across a fork of tubes thinner
     // than the snake spacing) is split onto the axis at its middle.
-    let medial = |m: DVec3| {
-        let (q, d) = dist.closest_exact(m)?;
-        let into = if inside.winding(m) > 0.5 { q - m } else { m - q };
-        ball_centre(q, (into / d).try_normalize()?)
-    };
     for _ in 0..EXIT_PASSES {
         let added = centre::split_exits(
             &mut skel.nodes,
