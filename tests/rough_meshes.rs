@@ -464,27 +464,19 @@ fn run_hard(name: &str) -> (rbfskel_pipeline::Output, rbfskel_eval::TruthReport)
 /// maximum inside and the skeleton was the ball's centre alone.
 #[test]
 fn a_tail_thinner_than_the_normal_offset_keeps_its_branch() {
-    let tail = rbfskel_mesh::refine::split_long_edges(&rough::prism(16, 0.003, 0.5), 0.01);
-    assert_tail_on_a_ball_keeps_its_branch(&tail, 0.006, "split to 0.01");
-}
-
-/// A ball of radius 0.3 at the origin with `tail` (a prism along x from
-/// -0.5 to 0.5) moved to run from 0.2 to 1.2: one component with two
-/// leaves, the branch to the tail's end, and a node within `tolerance` of
-/// its axis every 0.2.
-fn assert_tail_on_a_ball_keeps_its_branch(tail: &rbfskel_mesh::TriMesh, tolerance: f64, what: &str) {
     use glam::DVec3;
     let ball = rough::ball(DVec3::ZERO, 0.3);
-    let tail = tail.map_positions(|p| p + DVec3::new(0.7, 0.0, 0.0));
+    let tail = rbfskel_mesh::refine::split_long_edges(&rough::prism(16, 0.003, 0.5), 0.01)
+        .map_positions(|p| p + DVec3::new(0.7, 0.0, 0.0));
     let mesh = rbfskel_mesh::TriMesh::concat([&ball.mesh(3000), &tail]);
     let out = run(&mesh, &Params::default(), &NoProgress).expect("runs");
     let s = out.skeleton.stats();
-    assert_eq!((s.components, s.loops, s.leaves), (1, 0, 2), "{what}: {s:?}");
+    assert_eq!((s.components, s.loops, s.leaves), (1, 0, 2), "{s:?}");
     let nodes = &out.skeleton.nodes;
-    assert!(nodes.iter().any(|p| p.x > 1.1), "{what}: the branch stops short of the tail's end");
+    assert!(nodes.iter().any(|p| p.x > 1.1), "the branch stops short of the tail's end");
     for x in [0.4, 0.6, 0.8, 1.0] {
-        let near = nodes.iter().any(|p| (p.x - x).abs() < 0.03 && p.y.hypot(p.z) < tolerance);
-        assert!(near, "{what}: no node on the tail's axis at x = {x}");
+        let near = nodes.iter().any(|p| (p.x - x).abs() < 0.03 && p.y.hypot(p.z) < 0.006);
+        assert!(near, "no node on the tail's axis at x = {x}");
     }
 }
 
@@ -536,17 +528,17 @@ fn random_creatures_get_a_branch_per_limb() {
     assert!(failures.is_empty(), "{}", failures.join("\n"));
 }
 
-/// Tails as CAD exports give them: a 16-sided prism whose sides are single
-/// slivers from the body to the tip, beside a ball, one thinner than the
-/// normal offset and one thicker but with sides narrower than it. The
-/// slivers' middles are beyond the kernel's reach of any vertex, so the
-/// tail must be split along its length before the fit; its strips, a fifth
-/// of its radius wide, read as a sheet's rim, and the split left it alone:
-/// the skeleton was the ball's centre, with no branch (coverage 16%).
+/// A tail as a boolean union exports it (`data/hard/sliver_tail.ply`): a
+/// 16-sided cylinder of radius 0.012 on a 32-segment ball of 0.3, each
+/// side one sliver from the ball to the tip, all one surface. Thinner than
+/// twice the offset and with strips a fifth of its radius wide, it was
+/// left unsplit as a sheet's rim would be, had no vertex along it, and the
+/// skeleton was the ball's centre alone (coverage 12%).
 #[test]
-fn a_tail_of_slivers_keeps_its_branch_whatever_its_thickness() {
-    for radius in [0.003, 0.012] {
-        let tolerance = 0.5 * f64::max(radius, 0.006);
-        assert_tail_on_a_ball_keeps_its_branch(&rough::prism(16, radius, 0.5), tolerance, &format!("radius {radius}"));
-    }
+fn a_tail_of_slivers_keeps_its_branch() {
+    let (out, t) = run_hard("sliver_tail");
+    let s = out.skeleton.stats();
+    assert_eq!((s.components, s.loops, s.leaves), (1, 0, 2), "{s:?}");
+    assert!(t.coverage >= 0.99, "coverage {:.3}", t.coverage);
+    assert!(t.mean_dist_r <= 0.05, "mean distance {:.3} r", t.mean_dist_r);
 }

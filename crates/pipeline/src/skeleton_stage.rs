@@ -300,24 +300,17 @@ pub(crate) fn build(
             skel.is_maximum.resize(skel.nodes.len(), false);
             let held: Vec<bool> = (0..skel.nodes.len()).map(|i| i < old).collect();
             let moved = centre::centre(&skel.nodes, &skel.edges, &held, samples, &distance, &params.centre);
-            let ok = inside.flags(&moved[old..]);
-            for (i, ok) in (old..skel.nodes.len()).zip(ok) {
-                if ok {
-                    skel.nodes[i] = moved[i];
-                }
-            }
             // A new node left on a chord that cuts out of the solid, which
             // centring did not take back in, goes to the centre of the
             // inscribed ball under it, if that is inside: no node of the
             // skeleton is outside the solid.
-            let stranded: Vec<usize> =
-                (old..skel.nodes.len()).zip(inside.flags(&skel.nodes[old..])).filter(|p| !p.1).map(|p| p.0).collect();
-            let onto: Vec<Option<DVec3>> = stranded.iter().map(|&i| medial(skel.nodes[i])).collect();
-            let onto_ok = inside.flags(&onto.iter().flatten().copied().collect::<Vec<_>>());
-            let mut onto_ok = onto_ok.into_iter();
-            for (&i, m) in stranded.iter().zip(onto) {
-                if let Some(m) = m {
-                    if onto_ok.next().unwrap_or(false) {
+            let is_inside = |p: DVec3| inside.winding(p) > 0.5;
+            let ok = inside.flags(&moved[old..]);
+            for (i, ok) in (old..skel.nodes.len()).zip(ok) {
+                if ok {
+                    skel.nodes[i] = moved[i];
+                } else if !is_inside(skel.nodes[i]) {
+                    if let Some(m) = medial(skel.nodes[i]).filter(|&m| is_inside(m)) {
                         skel.nodes[i] = m;
                     }
                 }
