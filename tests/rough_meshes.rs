@@ -447,13 +447,19 @@ fn a_tables_sliver_legs_have_their_skeleton_on_their_axes() {
 /// The run on `data/hard/NAME.ply` with the defaults, and its skeleton
 /// against `NAME.truth.json`.
 fn run_hard(name: &str) -> (rbfskel_pipeline::Output, rbfskel_eval::TruthReport) {
+    let (_, out, t) = run_hard_mesh(name);
+    (out, t)
+}
+
+/// [`run_hard`], with the mesh read.
+fn run_hard_mesh(name: &str) -> (rbfskel_mesh::TriMesh, rbfskel_pipeline::Output, rbfskel_eval::TruthReport) {
     let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("data/hard");
     let (mesh, _) = rbfskel_mesh::read(&root.join(format!("{name}.ply"))).expect("the shipped mesh reads");
     let out = run(&mesh, &Params::default(), &NoProgress).expect("runs");
     let json = std::fs::read_to_string(root.join(format!("{name}.truth.json"))).expect("its truth reads");
     let truth = rbfskel_eval::Truth::from_json(&json).expect("its truth parses");
     let t = compare_truth(&out.skeleton, &truth);
-    (out, t)
+    (mesh, out, t)
 }
 
 /// A tail a fifth of the normal offset thick (radius 0.003 on a ball of
@@ -541,4 +547,23 @@ fn a_tail_of_slivers_keeps_its_branch() {
     assert_eq!((s.components, s.loops, s.leaves), (1, 0, 2), "{s:?}");
     assert!(t.coverage >= 0.99, "coverage {:.3}", t.coverage);
     assert!(t.mean_dist_r <= 0.05, "mean distance {:.3} r", t.mean_dist_r);
+}
+
+/// A stick figure as a boolean union exports it
+/// (`data/hard/stick_figure.ply`): a ball of radius 0.25 with four legs and
+/// a neck of 24 slivers each, radius 0.015, meeting the ball off its
+/// centre. The field does not resolve the limbs near the crease: the neck
+/// and a leg were pieces of their own that no straight segment could join
+/// to the ball's centre (3 components), and the links from the centre to
+/// the legs grazed the crease, their snakes pulled to the skin and out
+/// (97.9% inside). The limbs' axes, continued into the ball, join them.
+#[test]
+fn a_stick_figures_limbs_join_its_body_inside() {
+    let (mesh, out, t) = run_hard_mesh("stick_figure");
+    let s = out.skeleton.stats();
+    assert_eq!((s.components, s.loops, s.leaves), (1, 0, 5), "{s:?}");
+    let eval = evaluate(&mesh, &out.skeleton, EvalParams { n_samples: 2000, seed: 1 }, None);
+    assert_eq!(eval.inside.expect("a skeleton with nodes").fraction, 1.0);
+    assert!(t.coverage >= 0.97, "coverage {:.3}", t.coverage);
+    assert!(t.mean_dist_r <= 0.08, "mean distance {:.3} r", t.mean_dist_r);
 }

@@ -9,7 +9,7 @@
 #
 # Sets: the CAD-like solids and their soups, the
 # wild meshes, the vessel trees, the low-poly solids and their subdivisions,
-# curved sheets, tubes of slivers,
+# curved sheets, tubes of slivers, limbs meeting a ball off its centre,
 # the rough set and 40 random creatures (`cargo xtask shapes`), and the
 # sample meshes of the pymeshlab wheel (real models: a scan with an open
 # base, an airplane, a cow, a bone; downloaded from PyPI, skipped offline).
@@ -20,13 +20,14 @@ out=${1:?usage: probe_sets.sh OUT}
 here=$(cd "$(dirname "$0")" && pwd)
 mkdir -p "$out"
 out=$(cd "$out" && pwd)
-mkdir -p "$out"/{cad,wild,vessels,lowpoly,curved,slivers}
+mkdir -p "$out"/{cad,wild,vessels,lowpoly,curved,slivers,limbs}
 python3 "$here/cad_solids.py" "$out/cad" > /dev/null
 (cd "$out/wild" && python3 "$here/wild_meshes.py" > /dev/null)
 python3 "$here/vessel_trees.py" "$out/vessels" > /dev/null
 python3 "$here/low_poly_solids.py" "$out/lowpoly" > /dev/null
 python3 "$here/curved_sheets.py" "$out/curved" > /dev/null
 python3 "$here/sliver_tubes.py" "$out/slivers" > /dev/null
+python3 "$here/off_centre_limbs.py" "$out/limbs" > /dev/null
 cd "$here/../.."
 cargo xtask shapes --rough --vertices 4000 --out "$out/rough" > /dev/null
 cargo xtask shapes --creatures 40 --vertices 4000 --out "$out/creatures" > /dev/null

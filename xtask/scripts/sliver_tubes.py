@@ -16,8 +16,7 @@ measures on it.
 """
 import sys, os, json, numpy as np, trimesh, manifold3d as m3
 
-out = sys.argv[1] if len(sys.argv) > 1 else '.'
-os.makedirs(out, exist_ok=True)
+out = '.'
 
 
 def tube(a, b, r, sides):
@@ -36,7 +35,7 @@ def ball(p, r, segments=32):
     return m3.Manifold.sphere(r, segments).translate(list(map(float, p)))
 
 
-def save(name, parts, segments, leaves):
+def save(name, parts, segments, leaves, junctions=0):
     u = m3.Manifold.batch_boolean(parts, m3.OpType.Add).to_mesh()
     t = trimesh.Trimesh(u.vert_properties[:, :3], u.tri_verts)
     pls, rads = [], []
@@ -45,7 +44,7 @@ def save(name, parts, segments, leaves):
         n = max(2, int(np.linalg.norm(b - a) / 0.01) + 1)
         pls.append([list(a + (b - a) * k / (n - 1)) for k in range(n)])
         rads.append([r] * n)
-    truth = {'components': 1, 'loops': 0, 'leaves': leaves, 'junctions': 0, 'polylines': pls, 'radius': rads}
+    truth = {'components': 1, 'loops': 0, 'leaves': leaves, 'junctions': junctions, 'polylines': pls, 'radius': rads}
     for suffix, mesh in [('', t), ('_fine', None)]:
         if mesh is None:
             v, f = trimesh.remesh.subdivide_to_size(t.vertices, t.faces, max_edge=0.02)
@@ -55,21 +54,31 @@ def save(name, parts, segments, leaves):
         print(name + suffix, len(mesh.vertices), 'vertices')
 
 
-for r in (0.03, 0.012, 0.004):
-    for sides in (8, 16):
-        # A ball of radius 0.3 with a tail from its surface to x = 1.2.
-        save(f'tail_r{r}_s{sides}', [ball([0, 0, 0], 0.3), tube([0.2, 0, 0], [1.2, 0, 0], r, sides)],
-             [([0, 0, 0], [0.3, 0, 0], 0.3), ([0.3, 0, 0], [1.2, 0, 0], r)], 2)
+if __name__ == '__main__':
+    out = sys.argv[1] if len(sys.argv) > 1 else '.'
+    os.makedirs(out, exist_ok=True)
+    for r in (0.03, 0.012, 0.004):
+        for sides in (8, 16):
+            # A ball of radius 0.3 with a tail from its surface to x = 1.2.
+            save(f'tail_r{r}_s{sides}', [ball([0, 0, 0], 0.3), tube([0.2, 0, 0], [1.2, 0, 0], r, sides)],
+                 [([0, 0, 0], [0.3, 0, 0], 0.3), ([0.3, 0, 0], [1.2, 0, 0], r)], 2)
 
-# A stick figure: a ball body, four legs and a neck of 24-sided slivers.
-for r in (0.04, 0.015):
-    legs = [([sx * 0.15, sy * 0.1, -0.1], [sx * 0.2, sy * 0.15, -0.8]) for sx in (-1, 1) for sy in (-1, 1)]
-    parts = [ball([0, 0, 0], 0.25)] + [tube(a, b, r, 24) for a, b in legs] + [tube([0, 0, 0.2], [0.3, 0, 0.7], r, 24)]
-    segs = [([0, 0, 0], [0, 0, 0.01], 0.25)] + [(a, b, r) for a, b in legs] + [([0, 0, 0.2], [0.3, 0, 0.7], r)]
-    save(f'stick_r{r}', parts, segs, 5)
+    # A stick figure: a ball body, four legs and a neck of 24-sided slivers.
+    for r in (0.04, 0.015):
+        legs = [([sx * 0.15, sy * 0.1, -0.1], [sx * 0.2, sy * 0.15, -0.8]) for sx in (-1, 1) for sy in (-1, 1)]
+        parts = [ball([0, 0, 0], 0.25)] + [tube(a, b, r, 24) for a, b in legs] + [tube([0, 0, 0.2], [0.3, 0, 0.7], r, 24)]
+        # Each limb's axis starts inside the ball: its truth runs from the ball's
+        # centre to where the axis leaves the ball, then along the limb.
+        segs = []
+        for a, b in legs + [([0, 0, 0.2], [0.3, 0, 0.7])]:
+            a, b = np.asarray(a, float), np.asarray(b, float)
+            d = (b - a) / np.linalg.norm(b - a)
+            t = -a @ d + np.sqrt((a @ d) ** 2 - a @ a + 0.25 ** 2)
+            segs += [([0, 0, 0], a + t * d, 0.25), (a + t * d, b, r)]
+        save(f'stick_r{r}', parts, segs, 5, junctions=1)
 
-# A bent wire: straight 16-sided pieces with balls at the joints.
-for r in (0.02, 0.006):
-    pts = [np.array([np.cos(t) * 0.8, np.sin(t) * 0.8, 0.3 * t]) for t in np.linspace(0, 3.0, 7)]
-    parts = [tube(a, b, r, 16) for a, b in zip(pts, pts[1:])] + [ball(p, r, 16) for p in pts]
-    save(f'wire_r{r}', parts, [(a, b, r) for a, b in zip(pts, pts[1:])], 2)
+    # A bent wire: straight 16-sided pieces with balls at the joints.
+    for r in (0.02, 0.006):
+        pts = [np.array([np.cos(t) * 0.8, np.sin(t) * 0.8, 0.3 * t]) for t in np.linspace(0, 3.0, 7)]
+        parts = [tube(a, b, r, 16) for a, b in zip(pts, pts[1:])] + [ball(p, r, 16) for p in pts]
+        save(f'wire_r{r}', parts, [(a, b, r) for a, b in zip(pts, pts[1:])], 2)

@@ -193,7 +193,18 @@ pub(crate) fn build(
         connect::link_clusters(field, &clusters.centres, &cluster_of, &edges, &inside, params.shrink.step, min_value);
     // A body is one solid: the pieces the links left apart are joined.
     let mut group = clusters.groups(&bodies.vertex_body);
-    let (graph, n_joined) = connect::join_body_pieces(&clusters.centres, &graph, &group, &inside, params.shrink.step);
+    let (graph, n_straight) = connect::join_body_pieces(&clusters.centres, &graph, &group, &inside, params.shrink.step);
+    // A limb's end whose straight segment to the part it meets cuts the
+    // crease goes on along its own axis first.
+    let (graph, n_along) = bridge::bridge_along_ends(
+        &mut clusters,
+        &graph,
+        cube.positions(),
+        &bodies.vertex_body,
+        &|pts| inside.flags(pts),
+        params.shrink.step,
+    );
+    let n_joined = n_straight + n_along;
     // What straight segments could not join is bridged along the surface,
     // through the medial points of the vertices between the pieces.
     let surface_edges: std::borrow::Cow<[[u32; 2]]> = if bodies.seams.is_empty() {
@@ -215,7 +226,7 @@ pub(crate) fn build(
     if let Some(places) = field_places.as_mut() {
         places.extend_from_slice(&clusters.centres[places.len()..]);
     }
-    if n_bridges > 0 {
+    if n_along + n_bridges > 0 {
         group = clusters.groups(&bodies.vertex_body);
     }
     let radius: Vec<f64> = clusters.centres.par_iter().map(|&c| distance(c)).collect();
@@ -262,15 +273,21 @@ pub(crate) fn build(
         kept_centres =
             connect::extend_leaves_inside(&kept_centres, &links, reach, step, &closest, &inside, &params.extend);
     }
-    let snake_params = SnakeParams { spacing: resolved.snake_spacing, ..params.snake };
-    let (mut skel, on_straight) =
-        connect::build_skeleton(field, &kept_centres, &links, &straight, &snake_params, &inside);
     // The centre of the inscribed ball under a point, inside or out.
     let medial = |m: DVec3| {
         let (q, d) = dist.closest_exact(m)?;
         let into = if inside.winding(m) > 0.5 { q - m } else { m - q };
         ball_centre(q, (into / d).try_normalize()?)
     };
+    let snake_params = SnakeParams { spacing: resolved.snake_spacing, ..params.snake };
+    let (mut skel, on_straight) = connect::build_skeleton(
+        field,
+        &kept_centres,
+        &links,
+        &straight,
+        &snake_params,
+        &connect::Solid { inside: &inside, distance: &distance, medial: &medial },
+    );
     if let Some(samples) = &samples {
         let moved = centre::centre(&skel.nodes, &skel.edges, &on_straight, samples, &distance, &params.centre);
         // Centring climbs the unsigned distance to the surface, which

@@ -164,6 +164,151 @@ pub fn bridge_body_pieces(
     (ClusterGraph { links: both.iter().map(|x| x.0).collect(), support: both.iter().map(|x| x.1).collect() }, bridges)
 }
 
+/// Joins the pieces of each body's cluster graph `g` where a piece's end,
+/// carried on along its own axis, passes a cluster of another piece: a
+/// thin limb meeting a thick part off its centre (a stick figure's leg on
+/// its body, a neck entering a head from the side), whose climbs failed
+/// near the crease, is left apart by [`crate::connect::join_body_pieces`]
+/// (the straight segment from the limb's end to the body's nearest
+/// cluster cuts out of the solid across the crease) and by
+/// [`bridge_body_pieces`] (a limb of slivers has no vertices along it to
+/// lift). The limb's axis runs on into the thick part: the join goes from
+/// the end along it to the point nearest the other cluster, then across.
+/// `positions` and `vertex_body` are the surface's vertices and their
+/// bodies; the turning point becomes a cluster whose member is the
+/// unclustered vertex of its body nearest to it (else the nearest vertex
+/// of a cluster with others), so it has a body. Candidates are each end's
+/// [`crate::connect::JOIN_CANDIDATES`] nearest clusters of other pieces of
+/// its body, taken Kruskal style by the join's length, then by their
+/// ends, both segments sampled every `step` and taken only inside:
+/// deterministic. Returns the graph with the joins' links and their number.
+pub fn bridge_along_ends(
+    clusters: &mut Clusters,
+    g: &ClusterGraph,
+    positions: &[DVec3],
+    vertex_body: &[u32],
+    inside: &dyn Fn(&[DVec3]) -> Vec<bool>,
+    step: f64,
+) -> (ClusterGraph, usize) {
+    let n = clusters.centres.len();
+    let group = clusters.groups(vertex_body);
+    let mut parent: Vec<u32> = (0..n as u32).collect();
+    for l in &g.links {
+        union(&mut parent, l[0], l[1]);
+    }
+    let mut out = g.clone();
+    // The bodies in more than one piece.
+    let mut split = std::collections::BTreeSet::new();
+    let mut first: std::collections::BTreeMap<u32, u32> = Default::default();
+    for c in 0..n as u32 {
+        let r = find(&mut parent, c);
+        if group[c as usize] != u32::MAX && *first.entry(group[c as usize]).or_insert(r) != r {
+            split.insert(group[c as usize]);
+        }
+    }
+    if split.is_empty() {
+        return (out, 0);
+    }
+    let mut nbrs: Vec<Vec<u32>> = vec![Vec::new(); n];
+    for &[a, b] in &g.links {
+        nbrs[a as usize].push(b);
+        nbrs[b as usize].push(a);
+    }
+    let members: Vec<u32> = (0..n as u32).filter(|&c| split.contains(&group[c as usize])).collect();
+    let index = rbfskel_mesh::spatial::PointIndex::new(
+        &members.iter().map(|&c| clusters.centres[c as usize]).collect::<Vec<_>>(),
+    );
+    let roots: Vec<u32> = (0..n as u32).map(|c| find(&mut parent, c)).collect();
+    let centres = &clusters.centres;
+    let clear = |a: DVec3, b: DVec3| {
+        let k = (a.distance(b) / step).ceil().max(1.0) as usize;
+        let pts: Vec<DVec3> = (1..=k).map(|i| a.lerp(b, i as f64 / k as f64)).collect();
+        inside(&pts).iter().all(|&f| f)
+    };
+    let mut candidates: Vec<(f64, u32, u32, DVec3)> = members
+        .iter()
+        .filter(|&&a| nbrs[a as usize].len() == 1)
+        .flat_map(|&a| {
+            let pa = centres[a as usize];
+            let d = crate::connect::end_axis(&nbrs, centres, a, u32::MAX);
+            index
+                .nearest_n(pa, crate::connect::JOIN_CANDIDATES + 1)
+                .into_iter()
+                .map(|(k, _)| members[k])
+                .filter(|&b| group[a as usize] == group[b as usize] && roots[a as usize] != roots[b as usize])
+                .filter_map(move |b| d.map(|d| (a, b, d)))
+                .collect::<Vec<_>>()
+        })
+        .filter_map(|(a, b, d)| {
+            // The join runs along the axis only as far as it must: to the
+            // first of END_AXIS_STEPS points from which the way across to
+            // `b` stays inside, at most to the point nearest `b`.
+            let (pa, pb) = (centres[a as usize], centres[b as usize]);
+            let reach = (pb - pa).dot(d);
+            if reach <= 0.0 {
+                return None;
+            }
+            let dt = (reach / crate::connect::END_AXIS_STEPS as f64).max(step);
+            let mut t = dt.min(reach);
+            while t <= reach + 1e-12 {
+                let m = pa + t * d;
+                if clear(pa, m) && clear(m, pb) {
+                    return Some((t + m.distance(pb), a, b, m));
+                }
+                if !clear(pa, m) {
+                    return None;
+                }
+                t += dt;
+            }
+            None
+        })
+        .collect();
+    if candidates.is_empty() {
+        return (out, 0);
+    }
+    candidates.sort_by(|x, y| x.0.total_cmp(&y.0).then(x.1.cmp(&y.1)).then(x.2.cmp(&y.2)));
+    // Each turning point's member: a vertex of its body, unclustered first.
+    let free: Vec<u32> = (0..positions.len() as u32).filter(|&v| clusters.of_point[v as usize].is_none()).collect();
+    let taken: Vec<u32> = (0..positions.len() as u32).filter(|&v| clusters.of_point[v as usize].is_some()).collect();
+    let index_of = |ids: &[u32]| {
+        rbfskel_mesh::spatial::PointIndex::new(&ids.iter().map(|&v| positions[v as usize]).collect::<Vec<_>>())
+    };
+    let (free_index, taken_index) = (index_of(&free), index_of(&taken));
+    let mut added = 0;
+    for (_, a, b, m) in candidates {
+        if find(&mut parent, a) == find(&mut parent, b) {
+            continue;
+        }
+        let body = group[a as usize];
+        let nearest_of = |index: &rbfskel_mesh::spatial::PointIndex, ids: &[u32]| {
+            index.nearest_n(m, 64).into_iter().map(|(k, _)| ids[k]).find(|&v| {
+                vertex_body[v as usize] == body
+                    && clusters.of_point[v as usize].is_none_or(|c| clusters.size[c as usize] > 1)
+            })
+        };
+        let Some(v) = nearest_of(&free_index, &free).or_else(|| nearest_of(&taken_index, &taken)) else { continue };
+        if let Some(c) = clusters.of_point[v as usize] {
+            clusters.size[c as usize] -= 1;
+        }
+        let id = clusters.centres.len() as u32;
+        clusters.centres.push(m);
+        clusters.peak_value.push(f64::NEG_INFINITY);
+        clusters.size.push(1);
+        clusters.of_point[v as usize] = Some(id);
+        parent.push(id);
+        for l in [[a.min(id), a.max(id)], [b.min(id), b.max(id)]] {
+            union(&mut parent, l[0], l[1]);
+            out.links.push(l);
+            out.support.push(0);
+        }
+        added += 1;
+    }
+    let mut both: Vec<([u32; 2], u32)> = out.links.into_iter().zip(out.support).collect();
+    both.sort_unstable();
+    both.dedup_by_key(|x| x.0);
+    (ClusterGraph { links: both.iter().map(|x| x.0).collect(), support: both.iter().map(|x| x.1).collect() }, added)
+}
+
 /// The root of the first untried piece of a body still in several pieces.
 fn next_piece(parent: &mut [u32], body_of: &[u32], tried: &[bool]) -> Option<u32> {
     let mut roots: std::collections::BTreeMap<u32, std::collections::BTreeSet<u32>> = Default::default();
@@ -294,6 +439,41 @@ mod tests {
         let (_, clusters, g, n) = bridged(&[0; 11], &inside);
         assert_eq!((n, g.links.len(), clusters.centres.len()), (0, 0, 2));
         assert!(clusters.of_point[2..9].iter().all(|c| c.is_none()));
+    }
+
+    #[test]
+    fn a_limbs_piece_meeting_a_body_off_its_centre_is_joined_along_its_axis() {
+        let (inside, distance) = crate::connect::tests::ball_and_limb();
+        // The ball's centre alone, and the limb's clusters up its axis; a
+        // vertex at each, and one whose climb failed by the crease.
+        let mut positions = vec![DVec3::ZERO];
+        positions.extend([1.2, 1.5, 1.8].map(|y| DVec3::new(0.5, y, 0.0)));
+        positions.push(DVec3::new(0.55, 0.95, 0.05));
+        let mut clusters = Clusters {
+            centres: positions[..4].to_vec(),
+            peak_value: vec![1.0; 4],
+            of_point: vec![Some(0), Some(1), Some(2), Some(3), None],
+            size: vec![1; 4],
+        };
+        let g = ClusterGraph { links: vec![[1, 2], [2, 3]], support: vec![1, 1] };
+        let all_inside = |pts: &[DVec3]| pts.iter().all(|&p| inside(&[p])[0]);
+        // The straight way from the limb's end to the centre cuts the crease.
+        let chord: Vec<DVec3> = (1..100).map(|i| positions[1].lerp(DVec3::ZERO, i as f64 / 100.0)).collect();
+        assert!(!all_inside(&chord));
+        let (joined, n) = bridge_along_ends(&mut clusters, &g, &positions, &[0; 5], &inside, 0.01);
+        assert_eq!(n, 1);
+        assert_eq!(clusters.centres.len(), 5);
+        let m = clusters.centres[4];
+        // The turn is on the limb's axis, below its end, clear of the
+        // crease.
+        assert!((m.x - 0.5).abs() < 1e-9 && m.z.abs() < 1e-9 && m.y < 1.2 && m.y > 0.5, "{m}");
+        assert!(distance(m) > 0.05, "{m}");
+        assert_eq!(joined.links, [[0, 4], [1, 2], [1, 4], [2, 3]]);
+        // Its member is the failed vertex, so it belongs to the body.
+        assert_eq!((clusters.of_point[4], clusters.size[4]), (Some(4), 1));
+        // A body already in one piece is left as it is.
+        let (again, n) = bridge_along_ends(&mut clusters, &joined, &positions, &[0; 5], &inside, 0.01);
+        assert_eq!((n, again.links), (0, joined.links));
     }
 
     #[test]

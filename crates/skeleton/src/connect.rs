@@ -100,6 +100,18 @@ pub fn remove_shortcuts(centres: &[DVec3], g: &ClusterGraph) -> ClusterGraph {
     g.retain(&keep)
 }
 
+/// The solid [`build_skeleton`] keeps the links in.
+#[derive(Clone, Copy)]
+pub struct Solid<'a> {
+    /// Which points are inside (winding number above ½).
+    pub inside: &'a rbfskel_mesh::inside::InsideTest<'a>,
+    /// The distance to the solid's surface.
+    pub distance: &'a (dyn Fn(DVec3) -> f64 + Sync),
+    /// The centre of the inscribed ball under a point, inside or out, where
+    /// there is one.
+    pub medial: &'a (dyn Fn(DVec3) -> Option<DVec3> + Sync),
+}
+
 /// Turns the cluster graph into a skeleton: cluster centres are nodes (the
 /// local maxima), each link becomes a snake whose interior points are
 /// further nodes. Snakes run in parallel; their results are placed in link
@@ -114,15 +126,23 @@ pub fn remove_shortcuts(centres: &[DVec3], g: &ClusterGraph) -> ClusterGraph {
 /// A snake point outside the solid (`inside`) goes back to its place on
 /// the straight link, which [`link_clusters`] found inside: the snake's
 /// energy knows the field, not the surface, and in a part thinner than the
-/// field resolves it can bend out.
+/// field resolves it can bend out. A link whose snake leaves the solid or
+/// comes to its skin (`solid.distance`) where a
+/// thin limb meets a thicker part is drawn along the limb's axis into
+/// that part first ([`bend_grazing_links`]; its points are centred like
+/// a snake's, not held like a straight link's: the bend is read from the
+/// clusters, which in a thin limb lie off its axis); a point that neither
+/// way keeps inside goes to its medial point, or is dropped (see
+/// [`keep_snakes_inside`]).
 pub fn build_skeleton(
     field: &dyn Field,
     centres: &[DVec3],
     g: &ClusterGraph,
     straight: &[bool],
     params: &SnakeParams,
-    inside: &rbfskel_mesh::inside::InsideTest,
+    solid: &Solid,
 ) -> (Skeleton, Vec<bool>) {
+    let Solid { inside, distance, medial } = *solid;
     let mut snakes: Vec<Vec<DVec3>> = g
         .links
         .par_iter()
@@ -138,7 +158,13 @@ pub fn build_skeleton(
             }
         })
         .collect();
-    keep_snakes_inside(centres, g, &mut snakes, inside);
+    let bent = bend_grazing_links(centres, g, &snakes, params.spacing, &|pts| inside.flags(pts), distance);
+    for (pts, b) in snakes.iter_mut().zip(&bent) {
+        if let Some(b) = b {
+            pts.clone_from(b);
+        }
+    }
+    keep_snakes_inside(centres, g, &mut snakes, inside, distance, medial);
     let mut sk = Skeleton { nodes: centres.to_vec(), is_maximum: vec![true; centres.len()], ..Default::default() };
     let mut on_straight = vec![false; centres.len()];
     for (k, (&[a, b], pts)) in g.links.iter().zip(&snakes).enumerate() {
@@ -158,36 +184,171 @@ pub fn build_skeleton(
     (sk, on_straight)
 }
 
-/// Moves each snake point outside the solid to the point of the straight
-/// link at the same share of the snake's points, where that is inside.
+/// The direction of the axis of the branch beyond `x` (not through its
+/// neighbour `skip`), into `x`: from the cluster [`END_AXIS_LINKS`] back
+/// along its chain (or the junction or end before) to `x`. `None` where
+/// `x` has no other neighbour.
+pub fn end_axis(nbrs: &[Vec<u32>], centres: &[DVec3], x: u32, skip: u32) -> Option<DVec3> {
+    let mut others = nbrs[x as usize].iter().filter(|&&c| c != skip);
+    let (mut prev, mut cur) = (x, *others.next()?);
+    for _ in 1..END_AXIS_LINKS {
+        let n = &nbrs[cur as usize];
+        if n.len() != 2 {
+            break;
+        }
+        let next = if n[0] == prev { n[1] } else { n[0] };
+        (prev, cur) = (cur, next);
+    }
+    (centres[x as usize] - centres[cur as usize]).try_normalize()
+}
+
+/// Links back from a branch's end over which [`end_axis`] reads its
+/// direction: enough to steady it against one cluster's jitter, few
+/// enough to stay on the end's own limb.
+pub const END_AXIS_LINKS: usize = 3;
+
+/// Points along an end's axis [`bend_grazing_links`] (and
+/// [`crate::bridge::bridge_along_ends`]) try to turn at, for each link.
+pub const END_AXIS_STEPS: usize = 16;
+
+/// For each link whose snake `snakes[k]` leaves the solid or comes nearer
+/// the surface than [`SHALLOW_SHARE`] of its thinner end's distance, the
+/// points of the link drawn along one end's own axis, continued, to the
+/// first of [`END_AXIS_STEPS`] points from which the way across to the
+/// other end keeps that depth, then across (points every `spacing`);
+/// `None` for the others and where no such turn exists. A thin limb
+/// meeting a thick part off its centre (a stick figure's leg on its body)
+/// is linked from its first cluster to the body's centre by a chord that
+/// grazes the crease, and the field there, too coarse for the limb, pulls
+/// the snake to the skin; the limb's axis runs on into the body.
+/// Of the two ends, the shorter way; an end must continue a chain.
+fn bend_grazing_links(
+    centres: &[DVec3],
+    g: &ClusterGraph,
+    snakes: &[Vec<DVec3>],
+    spacing: f64,
+    inside: &(dyn Fn(&[DVec3]) -> Vec<bool> + Sync),
+    distance: &(dyn Fn(DVec3) -> f64 + Sync),
+) -> Vec<Option<Vec<DVec3>>> {
+    let all: Vec<DVec3> = snakes.iter().flatten().copied().collect();
+    let is_in = inside(&all);
+    let depth: Vec<f64> = all.par_iter().map(|&p| distance(p)).collect();
+    let end_depth: Vec<f64> = centres.par_iter().map(|&p| distance(p)).collect();
+    let mut start = Vec::with_capacity(snakes.len());
+    let mut i = 0;
+    for pts in snakes {
+        start.push(i);
+        i += pts.len();
+    }
+    let mut nbrs: Vec<Vec<u32>> = vec![Vec::new(); centres.len()];
+    for &[a, b] in &g.links {
+        nbrs[a as usize].push(b);
+        nbrs[b as usize].push(a);
+    }
+    // Inside and at least `floor` deep, sampled every half spacing.
+    let deep = |p: DVec3, q: DVec3, floor: f64| {
+        let n = (p.distance(q) / (0.5 * spacing)).ceil().clamp(1.0, 4096.0) as usize;
+        let pts: Vec<DVec3> = (1..=n).map(|j| p.lerp(q, j as f64 / n as f64)).collect();
+        pts.iter().all(|&s| distance(s) >= floor) && inside(&pts).iter().all(|&f| f)
+    };
+    let line = |p: DVec3, q: DVec3| {
+        let n = (p.distance(q) / spacing).ceil().clamp(1.0, 10_000.0) as usize;
+        (1..n).map(move |j| p.lerp(q, j as f64 / n as f64))
+    };
+    g.links
+        .par_iter()
+        .enumerate()
+        .map(|(k, &[a, b])| {
+            let floor = SHALLOW_SHARE * end_depth[a as usize].min(end_depth[b as usize]);
+            let r = start[k]..start[k] + snakes[k].len();
+            if r.clone().all(|i| is_in[i] && depth[i] >= floor) {
+                return None;
+            }
+            [(a, b), (b, a)]
+                .into_iter()
+                .filter_map(|(x, y)| {
+                    let d = end_axis(&nbrs, centres, x, y)?;
+                    let (px, py) = (centres[x as usize], centres[y as usize]);
+                    let dt = px.distance(py) / END_AXIS_STEPS as f64;
+                    (1..=END_AXIS_STEPS).map(|s| px + s as f64 * dt * d).find_map(|e| {
+                        if !deep(px, e, SHALLOW_SHARE * end_depth[x as usize]) {
+                            return Some(None);
+                        }
+                        deep(e, py, floor).then(|| Some((px.distance(e) + e.distance(py), x, e)))
+                    })?
+                })
+                .min_by(|p, q| p.0.total_cmp(&q.0))
+                .map(|(_, x, e)| {
+                    let (pa, pb) = (centres[a as usize], centres[b as usize]);
+                    let mut pts: Vec<DVec3> = if x == a { line(pa, e).collect() } else { line(pb, e).collect() };
+                    pts.push(e);
+                    let rest: Vec<DVec3> = if x == a { line(e, pb).collect() } else { line(e, pa).collect() };
+                    pts.extend(rest);
+                    if x == b {
+                        pts.reverse();
+                    }
+                    pts
+                })
+        })
+        .collect()
+}
+
+/// A snake point nearer the surface than this share of its chord point's
+/// distance has left the axis: see [`build_skeleton`].
+pub const SHALLOW_SHARE: f64 = 0.5;
+
+/// Moves each snake point outside the solid, or nearer the surface
+/// (`distance`) than [`SHALLOW_SHARE`] of the point of the straight link at
+/// the same share of the snake's points, to that chord point where it is
+/// inside; else, if it is outside, to its medial point (`medial`: the
+/// centre of the inscribed ball under it) where that is inside; else drops
+/// it. The field term pulls a snake up the field, onto the axis where the
+/// field resolves the part; where it does not (a thin limb's crease on a
+/// thick body) it pulls the snake to the skin or out, and centring cannot
+/// bring a point back from there (it moves a point by a share of its
+/// distance). A link across such a crease has its chord outside too, and
+/// the field there gives no way round.
 fn keep_snakes_inside(
     centres: &[DVec3],
     g: &ClusterGraph,
     snakes: &mut [Vec<DVec3>],
     inside: &rbfskel_mesh::inside::InsideTest,
+    distance: &(dyn Fn(DVec3) -> f64 + Sync),
+    medial: &(dyn Fn(DVec3) -> Option<DVec3> + Sync),
 ) {
     let all: Vec<DVec3> = snakes.iter().flatten().copied().collect();
+    let chord: Vec<DVec3> = snakes
+        .iter()
+        .enumerate()
+        .flat_map(|(k, pts)| {
+            let [a, b] = g.links[k].map(|c| centres[c as usize]);
+            let n = pts.len();
+            (0..n).map(move |j| a.lerp(b, (j + 1) as f64 / (n + 1) as f64))
+        })
+        .collect();
     let is_in = inside.flags(&all);
-    if is_in.iter().all(|&b| b) {
-        return;
-    }
-    let mut chord = Vec::new();
-    let mut at = Vec::new();
+    let chord_in = inside.flags(&chord);
+    let depth: Vec<f64> = all.par_iter().map(|&p| distance(p)).collect();
+    let chord_depth: Vec<f64> = chord.par_iter().map(|&p| distance(p)).collect();
+    let mut dropped = vec![Vec::new(); snakes.len()];
     let mut i = 0;
-    for (k, pts) in snakes.iter().enumerate() {
-        let [a, b] = g.links[k].map(|c| centres[c as usize]);
-        for j in 0..pts.len() {
-            if !is_in[i] {
-                chord.push(a.lerp(b, (j + 1) as f64 / (pts.len() + 1) as f64));
-                at.push((k, j));
+    for (k, pts) in snakes.iter_mut().enumerate() {
+        for (j, p) in pts.iter_mut().enumerate() {
+            let shallow = depth[i] < SHALLOW_SHARE * chord_depth[i];
+            if (!is_in[i] || shallow) && chord_in[i] {
+                *p = chord[i];
+            } else if !is_in[i] {
+                match medial(*p).filter(|&m| inside.winding(m) > 0.5) {
+                    Some(m) => *p = m,
+                    None => dropped[k].push(j),
+                }
             }
             i += 1;
         }
     }
-    let chord_in = inside.flags(&chord);
-    for ((&(k, j), p), ok) in at.iter().zip(chord).zip(chord_in) {
-        if ok {
-            snakes[k][j] = p;
+    for (pts, gone) in snakes.iter_mut().zip(dropped) {
+        for j in gone.into_iter().rev() {
+            pts.remove(j);
         }
     }
 }
@@ -698,7 +859,7 @@ pub fn map_every_vertex(mesh_edges: &[[u32; 2]], node: &mut [Option<u32>]) -> us
 }
 
 #[cfg(test)]
-mod tests {
+pub(crate) mod tests {
     use super::*;
 
     #[test]
@@ -723,6 +884,46 @@ mod tests {
         off[3] = DVec3::new(0.8, 0.5, 0.0);
         let (_, added) = join_body_pieces(&off, &g, &[0; 4], &inside, 0.02);
         assert_eq!(added, 0);
+    }
+
+    /// A ball of radius 1 at the origin and a limb of radius 0.1 along
+    /// x = 0.5, z = 0 from y = 0.5 to y = 2.5: the limb meets the ball off
+    /// its centre. Inside flags and the distance to the union's surface (as
+    /// the larger of the two parts' depths: exact away from the crease).
+    pub(crate) fn ball_and_limb() -> (impl Fn(&[DVec3]) -> Vec<bool> + Sync, impl Fn(DVec3) -> f64 + Sync) {
+        let depth = |p: DVec3| {
+            let ball = 1.0 - p.length();
+            let limb = if (0.5..=2.5).contains(&p.y) { 0.1 - DVec3::new(p.x - 0.5, 0.0, p.z).length() } else { -1.0 };
+            ball.max(limb)
+        };
+        (move |pts: &[DVec3]| pts.iter().map(|&p| depth(p) > 0.0).collect(), move |p: DVec3| depth(p).abs())
+    }
+
+    #[test]
+    fn a_link_grazing_the_crease_of_a_limb_is_drawn_along_the_limbs_axis() {
+        let (inside, distance) = ball_and_limb();
+        // The body's centre, then the limb's clusters up its axis.
+        let mut centres = vec![DVec3::ZERO];
+        centres.extend([1.1, 1.4, 1.7, 2.0].map(|y| DVec3::new(0.5, y, 0.0)));
+        let g = ClusterGraph { links: vec![[0, 1], [1, 2], [2, 3], [3, 4]], support: vec![1; 4] };
+        let line = |a: DVec3, b: DVec3| -> Vec<DVec3> { (1..10).map(|i| a.lerp(b, i as f64 / 10.0)).collect() };
+        // Snakes on the chords: the first grazes the crease.
+        let snakes: Vec<Vec<DVec3>> =
+            g.links.iter().map(|l| line(centres[l[0] as usize], centres[l[1] as usize])).collect();
+        assert!(snakes[0].iter().any(|&p| distance(p) < 0.05 || !inside(&[p])[0]));
+        let bent = bend_grazing_links(&centres, &g, &snakes, 0.05, &inside, &distance);
+        assert!(bent[1..].iter().all(Option::is_none), "the limb's own links stay");
+        let pts = bent[0].as_ref().expect("the grazing link is bent");
+        // From the centre to the limb: every point inside and deep, the
+        // last stretch on the limb's axis, in order.
+        assert!(pts.iter().all(|&p| inside(&[p])[0] && distance(p) >= 0.05), "{pts:?}");
+        let on_axis: Vec<&DVec3> = pts.iter().filter(|p| (p.x - 0.5).abs() < 1e-9).collect();
+        assert!(on_axis.len() >= 2 && on_axis.iter().all(|p| p.y < 1.1 && p.y > 0.5), "{pts:?}");
+        assert!(pts.windows(2).all(|w| w[1].y >= w[0].y - 1e-9), "ordered from the centre: {pts:?}");
+        // A link whose snake stays deep is left alone.
+        let far = vec![DVec3::new(0.5, 1.4, 0.0), DVec3::new(0.5, 2.0, 0.0)];
+        let g1 = ClusterGraph { links: vec![[0, 1]], support: vec![1] };
+        assert!(bend_grazing_links(&far, &g1, &[line(far[0], far[1])], 0.05, &inside, &distance)[0].is_none());
     }
 
     #[test]
