@@ -179,7 +179,7 @@ pub fn bridge_body_pieces(
 /// unclustered vertex of its body nearest to it (else the nearest vertex
 /// of a cluster with others), so it has a body. Candidates are each end's
 /// [`crate::connect::JOIN_CANDIDATES`] nearest clusters of other pieces of
-/// its body, taken Kruskal style by the join's length, then by their
+/// its body (looked for past its own piece's), taken Kruskal style by the join's length, then by their
 /// ends, both segments sampled every `step` and taken only inside:
 /// deterministic. Returns the graph with the joins' links and their number.
 pub fn bridge_along_ends(
@@ -219,6 +219,12 @@ pub fn bridge_along_ends(
         &members.iter().map(|&c| clusters.centres[c as usize]).collect::<Vec<_>>(),
     );
     let roots: Vec<u32> = (0..n as u32).map(|c| find(&mut parent, c)).collect();
+    // Each piece's size: an end's nearest clusters are mostly its own
+    // piece's, so it looks that many further.
+    let mut piece_size = vec![0usize; n];
+    for &r in &roots {
+        piece_size[r as usize] += 1;
+    }
     let centres = &clusters.centres;
     let clear = |a: DVec3, b: DVec3| {
         let k = (a.distance(b) / step).ceil().max(1.0) as usize;
@@ -232,10 +238,11 @@ pub fn bridge_along_ends(
             let pa = centres[a as usize];
             let d = crate::connect::end_axis(&nbrs, centres, a, u32::MAX);
             index
-                .nearest_n(pa, crate::connect::JOIN_CANDIDATES + 1)
+                .nearest_n(pa, crate::connect::JOIN_CANDIDATES + piece_size[roots[a as usize] as usize])
                 .into_iter()
                 .map(|(k, _)| members[k])
                 .filter(|&b| group[a as usize] == group[b as usize] && roots[a as usize] != roots[b as usize])
+                .take(crate::connect::JOIN_CANDIDATES)
                 .filter_map(move |b| d.map(|d| (a, b, d)))
                 .collect::<Vec<_>>()
         })
@@ -474,6 +481,30 @@ mod tests {
         // A body already in one piece is left as it is.
         let (again, n) = bridge_along_ends(&mut clusters, &joined, &positions, &[0; 5], &inside, 0.01);
         assert_eq!((n, again.links), (0, joined.links));
+    }
+
+    #[test]
+    fn a_long_limbs_end_looks_past_its_own_clusters() {
+        let (inside, _) = crate::connect::tests::ball_and_limb();
+        // Twenty-five clusters up the limb, 0.02 apart: the end's nearest
+        // clusters are all its own; the ball's centre is 1.3 away.
+        let mut positions = vec![DVec3::ZERO];
+        positions.extend((0..25).map(|k| DVec3::new(0.5, 1.2 + 0.02 * k as f64, 0.0)));
+        positions.push(DVec3::new(0.55, 0.95, 0.05));
+        let n = positions.len();
+        let mut of_point: Vec<Option<u32>> = (0..n as u32 - 1).map(Some).collect();
+        of_point.push(None);
+        let mut clusters = Clusters {
+            centres: positions[..n - 1].to_vec(),
+            peak_value: vec![1.0; n - 1],
+            of_point,
+            size: vec![1; n - 1],
+        };
+        let links: Vec<[u32; 2]> = (1..25).map(|k| [k, k + 1]).collect();
+        let g = ClusterGraph { support: vec![1; links.len()], links };
+        let (joined, added) = bridge_along_ends(&mut clusters, &g, &positions, &vec![0; n], &inside, 0.01);
+        assert_eq!(added, 1);
+        assert!(joined.links.contains(&[0, 26]) && joined.links.contains(&[1, 26]), "{:?}", joined.links);
     }
 
     #[test]
