@@ -180,6 +180,26 @@ impl PouField {
         let vindex = PointIndex::new(points);
         let floor = constraint_params.offset * 2.0;
         let radii = floored_radii(points, normals, &vindex, constraint_params, params);
+        // The radius of a tube between the offset and the floor, whose
+        // radius the floor hides (infinite elsewhere): its patches keep the
+        // floor's size and kernel, but their inner constraints go to half
+        // its radius, short of its axis, so the field rises there.
+        let ring_radius: Vec<f64> = medial_radii(points, normals, &vindex, params.max_ball)
+            .into_par_iter()
+            .enumerate()
+            .map(|(i, r)| {
+                let near = vindex.within(points[i] - r * normals[i], TUBE_BALL * r);
+                let ring = (0.5 * floor..floor).contains(&r)
+                    && near.len() >= 4
+                    && surrounded(normals, &near)
+                    && spread_like_a_tube(points, &near, r);
+                if ring {
+                    r
+                } else {
+                    f64::INFINITY
+                }
+            })
+            .collect();
         // A tube thinner than the offset (half the floor; its inner
         // constraints would reach its axis) is fitted at its own scale: its
         // patches are as small as its thickness, and as close, so none
@@ -194,7 +214,7 @@ impl PouField {
         // of its radius. Sorted order makes the choice deterministic.
         let mut order: Vec<usize> = (0..points.len()).filter(|&i| normals[i] != DVec3::ZERO).collect();
         order.sort_by(|&a, &b| radii[b].total_cmp(&radii[a]).then(a.cmp(&b)));
-        let mut centres: Vec<(DVec3, f64, bool)> = Vec::new();
+        let mut centres: Vec<(DVec3, f64, bool, f64)> = Vec::new();
         let cell = params.min_radius.max(1e-3);
         let key = |p: DVec3| ((p.x / cell).floor() as i64, (p.y / cell).floor() as i64, (p.z / cell).floor() as i64);
         let mut grid: FxHashMap<(i64, i64, i64), Vec<u32>> = FxHashMap::default();
@@ -212,7 +232,7 @@ impl PouField {
                     for dz in -reach..=reach {
                         if let Some(list) = grid.get(&(kx + dx, ky + dy, kz + dz)) {
                             for &j in list {
-                                let (cj, rj, fj) = centres[j as usize];
+                                let (cj, rj, fj, _) = centres[j as usize];
                                 // Close to a centre of similar or larger size.
                                 let floor_j = if fj || fine[i] { 0.0 } else { floor };
                                 if cj.distance(m) < sep.max(params.spacing * rj.min(r).max(floor_j)) && rj >= r * 0.999
@@ -227,7 +247,7 @@ impl PouField {
             }
             if !near {
                 grid.entry((kx, ky, kz)).or_default().push(centres.len() as u32);
-                centres.push((m, r, fine[i]));
+                centres.push((m, r, fine[i], ring_radius[i]));
             }
         }
         let radius_of =
@@ -241,13 +261,13 @@ impl PouField {
             let rmax = centres.iter().map(|c| radius_of(c.1, c.2)).fold(0.0, f64::max);
             let mut keep = vec![true; centres.len()];
             // From the largest down, so a kept large patch can absorb smaller ones.
-            for (i, &(ci, ri, fi)) in centres.iter().enumerate() {
+            for (i, &(ci, ri, fi, _)) in centres.iter().enumerate() {
                 if !keep[i] {
                     continue;
                 }
                 let big = radius_of(ri, fi);
                 for (j, d2) in cidx.within(ci, rmax.min(big)) {
-                    let (_, rj, fj) = centres[j];
+                    let (_, rj, fj, _) = centres[j];
                     if j != i && keep[j] && rj < ri && d2.sqrt() + radius_of(rj, fj) < 0.9 * big {
                         keep[j] = false;
                     }
@@ -263,7 +283,7 @@ impl PouField {
         // that is not gets a patch of its own.
         let mut cindex = PointIndex::new(&centres.iter().map(|c| c.0).collect::<Vec<_>>());
         let mut max_r = centres.iter().map(|c| radius_of(c.1, c.2)).fold(0.0, f64::max);
-        let covered = |p: DVec3, cs: &[(DVec3, f64, bool)], ix: &PointIndex, max_r: f64| {
+        let covered = |p: DVec3, cs: &[(DVec3, f64, bool, f64)], ix: &PointIndex, max_r: f64| {
             ix.within(p, max_r).iter().any(|&(j, d2)| d2.sqrt() < 0.8 * radius_of(cs[j].1, cs[j].2))
         };
         let missing: Vec<usize> =
@@ -274,7 +294,7 @@ impl PouField {
                 if added > 0 && covered(points[i], &centres, &cindex, max_r) {
                     continue;
                 }
-                centres.push((points[i] - radii[i] * normals[i], radii[i], fine[i]));
+                centres.push((points[i] - radii[i] * normals[i], radii[i], fine[i], ring_radius[i]));
                 max_r = max_r.max(radius_of(radii[i], fine[i]));
                 cindex = PointIndex::new(&centres.iter().map(|c| c.0).collect::<Vec<_>>());
                 added += 1;
@@ -285,7 +305,7 @@ impl PouField {
         let dense = DenseParams { rbf_radius: params.rbf_radius, lambda: params.lambda, max_matrix_bytes: u64::MAX };
         let fits: Vec<Result<(Patch, usize), FieldError>> = centres
             .par_iter()
-            .map(|&(c, r, fine)| {
+            .map(|&(c, r, fine, ring)| {
                 let mut radius = radius_of(r, fine);
                 let within = |radius: f64| -> Vec<usize> {
                     vindex.within(c, radius).into_iter().map(|e| e.0).filter(|&i| normals[i] != DVec3::ZERO).collect()
@@ -318,8 +338,13 @@ impl PouField {
                 let thin = narrow && (sheet || tube);
                 // The inner constraints stay on their own side of a sheet,
                 // and short of a thin tube's axis.
-                let own = ConstraintParams { offset: constraint_params.offset.min(0.5 * r), ..*constraint_params };
-                let cons = Constraints::from_vertices(&pts, &ns, if below { &own } else { constraint_params });
+                let own =
+                    ConstraintParams { offset: constraint_params.offset.min(0.5 * r.min(ring)), ..*constraint_params };
+                let cons = Constraints::from_vertices(
+                    &pts,
+                    &ns,
+                    if below || tube && ring.is_finite() { &own } else { constraint_params },
+                );
                 let c_thin = if thin { params.thin_share * r } else { dense.rbf_radius };
                 // The kernel must span the thinned sample, not the input's spacing:
                 // a narrow kernel over sparse samples makes a bumpy field.
@@ -711,6 +736,24 @@ mod tests {
         (p, n)
     }
 
+    /// A ball of radius 0.3 at the origin (`n_ball` points) with a tail
+    /// of (radius, spacing) along x, 0.6 long, centred at `shift`: the
+    /// points of each inside the other left out.
+    fn ball_with_tail(n_ball: usize, (r, spacing): (f64, f64), shift: DVec3) -> (Vec<DVec3>, Vec<DVec3>) {
+        let (tail, tail_n) = thin_cylinder(r, 0.6, spacing);
+        let (ball, ball_n) = crate::fibonacci_sphere(n_ball, 0.3);
+        let off_tail = |q: DVec3| q.x < 0.2 || (q.y - shift.y).hypot(q.z - shift.z) > 1.5 * r;
+        let (mut p, mut n): (Vec<DVec3>, Vec<DVec3>) =
+            ball.into_iter().zip(ball_n).filter(|&(q, _)| off_tail(q)).unzip();
+        for (q, m) in tail.into_iter().zip(tail_n) {
+            if (q + shift).length() > 0.3 {
+                p.push(q + shift);
+                n.push(m);
+            }
+        }
+        (p, n)
+    }
+
     #[test]
     fn eigenvalues_of_a_rotated_diagonal_matrix() {
         // R diag(1, 4, 9) Rᵀ for a rotation about (1, 2, 2)/3.
@@ -775,18 +818,7 @@ mod tests {
         // A ball of radius 0.3 with a tail of radius 0.02 (a fifth of the
         // default RBF radius) along x, sampled as coarsely as a 4k-vertex
         // mesh samples it: a handful of points around.
-        let (tail, tail_n) = thin_cylinder(0.02, 0.6, 0.02);
-        let (ball, ball_n) = crate::fibonacci_sphere(2800, 0.3);
-        let shift = DVec3::new(0.58, 0.0, 0.0);
-        let off_tail = |q: DVec3| q.x < 0.2 || q.y.hypot(q.z) > 0.03;
-        let (mut p, mut n): (Vec<DVec3>, Vec<DVec3>) =
-            ball.into_iter().zip(ball_n).filter(|&(q, _)| off_tail(q)).unzip();
-        for (q, m) in tail.into_iter().zip(tail_n) {
-            if (q + shift).length() > 0.3 {
-                p.push(q + shift);
-                n.push(m);
-            }
-        }
+        let (p, n) = ball_with_tail(2800, (0.02, 0.02), DVec3::new(0.58, 0.0, 0.0));
         let f = PouField::fit(&p, &n, &Default::default(), &Default::default()).unwrap();
         for k in 0..=6 {
             let x = 0.45 + 0.05 * k as f64;
@@ -799,6 +831,24 @@ mod tests {
                 assert!(off < axis, "f = {off} at ({x}, {y}, {z}) ≥ the axis's {axis}");
             }
         }
+    }
+
+    #[test]
+    fn a_tail_between_the_offset_and_the_floor_rises_on_its_axis() {
+        // A ball of radius 0.3 with a tail of radius 0.014 (between the
+        // offset and twice it), its axis 0.15 off the ball's centre,
+        // sampled as finely as a mesh split to 0.01.
+        let (p, n) = ball_with_tail(6000, (0.014, 0.006), DVec3::new(0.55, 0.15, 0.0));
+        let f = PouField::fit(&p, &n, &Default::default(), &Default::default()).unwrap();
+        let mut lowest = f64::INFINITY;
+        for k in 0..=8 {
+            let x = 0.45 + 0.04 * k as f64;
+            lowest = lowest.min(f.value(DVec3::new(x, 0.15, 0.0)));
+        }
+        // Clear of the inward constraints' value, below which an ascent
+        // counts as escaped: with them at the offset, 0.01 in a tube of
+        // 0.014, the axis read 1.08 here and 0.96-1.02 on a meshed tail.
+        assert!(lowest > 1.2, "f = {lowest} on the tail's axis");
     }
 
     #[test]

@@ -365,6 +365,19 @@ pub(crate) fn build(
         }
         skel.is_maximum.resize(skel.nodes.len(), false);
     }
+    // A chord still leaving the solid where split_exits could not take it
+    // in (a limb's end to a body's centre, across the crease) is drawn
+    // along the limb's axis into the body.
+    if connect::bend_exiting_edges(
+        &mut skel.nodes,
+        &mut skel.edges,
+        resolved.snake_spacing,
+        &|pts| inside.flags(pts),
+        &distance,
+    ) > 0
+    {
+        skel.is_maximum.resize(skel.nodes.len(), false);
+    }
     drop(inside);
     // The normalisation is a similarity: cube distances scale to the
     // input's, and the cube's surface index is already built.

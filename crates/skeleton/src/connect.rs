@@ -293,6 +293,67 @@ fn bend_grazing_links(
         .collect()
 }
 
+/// Draws each edge of a finished skeleton that still leaves the solid
+/// (sampled every half `spacing`) along one end's axis into the part it
+/// meets, as [`bend_grazing_links`] draws a link, its new points `spacing`
+/// apart appended to `nodes`; returns how many edges were bent. A chord
+/// from a thin limb's end to a body's centre that grazes the crease is
+/// not split onto the axis by [`crate::centre::split_exits`] when the
+/// medial point of its middle is the body's centre, one of its ends.
+pub fn bend_exiting_edges(
+    nodes: &mut Vec<DVec3>,
+    edges: &mut Vec<[u32; 2]>,
+    spacing: f64,
+    inside: &(dyn Fn(&[DVec3]) -> Vec<bool> + Sync),
+    distance: &(dyn Fn(DVec3) -> f64 + Sync),
+) -> usize {
+    let chord = |p: DVec3, q: DVec3| {
+        let n = (p.distance(q) / (0.5 * spacing)).ceil().clamp(1.0, 4096.0) as usize;
+        (1..n).map(move |j| p.lerp(q, j as f64 / n as f64))
+    };
+    let samples: Vec<Vec<DVec3>> =
+        edges.iter().map(|&[a, b]| chord(nodes[a as usize], nodes[b as usize]).collect()).collect();
+    let flags = inside(&samples.iter().flatten().copied().collect::<Vec<_>>());
+    let mut i = 0;
+    let exiting: Vec<Vec<DVec3>> = samples
+        .into_iter()
+        .map(|pts| {
+            let out = flags[i..i + pts.len()].iter().any(|&f| !f);
+            i += pts.len();
+            if out {
+                pts
+            } else {
+                Vec::new()
+            }
+        })
+        .collect();
+    if exiting.iter().all(Vec::is_empty) {
+        return 0;
+    }
+    let g = ClusterGraph { links: edges.clone(), support: vec![0; edges.len()] };
+    let bent = bend_grazing_links(nodes, &g, &exiting, spacing, inside, distance);
+    let mut out = Vec::with_capacity(edges.len());
+    let mut n_bent = 0;
+    for (&[a, b], pts) in edges.iter().zip(bent) {
+        let Some(pts) = pts else {
+            out.push([a, b]);
+            continue;
+        };
+        let mut prev = a;
+        for p in pts {
+            let id = nodes.len() as u32;
+            nodes.push(p);
+            out.push([prev.min(id), prev.max(id)]);
+            prev = id;
+        }
+        out.push([prev.min(b), prev.max(b)]);
+        n_bent += 1;
+    }
+    out.sort_unstable();
+    *edges = out;
+    n_bent
+}
+
 /// A snake point nearer the surface than this share of its chord point's
 /// distance has left the axis: see [`build_skeleton`].
 pub const SHALLOW_SHARE: f64 = 0.5;
@@ -924,6 +985,30 @@ pub(crate) mod tests {
         let far = vec![DVec3::new(0.5, 1.4, 0.0), DVec3::new(0.5, 2.0, 0.0)];
         let g1 = ClusterGraph { links: vec![[0, 1]], support: vec![1] };
         assert!(bend_grazing_links(&far, &g1, &[line(far[0], far[1])], 0.05, &inside, &distance)[0].is_none());
+    }
+
+    #[test]
+    fn a_skeleton_edge_leaving_across_a_limbs_crease_is_drawn_along_the_limb() {
+        let (inside, distance) = ball_and_limb();
+        let mut nodes = vec![DVec3::ZERO];
+        nodes.extend([1.3, 1.6, 1.9].map(|y| DVec3::new(0.5, y, 0.0)));
+        let mut edges = vec![[0, 1], [1, 2], [2, 3]];
+        let samples = |nodes: &[DVec3], edges: &[[u32; 2]]| -> Vec<DVec3> {
+            edges
+                .iter()
+                .flat_map(|&[a, b]| {
+                    let (p, q) = (nodes[a as usize], nodes[b as usize]);
+                    (1..50).map(move |i| p.lerp(q, i as f64 / 50.0))
+                })
+                .collect()
+        };
+        assert!(!inside(&samples(&nodes, &edges)).iter().all(|&f| f), "the chord leaves the solid");
+        assert_eq!(bend_exiting_edges(&mut nodes, &mut edges, 0.05, &inside, &distance), 1);
+        assert!(inside(&samples(&nodes, &edges)).iter().all(|&f| f), "{nodes:?}");
+        assert!(nodes[4..].iter().any(|p| (p.x - 0.5).abs() < 1e-9 && p.y < 1.3), "no point on the limb's axis");
+        // Still one chain from the centre to the limb's end.
+        assert_eq!(edges.len(), nodes.len() - 1);
+        assert_eq!(bend_exiting_edges(&mut nodes, &mut edges, 0.05, &inside, &distance), 0);
     }
 
     #[test]
