@@ -179,12 +179,13 @@ impl PouField {
     ) -> Result<Self, FieldError> {
         let vindex = PointIndex::new(points);
         let floor = constraint_params.offset * 2.0;
-        let radii = floored_radii(points, normals, &vindex, constraint_params, params);
+        let medial = medial_radii(points, normals, &vindex, params.max_ball);
+        let radii = floor_radii(points, normals, &vindex, &medial, constraint_params, params);
         // The radius of a tube between the offset and the floor, whose
         // radius the floor hides (infinite elsewhere): its patches keep the
         // floor's size and kernel, but their inner constraints go to half
         // its radius, short of its axis, so the field rises there.
-        let ring_radius: Vec<f64> = medial_radii(points, normals, &vindex, params.max_ball)
+        let ring_radius: Vec<f64> = medial
             .into_par_iter()
             .enumerate()
             .map(|(i, r)| {
@@ -466,9 +467,23 @@ fn floored_radii(
     constraint_params: &ConstraintParams,
     params: &PouParams,
 ) -> Vec<f64> {
+    let medial = medial_radii(points, normals, index, params.max_ball);
+    floor_radii(points, normals, index, &medial, constraint_params, params)
+}
+
+/// [`floored_radii`] from the points' medial radii, already measured.
+fn floor_radii(
+    points: &[DVec3],
+    normals: &[DVec3],
+    index: &PointIndex,
+    medial: &[f64],
+    constraint_params: &ConstraintParams,
+    params: &PouParams,
+) -> Vec<f64> {
     let floor = constraint_params.offset * 2.0;
-    medial_radii(points, normals, index, params.max_ball)
-        .into_par_iter()
+    medial
+        .par_iter()
+        .copied()
         .enumerate()
         .map(|(i, r)| {
             if r < floor
