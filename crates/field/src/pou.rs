@@ -189,11 +189,12 @@ impl PouField {
             .into_par_iter()
             .enumerate()
             .map(|(i, r)| {
-                let near = vindex.within(points[i] - r * normals[i], TUBE_BALL * r);
-                let ring = (0.5 * floor..floor).contains(&r)
-                    && near.len() >= 4
-                    && surrounded(normals, &near)
-                    && spread_like_a_tube(points, &near, r);
+                // Only balls of that size are looked round: a thick part's
+                // would hold thousands of points.
+                let ring = (0.5 * floor..floor).contains(&r) && {
+                    let near = vindex.within(points[i] - r * normals[i], TUBE_BALL * r);
+                    near.len() >= 4 && surrounded(normals, &near) && spread_like_a_tube(points, &near, r)
+                };
                 if ring {
                     r
                 } else {

@@ -164,7 +164,7 @@ pub fn build_skeleton(
             pts.clone_from(b);
         }
     }
-    keep_snakes_inside(centres, g, &mut snakes, inside, distance, medial);
+    keep_snakes_inside(centres, g, &mut snakes, inside, medial);
     let mut sk = Skeleton { nodes: centres.to_vec(), is_maximum: vec![true; centres.len()], ..Default::default() };
     let mut on_straight = vec![false; centres.len()];
     for (k, (&[a, b], pts)) in g.links.iter().zip(&snakes).enumerate() {
@@ -354,57 +354,50 @@ pub fn bend_exiting_edges(
     n_bent
 }
 
-/// A snake point nearer the surface than this share of its chord point's
-/// distance has left the axis: see [`build_skeleton`].
+/// A snake point nearer the surface than this share of its thinner end's
+/// distance has left the axis: see [`bend_grazing_links`].
 pub const SHALLOW_SHARE: f64 = 0.5;
 
-/// Moves each snake point outside the solid, or nearer the surface
-/// (`distance`) than [`SHALLOW_SHARE`] of the point of the straight link at
-/// the same share of the snake's points, to that chord point where it is
-/// inside; else, if it is outside, to its medial point (`medial`: the
-/// centre of the inscribed ball under it) where that is inside; else drops
-/// it. The field term pulls a snake up the field, onto the axis where the
-/// field resolves the part; where it does not (a thin limb's crease on a
-/// thick body) it pulls the snake to the skin or out, and centring cannot
-/// bring a point back from there (it moves a point by a share of its
-/// distance). A link across such a crease has its chord outside too, and
-/// the field there gives no way round.
+/// Moves each snake point outside the solid to the point of the straight
+/// link at the same share of the snake's points, where that is inside;
+/// else to its medial point (`medial`: the centre of the inscribed ball
+/// under it) where that is inside; else drops it. A link across a thin
+/// limb's crease that [`bend_grazing_links`] found no way round has its
+/// chord outside too.
 fn keep_snakes_inside(
     centres: &[DVec3],
     g: &ClusterGraph,
     snakes: &mut [Vec<DVec3>],
     inside: &rbfskel_mesh::inside::InsideTest,
-    distance: &(dyn Fn(DVec3) -> f64 + Sync),
     medial: &(dyn Fn(DVec3) -> Option<DVec3> + Sync),
 ) {
     let all: Vec<DVec3> = snakes.iter().flatten().copied().collect();
-    let chord: Vec<DVec3> = snakes
-        .iter()
-        .enumerate()
-        .flat_map(|(k, pts)| {
-            let [a, b] = g.links[k].map(|c| centres[c as usize]);
-            let n = pts.len();
-            (0..n).map(move |j| a.lerp(b, (j + 1) as f64 / (n + 1) as f64))
-        })
-        .collect();
     let is_in = inside.flags(&all);
-    let chord_in = inside.flags(&chord);
-    let depth: Vec<f64> = all.par_iter().map(|&p| distance(p)).collect();
-    let chord_depth: Vec<f64> = chord.par_iter().map(|&p| distance(p)).collect();
-    let mut dropped = vec![Vec::new(); snakes.len()];
+    if is_in.iter().all(|&b| b) {
+        return;
+    }
+    let mut chord = Vec::new();
+    let mut at = Vec::new();
     let mut i = 0;
-    for (k, pts) in snakes.iter_mut().enumerate() {
-        for (j, p) in pts.iter_mut().enumerate() {
-            let shallow = depth[i] < SHALLOW_SHARE * chord_depth[i];
-            if (!is_in[i] || shallow) && chord_in[i] {
-                *p = chord[i];
-            } else if !is_in[i] {
-                match medial(*p).filter(|&m| inside.winding(m) > 0.5) {
-                    Some(m) => *p = m,
-                    None => dropped[k].push(j),
-                }
+    for (k, pts) in snakes.iter().enumerate() {
+        let [a, b] = g.links[k].map(|c| centres[c as usize]);
+        for j in 0..pts.len() {
+            if !is_in[i] {
+                chord.push(a.lerp(b, (j + 1) as f64 / (pts.len() + 1) as f64));
+                at.push((k, j));
             }
             i += 1;
+        }
+    }
+    let chord_in = inside.flags(&chord);
+    let mut dropped = vec![Vec::new(); snakes.len()];
+    for ((&(k, j), p), ok) in at.iter().zip(chord).zip(chord_in) {
+        if ok {
+            snakes[k][j] = p;
+        } else if let Some(m) = medial(snakes[k][j]).filter(|&m| inside.winding(m) > 0.5) {
+            snakes[k][j] = m;
+        } else {
+            dropped[k].push(j);
         }
     }
     for (pts, gone) in snakes.iter_mut().zip(dropped) {
