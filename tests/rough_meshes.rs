@@ -554,9 +554,9 @@ fn a_tail_of_slivers_keeps_its_branch() {
 /// a neck of 24 slivers each, radius 0.015, meeting the ball off its
 /// centre. The field does not resolve the limbs near the crease: the neck
 /// and a leg were pieces of their own that no straight segment could join
-/// to the ball's centre (3 components), and the links from the centre to
+/// to the ball's centre (2 components), and the links from the centre to
 /// the legs grazed the crease, their snakes pulled to the skin and out
-/// (97.9% inside). The limbs' axes, continued into the ball, join them.
+/// (97.1% inside). The limbs' axes, continued into the ball, join them.
 #[test]
 fn a_stick_figures_limbs_join_its_body_inside() {
     let (mesh, out, t) = run_hard_mesh("stick_figure");

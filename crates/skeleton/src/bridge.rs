@@ -197,15 +197,7 @@ pub fn bridge_along_ends(
         union(&mut parent, l[0], l[1]);
     }
     let mut out = g.clone();
-    // The bodies in more than one piece.
-    let mut split = std::collections::BTreeSet::new();
-    let mut first: std::collections::BTreeMap<u32, u32> = Default::default();
-    for c in 0..n as u32 {
-        let r = find(&mut parent, c);
-        if group[c as usize] != u32::MAX && *first.entry(group[c as usize]).or_insert(r) != r {
-            split.insert(group[c as usize]);
-        }
-    }
+    let split = crate::connect::split_groups(&mut parent, &group);
     if split.is_empty() {
         return (out, 0);
     }
@@ -275,12 +267,14 @@ pub fn bridge_along_ends(
     }
     candidates.sort_by(|x, y| x.0.total_cmp(&y.0).then(x.1.cmp(&y.1)).then(x.2.cmp(&y.2)));
     // Each turning point's member: a vertex of its body, unclustered first.
-    let free: Vec<u32> = (0..positions.len() as u32).filter(|&v| clusters.of_point[v as usize].is_none()).collect();
-    let taken: Vec<u32> = (0..positions.len() as u32).filter(|&v| clusters.of_point[v as usize].is_some()).collect();
     let index_of = |ids: &[u32]| {
         rbfskel_mesh::spatial::PointIndex::new(&ids.iter().map(|&v| positions[v as usize]).collect::<Vec<_>>())
     };
-    let (free_index, taken_index) = (index_of(&free), index_of(&taken));
+    let free: Vec<u32> = (0..positions.len() as u32).filter(|&v| clusters.of_point[v as usize].is_none()).collect();
+    let free_index = index_of(&free);
+    // The clustered vertices, indexed only if a turn finds no free one (a
+    // scan's millions).
+    let mut taken: Option<(Vec<u32>, rbfskel_mesh::spatial::PointIndex)> = None;
     let mut added = 0;
     for (_, a, b, m) in candidates {
         if find(&mut parent, a) == find(&mut parent, b) {
@@ -293,7 +287,16 @@ pub fn bridge_along_ends(
                     && clusters.of_point[v as usize].is_none_or(|c| clusters.size[c as usize] > 1)
             })
         };
-        let Some(v) = nearest_of(&free_index, &free).or_else(|| nearest_of(&taken_index, &taken)) else { continue };
+        let v = nearest_of(&free_index, &free).or_else(|| {
+            let (ids, index) = taken.get_or_insert_with(|| {
+                let ids: Vec<u32> =
+                    (0..positions.len() as u32).filter(|&v| clusters.of_point[v as usize].is_some()).collect();
+                let index = index_of(&ids);
+                (ids, index)
+            });
+            nearest_of(index, ids)
+        });
+        let Some(v) = v else { continue };
         if let Some(c) = clusters.of_point[v as usize] {
             clusters.size[c as usize] -= 1;
         }

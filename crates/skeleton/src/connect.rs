@@ -233,7 +233,17 @@ fn bend_grazing_links(
     let all: Vec<DVec3> = snakes.iter().flatten().copied().collect();
     let is_in = inside(&all);
     let depth: Vec<f64> = all.par_iter().map(|&p| distance(p)).collect();
-    let end_depth: Vec<f64> = centres.par_iter().map(|&p| distance(p)).collect();
+    // The ends' depths, read only for links with points to judge (a
+    // finished skeleton's are its few exiting edges).
+    let mut judged = vec![false; centres.len()];
+    for (&[a, b], pts) in g.links.iter().zip(snakes) {
+        if !pts.is_empty() {
+            judged[a as usize] = true;
+            judged[b as usize] = true;
+        }
+    }
+    let end_depth: Vec<f64> =
+        centres.par_iter().zip(&judged).map(|(&p, &j)| if j { distance(p) } else { f64::NAN }).collect();
     let mut start = Vec::with_capacity(snakes.len());
     let mut i = 0;
     for pts in snakes {
@@ -259,8 +269,11 @@ fn bend_grazing_links(
         .par_iter()
         .enumerate()
         .map(|(k, &[a, b])| {
-            let floor = SHALLOW_SHARE * end_depth[a as usize].min(end_depth[b as usize]);
             let r = start[k]..start[k] + snakes[k].len();
+            if r.is_empty() {
+                return None;
+            }
+            let floor = SHALLOW_SHARE * end_depth[a as usize].min(end_depth[b as usize]);
             if r.clone().all(|i| is_in[i] && depth[i] >= floor) {
                 return None;
             }
@@ -718,6 +731,21 @@ pub fn link_clusters(
     (raw, kept)
 }
 
+/// The groups (bodies; `u32::MAX`, none, left out) whose clusters lie in
+/// more than one piece of the union-find forest `parent`.
+pub(crate) fn split_groups(parent: &mut [u32], group: &[u32]) -> std::collections::BTreeSet<u32> {
+    let mut first_root: std::collections::BTreeMap<u32, u32> = Default::default();
+    let mut split = std::collections::BTreeSet::new();
+    for c in 0..group.len() as u32 {
+        let r = rbfskel_mesh::union_find::find(parent, c);
+        let g = group[c as usize];
+        if g != u32::MAX && *first_root.entry(g).or_insert(r) != r {
+            split.insert(g);
+        }
+    }
+    split
+}
+
 /// Clusters examined around each cluster by [`join_body_pieces`]: its
 /// nearest ones, of any piece.
 pub const JOIN_CANDIDATES: usize = 16;
@@ -745,22 +773,7 @@ pub fn join_body_pieces(
     for l in &g.links {
         union(&mut parent, l[0], l[1]);
     }
-    // Bodies with more than one piece.
-    let mut first_root: std::collections::HashMap<u32, u32> = std::collections::HashMap::new();
-    let mut split = std::collections::HashSet::new();
-    for c in 0..n as u32 {
-        let r = rbfskel_mesh::union_find::find(&mut parent, c);
-        match first_root.entry(group[c as usize]) {
-            std::collections::hash_map::Entry::Vacant(e) => {
-                e.insert(r);
-            }
-            std::collections::hash_map::Entry::Occupied(e) => {
-                if *e.get() != r {
-                    split.insert(group[c as usize]);
-                }
-            }
-        }
-    }
+    let split = split_groups(&mut parent, group);
     if split.is_empty() {
         return (g.clone(), 0);
     }
