@@ -285,17 +285,13 @@ pub fn fmm_memory_bytes(n: usize) -> u64 {
     (tree + blocks + vectors) * 11 / 10
 }
 
-/// Bytes of the matrix `fmm` keeps for its products over `n` constraints
-/// where that fits `left` beside the rest of its memory (and its own cap);
-/// zero where it sums them without it.
+/// Bytes `fmm` may keep of its matrix for the products over `n`
+/// constraints (packed, or compressed): its own cap, within what `left`
+/// leaves beside the rest of its memory, with a tenth to spare; zero where
+/// it must sum them without it.
 pub fn fmm_stored_bytes(n: usize, left: u64) -> u64 {
-    let matrix = crate::fmm::packed_bytes(n);
     let room = left.saturating_sub(fmm_memory_bytes(n));
-    if matrix <= FmmParams::default().store_max_bytes && matrix * 11 / 10 <= room {
-        matrix
-    } else {
-        0
-    }
+    FmmParams::default().store_max_bytes.min(room / 11 * 10)
 }
 
 /// The construction `params.solver` names, `Auto` resolved: the paper's

@@ -11,9 +11,18 @@
 //! Hribar and Nocedal, 2001): CG on W + Λ restricted to Pᵀd = 0, which is
 //! symmetric positive definite there, with the polynomial recovered from
 //! the last projection. Nothing is factored: products with W + Λ come from
-//! its packed lower triangle where that fits [`FmmParams::store_max_bytes`],
-//! else from direct sums, and from the treecode ([`crate::treecode`]) above
-//! [`FmmParams::direct_max`] constraints: memory O(n) without the matrix.
+//! its packed lower triangle up to [`FmmParams::store_min_compressed`]
+//! constraints, from W compressed as a hierarchical matrix
+//! ([`crate::hmatrix`]) above, where either fits
+//! [`FmmParams::store_max_bytes`], else from direct sums, and from the
+//! treecode ([`crate::treecode`]) above [`FmmParams::direct_max`]
+//! constraints: memory O(n) without the matrix.
+//!
+//! **Corrections.** The compressed matrix is accurate to about 1e-7 per
+//! block, which leaves the true residual of a solve near 4e-5. The first
+//! solve stops there; the residual is then recomputed by direct sums and
+//! the same system solved for it, until the exact residual meets the
+//! tolerance (iterative refinement: one correction at 26k vertices).
 //!
 //! **Preconditioner.** Additive Schwarz on compact groups of constraints
 //! (the treecode's median splits, [`FmmParams::block_size`] constraints
@@ -23,6 +32,7 @@
 //! pair is what makes the system stiff, and a block holds both.
 
 use crate::dense::DenseField;
+use crate::hmatrix::{HMatrix, HParams};
 use crate::kernel::{imq_sum, InverseMultiquadric};
 use crate::linalg::Cholesky;
 use crate::treecode::{leaf_groups, Charges, ImqTreecode, TreecodeParams};
@@ -60,6 +70,13 @@ pub struct FmmParams {
     pub store_max_bytes: u64,
     /// The treecode's accuracy.
     pub treecode: TreecodeParams,
+    /// Up to this many constraints a kept matrix is the packed one, exact;
+    /// above, the compressed one (where it fits `store_max_bytes`). At
+    /// 5,000 both fit the octopus in the same time, the packed one without
+    /// corrections; at 13,000 the packed one would take 675 MB.
+    pub store_min_compressed: usize,
+    /// How the compressed matrix is built.
+    pub hmatrix: HParams,
 }
 
 impl Default for FmmParams {
@@ -74,6 +91,8 @@ impl Default for FmmParams {
             direct_max: 20_000,
             store_max_bytes: 512 << 20,
             treecode: TreecodeParams::default(),
+            store_min_compressed: 6_000,
+            hmatrix: HParams::default(),
         }
     }
 }
@@ -87,6 +106,13 @@ pub struct FmmInfo {
     pub treecode: bool,
     /// Whether the matrix was kept in memory for the products.
     pub stored: bool,
+    /// Bytes of the compressed matrix the products used (0: none).
+    pub compressed_bytes: u64,
+    /// Share of the matrix's entries the compressed one holds in low-rank
+    /// blocks.
+    pub compressed_share: f64,
+    /// Correction solves after the first, against the exact residual.
+    pub refinements: usize,
     /// Preconditioner blocks.
     pub n_blocks: usize,
     /// Mean constraints per block, its overlap included.
@@ -122,6 +148,13 @@ enum Operator<'a> {
     /// once from memory instead of evaluating n² square roots, each entry
     /// serving its row and, mirrored, its column.
     Stored(Packed),
+    /// W as a hierarchical matrix (near blocks whole, far ones low rank):
+    /// a fraction of the packed matrix's bytes, at an accuracy the solve
+    /// makes up by correction steps against direct sums.
+    Compressed {
+        h: Box<HMatrix>,
+        diag: Vec<f64>,
+    },
 }
 
 impl<'a> Operator<'a> {
@@ -146,6 +179,11 @@ impl<'a> Operator<'a> {
                 .map(|(i, &p)| imq_sum::<false>(p, *c2, xs, ys, zs, x).0 + diag[i] * x[i])
                 .collect(),
             Operator::Stored(a) => a.product(x),
+            Operator::Compressed { h, diag } => {
+                let mut y = h.product(x);
+                y.par_iter_mut().zip(x.par_iter().zip(diag)).for_each(|(yi, (xi, di))| *yi += di * xi);
+                y
+            }
             Operator::Tree { tree, diag } => {
                 let ch = tree.charges(x);
                 let mut y = tree.apply_at_sources(&ch);
@@ -388,6 +426,70 @@ impl<'a> Projection<'a> {
     }
 }
 
+/// Correction solves at most, with an approximate operator.
+const MAX_REFINEMENTS: usize = 4;
+
+/// Relative residual at which the first solve on the compressed matrix
+/// stops: at its default accuracy the true residual stalls near 4e-5.
+const FIRST_SOLVE_TOLERANCE: f64 = 1e-4;
+
+/// Projected preconditioned CG on one operator.
+struct Pcg<'a> {
+    op: &'a Operator<'a>,
+    pre: &'a Schwarz,
+    proj: &'a Projection<'a>,
+    pts: &'a [DVec3],
+    max_iterations: usize,
+}
+
+impl Pcg<'_> {
+    /// (d, a, iterations) with (W + Λ) d + P a ≈ h, Pᵀ d = 0, to a
+    /// residual of `tolerance` ‖h‖ on this operator.
+    fn solve(&self, h: &[f64], tolerance: f64) -> (Vec<f64>, [f64; 4], usize) {
+        let (op, pre, proj, pts) = (self.op, self.pre, self.proj, self.pts);
+        let n = h.len();
+        let h_norm = dot(h, h).sqrt();
+        let mut d = vec![0.0; n];
+        let mut r: Vec<f64> = h.iter().map(|v| -v).collect();
+        let (g, y0) = proj.project(&pre.apply(&r));
+        // The residual update of Gould, Hribar and Nocedal: each
+        // projection's polynomial part y is taken out of r at once and
+        // summed into the polynomial, so r stays (to rounding) orthogonal to
+        // the constraint's complement. Without it the recurrence drifts and
+        // the residual stalls near 1e-7, then grows.
+        let mut y_sum = y0;
+        subtract_poly(&mut r, pts, &y0);
+        let mut p: Vec<f64> = g.iter().map(|v| -v).collect();
+        let mut rg = dot(&r, &g);
+        // ‖r‖ / ‖h‖, r being the residual of the whole system once its
+        // polynomial part is out. Not rᵀg, which weighs the residual by G⁻¹
+        // and reads small long before the residual is.
+        let residual = |r: &[f64]| dot(r, r).sqrt() / h_norm.max(f64::MIN_POSITIVE);
+        let mut iterations = 0;
+        while iterations < self.max_iterations && residual(&r) > tolerance {
+            let ap = op.apply(&p);
+            let pap = dot(&p, &ap);
+            if pap <= 0.0 || !pap.is_finite() {
+                break;
+            }
+            let alpha = rg / pap;
+            d.par_iter_mut().zip(&p).for_each(|(di, pi)| *di += alpha * pi);
+            r.par_iter_mut().zip(&ap).for_each(|(ri, ai)| *ri += alpha * ai);
+            let (g_new, y_new) = proj.project(&pre.apply(&r));
+            subtract_poly(&mut r, pts, &y_new);
+            for (a, b) in y_sum.iter_mut().zip(&y_new) {
+                *a += b;
+            }
+            let rg_new = dot(&r, &g_new);
+            let beta = rg_new / rg;
+            p.par_iter_mut().zip(&g_new).for_each(|(pi, gi)| *pi = -gi + beta * *pi);
+            rg = rg_new;
+            iterations += 1;
+        }
+        (d, [-y_sum[0], -y_sum[1], -y_sum[2], -y_sum[3]], iterations)
+    }
+}
+
 /// A fitted global field.
 pub struct FmmField {
     eval: Evaluator,
@@ -410,9 +512,18 @@ impl FmmField {
         let kernel = InverseMultiquadric { c: params.rbf_radius };
         let diag: Vec<f64> = constraints.on_surface.iter().map(|&s| params.lambda.of(s)).collect();
         let use_tree = n > params.direct_max;
-        let stored = !use_tree && packed_bytes(n) <= params.store_max_bytes;
+        let stored = !use_tree && n <= params.store_min_compressed && packed_bytes(n) <= params.store_max_bytes;
+        let compressed = if !use_tree && !stored {
+            HMatrix::new(pts, params.rbf_radius, &params.hmatrix, params.store_max_bytes).map(Box::new)
+        } else {
+            None
+        };
+        let (compressed_bytes, compressed_share, is_compressed) =
+            compressed.as_ref().map_or((0, 0.0, false), |h| (h.bytes, h.compressed_share, true));
         let op = if stored {
             Operator::Stored(Packed::new(pts, params.rbf_radius, &diag))
+        } else if let Some(h) = compressed {
+            Operator::Compressed { h, diag: diag.clone() }
         } else if use_tree {
             Operator::Tree {
                 tree: Box::new(ImqTreecode::new(pts, params.rbf_radius, params.treecode)),
@@ -421,58 +532,47 @@ impl FmmField {
         } else {
             Operator::direct(pts, params.rbf_radius, diag.clone())
         };
+        // The compressed matrix is approximate: the residuals that decide
+        // convergence are the exact ones, by direct sums.
+        let exact = is_compressed.then(|| Operator::direct(pts, params.rbf_radius, diag.clone()));
         let pre = Schwarz::new(pts, &diag, kernel, params.block_size, params.halo * params.rbf_radius)?;
         let proj = Projection::new(pts, &pre)?;
         let setup_seconds = t0.elapsed().as_secs_f64();
         let t1 = Instant::now();
 
         let h = &constraints.values;
-        let h_norm = dot(h, h).sqrt();
-        let mut d = vec![0.0; n];
-        let mut r: Vec<f64> = h.iter().map(|v| -v).collect();
-        let (g, y0) = proj.project(&pre.apply(&r));
-        // The residual update of Gould, Hribar and Nocedal: each
-        // projection's polynomial part y is taken out of r at once and
-        // summed into the polynomial, so r stays (to rounding) orthogonal to
-        // the constraint's complement. Without it the recurrence drifts and
-        // the residual stalls near 1e-7, then grows.
-        let mut y_sum = y0;
-        subtract_poly(&mut r, pts, &y0);
-        let mut p: Vec<f64> = g.iter().map(|v| -v).collect();
-        let mut rg = dot(&r, &g);
-        // ‖r‖ / ‖h‖, r being the residual of the whole system once its
-        // polynomial part is out. Not rᵀg, which weighs the residual by G⁻¹
-        // and reads small long before the residual is.
-        let residual = |r: &[f64]| dot(r, r).sqrt() / h_norm.max(f64::MIN_POSITIVE);
-        let mut iterations = 0;
+        let h_norm = dot(h, h).sqrt().max(f64::MIN_POSITIVE);
+        let solver = Pcg { op: &op, pre: &pre, proj: &proj, pts, max_iterations: params.max_iterations };
         // Stop a little below the tolerance, so the recomputed residual
         // meets it too.
-        while iterations < params.max_iterations && residual(&r) > 0.5 * params.tolerance {
-            let ap = op.apply(&p);
-            let pap = dot(&p, &ap);
-            if pap <= 0.0 || !pap.is_finite() {
-                break;
+        // On the compressed matrix the first solve stops where its true
+        // residual stalls anyway (docs/TUNING.md), the corrections doing
+        // the rest.
+        let first =
+            if is_compressed { FIRST_SOLVE_TOLERANCE.max(0.5 * params.tolerance) } else { 0.5 * params.tolerance };
+        let (mut d, mut poly, mut iterations) = solver.solve(h, first);
+        let mut refinements = 0;
+        let (rel_residual, max_residual) = loop {
+            // The true residual, from the solution.
+            let ad = exact.as_ref().unwrap_or(&op).apply(&d);
+            let mut res: Vec<f64> = h.iter().zip(&ad).map(|(hi, ai)| hi - ai).collect();
+            subtract_poly(&mut res, pts, &poly);
+            let rel = dot(&res, &res).sqrt() / h_norm;
+            if exact.is_none() || rel <= params.tolerance || refinements == MAX_REFINEMENTS || rel.is_nan() {
+                // f(cᵢ) − hᵢ = −resᵢ − λᵢ dᵢ: the constraint residuals
+                // without another pass over the constraints.
+                let max = res.iter().zip(&d).zip(&diag).map(|((r, di), l)| (r + l * di).abs()).fold(0.0, f64::max);
+                break (rel, max);
             }
-            let alpha = rg / pap;
-            d.par_iter_mut().zip(&p).for_each(|(di, pi)| *di += alpha * pi);
-            r.par_iter_mut().zip(&ap).for_each(|(ri, ai)| *ri += alpha * ai);
-            let (g_new, y_new) = proj.project(&pre.apply(&r));
-            subtract_poly(&mut r, pts, &y_new);
-            for (a, b) in y_sum.iter_mut().zip(&y_new) {
-                *a += b;
-            }
-            let rg_new = dot(&r, &g_new);
-            let beta = rg_new / rg;
-            p.par_iter_mut().zip(&g_new).for_each(|(pi, gi)| *pi = -gi + beta * *pi);
-            rg = rg_new;
-            iterations += 1;
-        }
-        let poly = [-y_sum[0], -y_sum[1], -y_sum[2], -y_sum[3]];
-        // The true residual, from the solution.
-        let ad = op.apply(&d);
-        let mut res: Vec<f64> = h.iter().zip(&ad).map(|(hi, ai)| hi - ai).collect();
-        subtract_poly(&mut res, pts, &poly);
-        let rel_residual = dot(&res, &res).sqrt() / h_norm.max(f64::MIN_POSITIVE);
+            // A correction: the same system for the residual, on the same
+            // approximate operator. Each step multiplies the residual by
+            // about the operator's error times the system's condition.
+            let (dd, dp, it) = solver.solve(&res, 0.5 * params.tolerance / rel);
+            d.iter_mut().zip(&dd).for_each(|(a, b)| *a += b);
+            poly.iter_mut().zip(&dp).for_each(|(a, b)| *a += b);
+            iterations += it;
+            refinements += 1;
+        };
         let solve_seconds = t1.elapsed().as_secs_f64();
         if rel_residual.is_nan() || rel_residual > params.tolerance {
             return Err(FieldError::NoConvergence {
@@ -487,29 +587,30 @@ impl FmmField {
                 let ch = tree.charges(&d);
                 Evaluator::Tree(tree, ch)
             }
-            Operator::Direct { .. } | Operator::Stored(_) => {
+            Operator::Direct { .. } | Operator::Stored(_) | Operator::Compressed { .. } => {
                 Evaluator::Direct(DenseField::from_parts(kernel, pts, d, [0.0; 4]))
             }
         };
-        let mut field = Self {
+        let field = Self {
             eval,
             poly,
             info: FmmInfo {
                 n_constraints: n,
                 treecode: use_tree,
                 stored,
+                compressed_bytes,
+                compressed_share,
+                refinements,
                 n_blocks: pre.blocks.len(),
                 mean_block: pre.blocks.iter().map(|(g, _)| g.len()).sum::<usize>() as f64
                     / pre.blocks.len().max(1) as f64,
                 iterations,
                 rel_residual,
-                max_residual: 0.0,
+                max_residual,
                 setup_seconds,
                 solve_seconds,
             },
         };
-        field.info.max_residual =
-            pts.par_iter().zip(h).map(|(&p, &hv)| (field.value(p) - hv).abs()).reduce(|| 0.0, f64::max);
         Ok(field)
     }
 
@@ -551,21 +652,27 @@ mod tests {
     }
 
     #[test]
-    fn gives_the_dense_field_from_the_kept_matrix_and_from_direct_sums() {
+    fn gives_the_dense_field_from_the_kept_the_compressed_matrix_and_direct_sums() {
         let c = sphere_constraints(1500);
         let dense = DenseField::fit(&c, &DenseParams::default()).unwrap();
-        for store_max_bytes in [FmmParams::default().store_max_bytes, 0] {
+        // (cap, up to which the kept matrix is the packed one): packed,
+        // compressed, neither.
+        for (store_max_bytes, store_min_compressed) in
+            [(FmmParams::default().store_max_bytes, usize::MAX), (FmmParams::default().store_max_bytes, 0), (0, 0)]
+        {
             // At the default tolerance the field is within about 2e-6 of the
             // dense one; a tenth of it gives the bar.
-            let params = FmmParams { tolerance: 1e-7, store_max_bytes, ..Default::default() };
+            let params = FmmParams { tolerance: 1e-7, store_max_bytes, store_min_compressed, ..Default::default() };
             let fmm = FmmField::fit(&c, &params).unwrap();
             assert!(!fmm.info.treecode);
-            assert_eq!(fmm.info.stored, store_max_bytes > 0);
+            assert_eq!(fmm.info.stored, store_max_bytes > 0 && store_min_compressed > 0);
+            assert_eq!(fmm.info.compressed_bytes > 0, store_max_bytes > 0 && store_min_compressed == 0);
             let gap = max_gap(&dense, &fmm, &c);
             assert!(
                 gap < 1e-6,
-                "largest difference from the dense field {gap:.2e} after {} iterations",
-                fmm.info.iterations
+                "largest difference from the dense field {gap:.2e} after {} iterations, {} corrections",
+                fmm.info.iterations,
+                fmm.info.refinements
             );
             assert!((dense.max_residual - fmm.info.max_residual).abs() < 1e-6);
         }

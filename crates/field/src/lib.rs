@@ -9,6 +9,7 @@ pub mod csrbf;
 pub mod dense;
 pub mod fit;
 pub mod fmm;
+pub mod hmatrix;
 pub mod kernel;
 mod linalg;
 pub mod pou;

@@ -61,7 +61,7 @@ impl Default for TreecodeParams {
     }
 }
 
-const NONE: u32 = u32::MAX;
+pub(crate) const NONE: u32 = u32::MAX;
 
 /// Interpolation degrees below the top one a cluster also carries proxies
 /// at, for targets farther away: the error of degree p at separation ρ
@@ -70,18 +70,18 @@ const NONE: u32 = u32::MAX;
 const LOWER_DEGREES: [usize; 4] = [2, 3, 4, 6];
 
 #[derive(Clone, Debug)]
-struct Node {
+pub(crate) struct Node {
     /// Range of the node's sources in tree order.
-    lo: u32,
-    hi: u32,
+    pub(crate) lo: u32,
+    pub(crate) hi: u32,
     /// Children, `NONE` for a leaf.
-    left: u32,
-    right: u32,
+    pub(crate) left: u32,
+    pub(crate) right: u32,
     /// Centre and half extents of the bounding box.
-    centre: DVec3,
-    half: DVec3,
+    pub(crate) centre: DVec3,
+    pub(crate) half: DVec3,
     /// Half the box's diagonal.
-    radius: f64,
+    pub(crate) radius: f64,
 }
 
 /// The proxies of one interpolation degree: every node with more sources
@@ -477,7 +477,7 @@ impl ImqTreecode {
 /// tree order); returns its node index. Splits at the median of the
 /// longest axis, so the tree, and with it every sum's order, depends only
 /// on the points.
-fn build(nodes: &mut Vec<Node>, ids: &mut [u32], offset: usize, pts: &[DVec3], leaf: usize) -> u32 {
+pub(crate) fn build(nodes: &mut Vec<Node>, ids: &mut [u32], offset: usize, pts: &[DVec3], leaf: usize) -> u32 {
     let (mut lo, mut hi) = (DVec3::splat(f64::INFINITY), DVec3::splat(f64::NEG_INFINITY));
     for &i in ids.iter() {
         lo = lo.min(pts[i as usize]);
