@@ -160,14 +160,18 @@ impl BoxTree {
         Self { order, nodes }
     }
 
-    /// The closest point to `p` of `mesh`'s triangles `abc` that `keep`,
-    /// its distance and triangle: depth first, nearer child first,
-    /// skipping every box farther than the best so far. Ties go to the
-    /// triangle met first in the tree's fixed order.
+    /// The closest point to `p` of `mesh`'s triangles `abc` that `keep`
+    /// within distance `within` (`None` if there is none), its distance and
+    /// triangle: depth first, nearer child first, skipping every box
+    /// farther than the best so far. Ties go to the triangle met first in
+    /// the tree's fixed order. The bound matters where few triangles are
+    /// kept: a search for the nearest face turned back from a point deep
+    /// in a large part otherwise visits every box nearer than that face.
     fn closest(
         &self,
         mesh: &crate::TriMesh,
         p: DVec3,
+        within: f64,
         keep: impl Fn(DVec3, DVec3, DVec3) -> bool,
     ) -> Option<(DVec3, f64, u32)> {
         if self.nodes.is_empty() || !p.is_finite() {
@@ -179,7 +183,7 @@ impl BoxTree {
         // infinite and its box is still visited while nothing is found.
         let gap = |n: &BoxNode| p.distance_squared(p.clamp(n.lo, n.hi));
         let mut best: Option<(DVec3, f64, u32)> = None;
-        let mut best2 = f64::INFINITY;
+        let mut best2 = if within.is_finite() { within * within } else { f64::INFINITY };
         // Depth-first, so at most two entries per level: the tree over
         // 2³² triangles is 30 levels deep.
         let mut stack = [(0u32, 0.0f64); 64];
@@ -284,7 +288,7 @@ impl<'a> SurfaceDistance<'a> {
     /// type's doc): what sphere tracing needs, whose every step must stay
     /// short of the surface.
     pub fn closest_exact(&self, p: DVec3) -> Option<(DVec3, f64)> {
-        self.exact_tree().closest(self.mesh, p, |_, _, _| true).map(|(q, d, _)| (q, d))
+        self.exact_tree().closest(self.mesh, p, f64::INFINITY, |_, _, _| true).map(|(q, d, _)| (q, d))
     }
 
     fn exact_tree(&self) -> &BoxTree {
@@ -328,13 +332,20 @@ impl SurfaceDistance<'_> {
     /// sharp edge or corner, which cut into any ball tangent there and
     /// would shrink it to nothing.
     /// Exactly (over the tree of every triangle) where `exact`.
-    fn closest_facing(&self, p: DVec3, n: DVec3, opposition: f64, exact: bool) -> Option<(DVec3, f64, u32)> {
+    fn closest_facing(
+        &self,
+        p: DVec3,
+        n: DVec3,
+        opposition: f64,
+        exact: bool,
+        within: f64,
+    ) -> Option<(DVec3, f64, u32)> {
         let facing = |a: DVec3, b: DVec3, c: DVec3| {
             let m = (b - a).cross(c - a);
             m.dot(n) < -opposition * m.length()
         };
         if exact {
-            self.exact_tree().closest(self.mesh, p, facing)
+            self.exact_tree().closest(self.mesh, p, within, facing)
         } else {
             self.closest_triangle_among(p, facing)
         }
@@ -395,7 +406,8 @@ impl SurfaceDistance<'_> {
             if !c.is_finite() {
                 return (r, touched);
             }
-            let Some((q, d, t)) = self.closest_facing(c, n, opposition, exact) else { return (r, touched) };
+            // Nothing facing back within r: the ball is empty.
+            let Some((q, d, t)) = self.closest_facing(c, n, opposition, exact, r) else { return (r, touched) };
             if d >= r * (1.0 - 1e-9) {
                 break;
             }

@@ -101,12 +101,14 @@ pub(crate) fn build(
     let inside = rbfskel_mesh::inside::InsideTest::of_triangles(cube.positions(), solid_triangles);
     let n_outside = keep_clusters_inside(&mut clusters, &mut field_places, &inside);
     // The centre of the inscribed ball at surface point `q` with outward
-    // normal `n`, and its radius, where that centre is inside.
-    let ball = |q: DVec3, n: DVec3| {
-        let r = dist.inscribed_radius_exact(q, n, 1.0);
+    // normal `n`, and its radius (at most `max_r`), where that centre is
+    // inside.
+    let ball_within = |q: DVec3, n: DVec3, max_r: f64| {
+        let r = dist.inscribed_radius_exact(q, n, max_r);
         let c = q - r * n;
         (n.is_finite() && n != DVec3::ZERO && inside.winding(c) > 0.5).then_some((c, r))
     };
+    let ball = |q: DVec3, n: DVec3| ball_within(q, n, 1.0);
     let ball_centre = |q: DVec3, n: DVec3| ball(q, n).map(|(c, _)| c);
     // A sheet's reach across and the traces' steps on exact distances: read
     // round the nearest vertices, a step among long triangles can cross the
@@ -116,8 +118,13 @@ pub(crate) fn build(
     // A maximum at a part's wall is no medial point: it goes to the centre
     // of the ball it sits in.
     let n_onto_axis = {
-        let to =
-            centre::onto_axis(&clusters.centres, &closest, &ball, &|p| inside.winding(p) > 0.5, centre::WALL_SHARE);
+        let to = centre::onto_axis(
+            &clusters.centres,
+            &closest,
+            &ball_within,
+            &|p| inside.winding(p) > 0.5,
+            centre::WALL_SHARE,
+        );
         let mut moved = 0;
         for (c, m) in to.into_iter().enumerate() {
             if let Some(m) = m {

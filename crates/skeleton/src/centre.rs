@@ -291,14 +291,18 @@ pub const WALL_SHARE: f64 = 0.5;
 ///
 /// `closest` gives a point's closest surface point and distance, `ball` the
 /// inscribed ball (centre, radius) at a surface point with an outward
-/// normal, where its centre is inside, and `is_inside` the solid. A point
+/// normal, of at most the given radius, where its centre is inside, and
+/// `is_inside` the solid. The ball is first sought no larger than the one
+/// the test needs: a ball shrinking from a cube unit against millions of
+/// triangles costs milliseconds (1.5 s for 431 clusters of the 1.66M
+/// armadillo), and most points sit on the axis. A point
 /// whose closest surface point is not on the solid's boundary (just
 /// outside it, a quarter of the ball's radius along the normal, is still
 /// inside: a face of a soup buried in another part) is left alone.
 pub fn onto_axis(
     points: &[DVec3],
     closest: &(dyn Fn(DVec3) -> Option<(DVec3, f64)> + Sync),
-    ball: &(dyn Fn(DVec3, DVec3) -> Option<(DVec3, f64)> + Sync),
+    ball: &(dyn Fn(DVec3, DVec3, f64) -> Option<(DVec3, f64)> + Sync),
     is_inside: &(dyn Fn(DVec3) -> bool + Sync),
     share: f64,
 ) -> Vec<Option<DVec3>> {
@@ -307,7 +311,14 @@ pub fn onto_axis(
         .map(|&p| {
             let (q, d) = closest(p)?;
             let n = ((q - p) / d).try_normalize()?;
-            let (c, r) = ball(q, n)?;
+            // A ball no larger than d / share decides: only one that
+            // reaches it can be larger.
+            let bound = d / share;
+            let (_, r) = ball(q, n, bound)?;
+            if r < bound * (1.0 - 1e-6) {
+                return None;
+            }
+            let (c, r) = ball(q, n, 1.0)?;
             (d < share * r && !is_inside(q + 0.25 * r * n)).then_some(c)
         })
         .collect()
@@ -505,7 +516,7 @@ mod tests {
             let q = (p.truncate() / r * rad).extend(p.z);
             Some((q, (rad - r).abs()))
         };
-        let ball = |q: DVec3, n: DVec3| Some((q - rad * n, rad));
+        let ball = |q: DVec3, n: DVec3, max_r: f64| Some((q - rad.min(max_r) * n, rad.min(max_r)));
         let inside = |p: DVec3| p.truncate().length() < rad;
         let pts = [DVec3::new(0.01, 0.0, 0.3), DVec3::new(0.0, 0.19, -0.2), DVec3::new(0.06, 0.0, 0.0)];
         let to = onto_axis(&pts, &closest, &ball, &inside, WALL_SHARE);
