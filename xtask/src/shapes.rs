@@ -14,7 +14,9 @@ pub struct ShapesArgs {
     /// Output directory [default: <workspace>/data/shapes]
     #[arg(long, value_name = "DIR")]
     pub out: Option<PathBuf>,
-    /// Only this shape (also one of the extra shapes: eared); repeatable
+    /// Only this mesh of the set being written (a clean shape, also the
+    /// extra `eared`; with `--rough` or `--creatures`, one of theirs);
+    /// repeatable
     #[arg(long, value_name = "NAME")]
     pub only: Vec<String>,
     /// Write the rough set instead (holes, openings, many bodies, soups,
@@ -34,27 +36,34 @@ pub struct ShapesArgs {
 pub fn run(args: &ShapesArgs) -> anyhow::Result<()> {
     let (vertices, only) = (args.vertices, &args.only);
     let out = args.out.clone().unwrap_or_else(|| super::workspace_root().join("data").join("shapes"));
-    let selected: Vec<shapes::Shape> = if only.is_empty() {
-        shapes::all()
-    } else {
-        only.iter()
-            .map(|n| shapes::by_name(n).with_context(|| format!("no shape named `{n}`")))
-            .collect::<anyhow::Result<_>>()?
-    };
-    std::fs::create_dir_all(&out).with_context(|| format!("creating {}", out.display()))?;
-    if args.rough {
-        return write_rough(
-            shapes::rough::all(vertices)
+    // `--only` names members of the set being written: the rough set's,
+    // the creatures', or the clean shapes'.
+    if args.rough || args.creatures.is_some() {
+        let set: Vec<shapes::rough::Rough> = match args.creatures {
+            Some(n) => shapes::rough::creatures(0, n, vertices),
+            None => shapes::rough::all(vertices)
                 .into_iter()
                 .chain(shapes::rough::unmet(vertices))
                 .chain(shapes::rough::low_poly())
                 .collect(),
-            &out,
-        );
+        };
+        let set = select(set, only, |r| r.name.as_str())?;
+        std::fs::create_dir_all(&out).with_context(|| format!("creating {}", out.display()))?;
+        return write_rough(set, &out);
     }
-    if let Some(n) = args.creatures {
-        return write_rough(shapes::rough::creatures(0, n, vertices), &out);
-    }
+    let selected: Vec<shapes::Shape> = if only.is_empty() {
+        shapes::all()
+    } else {
+        only.iter()
+            .map(|n| {
+                shapes::by_name(n).with_context(|| {
+                    let names: Vec<&str> = shapes::all().iter().map(|s| s.name).collect();
+                    format!("no shape named `{n}` (shapes: {}, eared; --rough for the rough set)", names.join(", "))
+                })
+            })
+            .collect::<anyhow::Result<_>>()?
+    };
+    std::fs::create_dir_all(&out).with_context(|| format!("creating {}", out.display()))?;
     for shape in &selected {
         let meshed = shape.mesh_with_info(vertices);
         let mesh = &meshed.mesh;
@@ -81,6 +90,19 @@ pub fn run(args: &ShapesArgs) -> anyhow::Result<()> {
     }
     println!("wrote {} shapes to {}", selected.len(), out.display());
     Ok(())
+}
+
+/// The members of `set` that `only` names (all of it when `only` is
+/// empty), in the set's order; an error naming what is not in it.
+fn select<T>(set: Vec<T>, only: &[String], name: impl Fn(&T) -> &str) -> anyhow::Result<Vec<T>> {
+    if only.is_empty() {
+        return Ok(set);
+    }
+    if let Some(missing) = only.iter().find(|n| !set.iter().any(|m| name(m) == n.as_str())) {
+        let names: Vec<&str> = set.iter().map(&name).collect();
+        bail!("no mesh named `{missing}` in this set (it has: {})", names.join(", "));
+    }
+    Ok(set.into_iter().filter(|m| only.iter().any(|n| n == name(m))).collect())
 }
 
 /// Writes a rough set: each mesh, its clean shape's truth and what a user
@@ -114,4 +136,19 @@ fn write_rough(set: Vec<shapes::rough::Rough>, out: &std::path::Path) -> anyhow:
     }
     println!("wrote {} rough meshes to {}", set.len(), out.display());
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn only_picks_members_of_the_set_in_its_order_and_names_what_is_missing() {
+        let set = vec!["a", "b", "c"];
+        let only = |names: &[&str]| names.iter().map(|s| s.to_string()).collect::<Vec<_>>();
+        assert_eq!(select(set.clone(), &only(&[]), |s| s).unwrap(), set);
+        assert_eq!(select(set.clone(), &only(&["c", "a"]), |s| s).unwrap(), vec!["a", "c"]);
+        let e = select(set, &only(&["a", "z"]), |s| s).unwrap_err().to_string();
+        assert!(e.contains("`z`") && e.contains("a, b, c"), "{e}");
+    }
 }
