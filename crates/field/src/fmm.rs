@@ -14,9 +14,10 @@
 //! its packed lower triangle up to [`FmmParams::store_min_compressed`]
 //! constraints, from W compressed as a hierarchical matrix
 //! ([`crate::hmatrix`]) above, where either fits
-//! [`FmmParams::store_max_bytes`], else from direct sums, and from the
+//! [`FmmParams::store_max_bytes`], else from direct sums, or from the
 //! treecode ([`crate::treecode`]) above [`FmmParams::direct_max`]
-//! constraints: memory O(n) without the matrix.
+//! constraints: memory O(n) without the matrix. Above that range the
+//! field itself is evaluated by the treecode.
 //!
 //! **Corrections.** The compressed matrix is accurate to about 1e-7 per
 //! block, which leaves the true residual of a solve near 4e-5. The first
@@ -513,7 +514,7 @@ impl FmmField {
         let diag: Vec<f64> = constraints.on_surface.iter().map(|&s| params.lambda.of(s)).collect();
         let use_tree = n > params.direct_max;
         let stored = !use_tree && n <= params.store_min_compressed && packed_bytes(n) <= params.store_max_bytes;
-        let compressed = if !use_tree && !stored {
+        let compressed = if !stored {
             HMatrix::new(pts, params.rbf_radius, &params.hmatrix, params.store_max_bytes).map(Box::new)
         } else {
             None
@@ -582,10 +583,18 @@ impl FmmField {
                 tolerance: params.tolerance,
             });
         }
+        let through_tree = matches!(op, Operator::Tree { .. });
         let eval = match op {
             Operator::Tree { tree, .. } => {
                 let ch = tree.charges(&d);
                 Evaluator::Tree(tree, ch)
+            }
+            // Above the direct range the field is evaluated by the treecode
+            // even where the compressed matrix took the products.
+            _ if use_tree => {
+                let tree = ImqTreecode::new(pts, params.rbf_radius, params.treecode);
+                let ch = tree.charges(&d);
+                Evaluator::Tree(Box::new(tree), ch)
             }
             Operator::Direct { .. } | Operator::Stored(_) | Operator::Compressed { .. } => {
                 Evaluator::Direct(DenseField::from_parts(kernel, pts, d, [0.0; 4]))
@@ -596,7 +605,7 @@ impl FmmField {
             poly,
             info: FmmInfo {
                 n_constraints: n,
-                treecode: use_tree,
+                treecode: through_tree,
                 stored,
                 compressed_bytes,
                 compressed_share,
@@ -682,18 +691,25 @@ mod tests {
     fn gives_the_dense_field_through_the_treecode() {
         let c = sphere_constraints(1500);
         let dense = DenseField::fit(&c, &DenseParams::default()).unwrap();
-        let fmm = FmmField::fit(&c, &FmmParams { direct_max: 0, ..Default::default() }).unwrap();
-        assert!(fmm.info.treecode);
-        let gap = max_gap(&dense, &fmm, &c);
-        assert!(
-            gap < 1e-5,
-            "largest difference from the dense field {gap:.2e} after {} iterations",
-            fmm.info.iterations
-        );
-        let p = DVec3::new(0.1, -0.2, 0.3);
-        let (_, g) = fmm.value_gradient(p);
-        let fd = crate::central_difference_gradient(&fmm, p);
-        assert!((g - fd).length() < 1e-4 * (1.0 + g.length()), "{g} vs {fd}");
+        // Above the direct range: products by the treecode where no matrix
+        // may be kept, else by the compressed one; the field by the
+        // treecode either way.
+        for store_max_bytes in [0, FmmParams::default().store_max_bytes] {
+            let fmm = FmmField::fit(&c, &FmmParams { direct_max: 0, store_max_bytes, ..Default::default() }).unwrap();
+            assert_eq!(fmm.info.treecode, store_max_bytes == 0);
+            assert_eq!(fmm.info.compressed_bytes > 0, store_max_bytes > 0);
+            assert!(matches!(fmm.eval, Evaluator::Tree(..)));
+            let gap = max_gap(&dense, &fmm, &c);
+            assert!(
+                gap < 1e-5,
+                "largest difference from the dense field {gap:.2e} after {} iterations",
+                fmm.info.iterations
+            );
+            let p = DVec3::new(0.1, -0.2, 0.3);
+            let (_, g) = fmm.value_gradient(p);
+            let fd = crate::central_difference_gradient(&fmm, p);
+            assert!((g - fd).length() < 1e-4 * (1.0 + g.length()), "{g} vs {fd}");
+        }
     }
 
     #[test]
