@@ -63,8 +63,9 @@ pub struct FmmParams {
     /// radii: with it the preconditioner is additive Schwarz, and CG needs
     /// a tenth of the iterations (docs/TUNING.md).
     pub halo: f64,
-    /// Up to this many constraints products are summed directly (exact,
-    /// and faster than the tree there); above, by the treecode.
+    /// Up to this many constraints, products no kept matrix serves are
+    /// summed directly (exact, and faster than the tree there), and so is
+    /// the field; above, both by the treecode.
     pub direct_max: usize,
     /// Largest matrix W + Λ the solver keeps in memory for its products,
     /// bytes; above, it sums them directly or by the treecode.
