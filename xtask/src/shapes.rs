@@ -51,17 +51,10 @@ pub fn run(args: &ShapesArgs) -> anyhow::Result<()> {
         std::fs::create_dir_all(&out).with_context(|| format!("creating {}", out.display()))?;
         return write_rough(set, &out);
     }
-    let selected: Vec<shapes::Shape> = if only.is_empty() {
+    let selected = if only.is_empty() {
         shapes::all()
     } else {
-        only.iter()
-            .map(|n| {
-                shapes::by_name(n).with_context(|| {
-                    let names: Vec<&str> = shapes::all().iter().map(|s| s.name).collect();
-                    format!("no shape named `{n}` (shapes: {}, eared; --rough for the rough set)", names.join(", "))
-                })
-            })
-            .collect::<anyhow::Result<_>>()?
+        select(shapes::all().into_iter().chain(shapes::extra()).collect(), only, |s| s.name)?
     };
     std::fs::create_dir_all(&out).with_context(|| format!("creating {}", out.display()))?;
     for shape in &selected {

@@ -515,17 +515,12 @@ impl FmmField {
         let diag: Vec<f64> = constraints.on_surface.iter().map(|&s| params.lambda.of(s)).collect();
         let use_tree = n > params.direct_max;
         let stored = !use_tree && n <= params.store_min_compressed && packed_bytes(n) <= params.store_max_bytes;
-        let compressed = if !stored {
-            HMatrix::new(pts, params.rbf_radius, &params.hmatrix, params.store_max_bytes).map(Box::new)
-        } else {
-            None
-        };
-        let (compressed_bytes, compressed_share, is_compressed) =
-            compressed.as_ref().map_or((0, 0.0, false), |h| (h.bytes, h.compressed_share, true));
+        let compressed =
+            (!stored).then(|| HMatrix::new(pts, params.rbf_radius, &params.hmatrix, params.store_max_bytes)).flatten();
         let op = if stored {
             Operator::Stored(Packed::new(pts, params.rbf_radius, &diag))
         } else if let Some(h) = compressed {
-            Operator::Compressed { h, diag: diag.clone() }
+            Operator::Compressed { h: Box::new(h), diag: diag.clone() }
         } else if use_tree {
             Operator::Tree {
                 tree: Box::new(ImqTreecode::new(pts, params.rbf_radius, params.treecode)),
@@ -534,9 +529,13 @@ impl FmmField {
         } else {
             Operator::direct(pts, params.rbf_radius, diag.clone())
         };
+        let (compressed_bytes, compressed_share) = match &op {
+            Operator::Compressed { h, .. } => (h.bytes, h.compressed_share),
+            _ => (0, 0.0),
+        };
         // The compressed matrix is approximate: the residuals that decide
         // convergence are the exact ones, by direct sums.
-        let exact = is_compressed.then(|| Operator::direct(pts, params.rbf_radius, diag.clone()));
+        let exact = (compressed_bytes > 0).then(|| Operator::direct(pts, params.rbf_radius, diag.clone()));
         let pre = Schwarz::new(pts, &diag, kernel, params.block_size, params.halo * params.rbf_radius)?;
         let proj = Projection::new(pts, &pre)?;
         let setup_seconds = t0.elapsed().as_secs_f64();
@@ -551,7 +550,7 @@ impl FmmField {
         // residual stalls anyway (docs/TUNING.md), the corrections doing
         // the rest.
         let first =
-            if is_compressed { FIRST_SOLVE_TOLERANCE.max(0.5 * params.tolerance) } else { 0.5 * params.tolerance };
+            if exact.is_some() { FIRST_SOLVE_TOLERANCE.max(0.5 * params.tolerance) } else { 0.5 * params.tolerance };
         let (mut d, mut poly, mut iterations) = solver.solve(h, first);
         let mut refinements = 0;
         let (rel_residual, max_residual) = loop {

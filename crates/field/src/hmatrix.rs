@@ -97,13 +97,8 @@ struct Points {
 }
 
 impl Points {
-    #[inline]
-    fn kernel(&self, i: usize, j: usize) -> f64 {
-        let (dx, dy, dz) = (self.xs[i] - self.xs[j], self.ys[i] - self.ys[j], self.zs[i] - self.zs[j]);
-        1.0 / (dx * dx + dy * dy + dz * dz + self.c2).sqrt()
-    }
-
-    /// Row i of the kernel over columns `cols` into `out`.
+    /// Row i of the kernel over columns `cols` into `out` (by symmetry,
+    /// column i over rows `cols`).
     fn row(&self, i: usize, cols: std::ops::Range<usize>, out: &mut [f64]) {
         let (x, y, z) = (self.xs[i], self.ys[i], self.zs[i]);
         for (((o, a), b), c) in
@@ -332,9 +327,7 @@ fn aca(p: &Points, rows: std::ops::Range<usize>, cols: std::ops::Range<usize>, t
         for r in row.iter_mut() {
             *r /= pv;
         }
-        for (r, ii) in rows.clone().enumerate() {
-            col[r] = p.kernel(ii, cols.start + j);
-        }
+        p.row(cols.start + j, rows.clone(), &mut col);
         for l in 0..rank {
             let vlj = v[l * n + j];
             for (c, ul) in col.iter_mut().zip(&u[l * m..(l + 1) * m]) {

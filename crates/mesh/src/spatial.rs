@@ -331,7 +331,8 @@ impl SurfaceDistance<'_> {
     /// whose outward normal is `n`. This leaves out the triangles at a
     /// sharp edge or corner, which cut into any ball tangent there and
     /// would shrink it to nothing.
-    /// Exactly (over the tree of every triangle) where `exact`.
+    /// Exactly (over the tree of every triangle) where `exact`, and then
+    /// only within `within` of `p`.
     fn closest_facing(
         &self,
         p: DVec3,

@@ -293,9 +293,9 @@ pub const WALL_SHARE: f64 = 0.5;
 /// inscribed ball (centre, radius) at a surface point with an outward
 /// normal, of at most the given radius, where its centre is inside, and
 /// `is_inside` the solid. The ball is first sought no larger than the one
-/// the test needs: a ball shrinking from a cube unit against millions of
-/// triangles costs milliseconds (1.5 s for 431 clusters of the 1.66M
-/// armadillo), and most points sit on the axis. A point
+/// the test needs (most points sit on the axis, and a ball shrinking from
+/// a cube unit against millions of triangles is slow: docs/TUNING.md). A
+/// point
 /// whose closest surface point is not on the solid's boundary (just
 /// outside it, a quarter of the ball's radius along the normal, is still
 /// inside: a face of a soup buried in another part) is left alone.
@@ -311,11 +311,10 @@ pub fn onto_axis(
         .map(|&p| {
             let (q, d) = closest(p)?;
             let n = ((q - p) / d).try_normalize()?;
-            // A ball no larger than d / share decides: only one that
-            // reaches it can be larger.
+            // A ball that stays under d / share leaves the point where it
+            // is; only one that reaches the bound is sought whole.
             let bound = d / share;
-            let (_, r) = ball(q, n, bound)?;
-            if r < bound * (1.0 - 1e-6) {
+            if ball(q, n, bound).is_some_and(|(_, r)| r < bound * (1.0 - 1e-6)) {
                 return None;
             }
             let (c, r) = ball(q, n, 1.0)?;
